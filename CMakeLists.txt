@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.25)
+project(slf VERSION 1.0.0 LANGUAGES C CXX
+        DESCRIPTION "Spherical light field toolkit (Ihm, Park, Lee 1997)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SLF_BUILD_TESTS "Build the test suite" ON)
+option(SLF_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(SLF_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(SLF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+include(cmake/SlfWarnings.cmake)
+
+find_package(Threads REQUIRED)
+find_package(OpenEXR 3.1 CONFIG REQUIRED)
+find_package(draco 1.5 CONFIG REQUIRED)
+find_package(zstd CONFIG REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+if(TARGET draco::draco_static)
+  set(SLF_DRACO draco::draco_static)
+else()
+  set(SLF_DRACO draco::draco)
+endif()
+if(TARGET zstd::libzstd_static)
+  set(SLF_ZSTD zstd::libzstd_static)
+else()
+  set(SLF_ZSTD zstd::libzstd_shared)
+endif()
+
+if(SLF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Layers, bottom first: each folder depends only on the ones above it in this list.
+add_subdirectory(format)      # core, geometry, codec, image and mesh files, the .slf container
+add_subdirectory(reader)      # public reader library and C API (slf::slf)
+add_subdirectory(converters)  # slabs, lumigraphs, camera grids -> fields; exporters
+add_subdirectory(scene)       # ray-cast scenes: ground truth and synthetic sources
+add_subdirectory(validator)   # independent byte-level checker of spec/slf.md
+add_subdirectory(viewer)      # object-space OpenGL renderer (OSMesa)
+add_subdirectory(cli)         # the `slf` tool
+
+if(SLF_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest CONFIG REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(SLF_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+  add_subdirectory(bench)
+endif()
+if(SLF_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()

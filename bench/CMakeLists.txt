@@ -1,0 +1,15 @@
+# One Google Benchmark executable per bench_*.cpp; each compares against a baseline in the
+# same run. Run them all with scripts/bench.sh.
+file(GLOB SLF_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${SLF_BENCHES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark slf_core)
+  foreach(lib slf_geometry slf_codec slf_image slf_mesh slf_container slf slf_converters slf_scene slf_validator slf_viewer)
+    if(TARGET ${lib})
+      target_link_libraries(${name} PRIVATE ${lib})
+    endif()
+  endforeach()
+  slf_target_defaults(${name})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endforeach()

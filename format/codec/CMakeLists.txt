@@ -1,0 +1,1 @@
+# slf_codec: see the header files in this folder.

@@ -1,0 +1,121 @@
+// The unit codec (paper section 3): a 128 x 128 unit image -> 3-level nonstandard Haar,
+// one byte per channel, L2 thresholding, 8 x 8 significance maps with tags and offsets,
+// and an optional 256-entry colour table shared by G units. See spec/codec.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "format/core/status.h"
+
+namespace slf {
+
+constexpr int kUnitSize = 128;                 // unit images are kUnitSize x kUnitSize
+constexpr int kUnitPixels = kUnitSize * kUnitSize;
+constexpr int kSubblockSize = 8;               // significance-map subblocks are 8 x 8
+constexpr int kSubblocksPerRow = kUnitSize / kSubblockSize;     // 16
+constexpr int kSubblockCount = kSubblocksPerRow * kSubblocksPerRow;  // 256
+constexpr int kHaarLevels = 3;
+constexpr int kColourTableEntries = 256;
+
+// Pixels row-major, channels interleaved (RGB8 or RGBA8), row 0 at the top.
+struct UnitImage {
+  int channels = 3;
+  std::vector<uint8_t> pixels;  // kUnitPixels * channels
+};
+
+// One coded unit, exactly the paper's structures.
+struct EncodedUnit {
+  uint16_t nonnull_subblocks = 0;             // 0..256; disambiguates the all-non-null case
+  uint32_t coefficient_count = 0;             // entries in the stream (0..16384)
+  std::array<uint8_t, kSubblockCount> tags{}; // 0 = null, else 1, 2, ... in scan order
+  std::vector<uint8_t> flags;                 // 8 bytes per non-null subblock, in tag order
+  std::vector<uint16_t> offsets;              // first-coefficient index per non-null subblock
+  std::vector<uint8_t> stream;                // coefficient_count * (vq ? 1 : channels) bytes
+};
+
+// Shared by a group of G consecutive units when VQ is on.
+struct ColourTable {
+  int channels = 3;
+  int entries = 0;               // used entries, 1..256 (unused ones are absent)
+  std::vector<uint8_t> data;     // entries * channels bytes
+};
+
+struct EncodedGroup {
+  std::vector<EncodedUnit> units;
+  std::optional<ColourTable> table;  // present iff VQ was on
+};
+
+struct EncodeOptions {
+  int channels = 3;               // 3 (RGB8) or 4 (RGBA8)
+  // Thresholding: if tau is set, details with L2 norm < tau are deleted; otherwise tau is
+  // chosen so that a fraction `alpha` of all coefficients of each unit stays.
+  std::optional<double> tau;
+  double alpha = 0.10;
+  bool vq = true;                 // false: the stream stores coefficients themselves
+  uint64_t seed = 0x5EED5EEDull;  // k-means++ seeding; fixed for reproducible files
+  int kmeans_iterations = 16;
+};
+
+// Encodes 1..8 units that share one colour table. Deterministic for given input and options.
+StatusOr<EncodedGroup> encode_group(std::span<const UnitImage> units, const EncodeOptions& options);
+
+// A non-owning view of one coded unit (so a reader can point straight into a mapped file).
+struct UnitView {
+  const uint8_t* tags = nullptr;     // 256 bytes
+  const uint8_t* flags = nullptr;    // 8 * nonnull_subblocks bytes
+  const uint8_t* offsets = nullptr;  // 2 * nonnull_subblocks bytes, little-endian u16
+  const uint8_t* stream = nullptr;
+  uint16_t nonnull_subblocks = 0;
+  uint32_t coefficient_count = 0;
+  int channels = 3;
+  const uint8_t* table = nullptr;    // colour table data when VQ; nullptr otherwise
+  int table_entries = 0;
+};
+
+// `offsets_le` must outlive the view: EncodedUnit keeps u16 host-order, so callers that
+// need a view of an in-memory EncodedUnit serialise offsets with serialise_offsets().
+std::vector<uint8_t> serialise_offsets(const EncodedUnit& unit);
+UnitView make_view(const EncodedUnit& unit, const std::vector<uint8_t>& offsets_le,
+                   const ColourTable* table, int channels);
+
+// Checks every structural invariant of a view (tags 1..n in order, offsets equal the running
+// popcount, stream length, indices inside the table). Readers call it once per unit.
+Status check_unit(const UnitView& unit);
+
+enum class RankMethod : uint8_t { kPopcount, kTable16 };
+
+// Reconstructed colour of pixel (row, col) of the unit (10 coefficients, 3 levels).
+// out receives `channels` bytes.
+void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out,
+                  RankMethod rank = RankMethod::kPopcount);
+
+// Incremental decoding state for one directional sphere: the last root-to-leaf path.
+struct PathCursor {
+  int32_t key[kHaarLevels] = {-1, -1, -1};  // node ids at levels 3, 2, 1 of the last path
+  int16_t value[kHaarLevels][4] = {};       // reconstructed averages along it
+};
+
+struct DecodeStats {
+  uint64_t lookups = 0;
+  uint64_t level_hits = 0;    // levels reused from the cursor
+  uint64_t level_misses = 0;  // levels recomputed
+};
+
+void decode_pixel_incremental(const UnitView& unit, int row, int col, PathCursor& cursor,
+                              uint8_t* out, RankMethod rank = RankMethod::kPopcount,
+                              DecodeStats* stats = nullptr);
+
+// Whole-unit reconstruction (kUnitPixels * channels bytes).
+void decode_unit(const UnitView& unit, uint8_t* out);
+
+// The paper's alpha (coefficients kept / 16384) and beta (non-null subblocks / 256).
+double unit_alpha(const EncodedUnit& unit);
+double unit_beta(const EncodedUnit& unit);
+// Bytes the paper counts for one unit: 16384*alpha*(vq ? 1 : channels) + 10*256*beta + 256.
+uint64_t unit_coded_bytes(const EncodedUnit& unit, bool vq, int channels);
+
+}  // namespace slf

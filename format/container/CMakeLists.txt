@@ -1,0 +1,1 @@
+# slf_container: see the header files in this folder.

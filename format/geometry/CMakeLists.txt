@@ -1,0 +1,1 @@
+# slf_geometry: see the header files in this folder.

@@ -1,0 +1,76 @@
+// The directional sphere (paper section 2.2): the octahedron's 8 octant triangles, each
+// subdivided recursively into 4, reordered into a 2-D array. See spec/geometry.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+#include "format/core/status.h"
+
+namespace slf {
+
+// How a direction is carried onto the octahedron. Stored in the .slf field description.
+enum class DirectionalMap : uint8_t {
+  kOctahedral = 0,  // (x,y,z)/(|x|+|y|+|z|): subdivision lines are planes x,y,z = i/2^L
+  kEqualArea = 1,   // Clarberg's equal-area sphere-octahedron map: every leaf has equal solid angle
+};
+
+constexpr int kMaxDirectionalLevel = 8;
+
+// One leaf of the directional sphere, as a position in the sphere's array
+// (width 2^(L+2) columns, height 2^(L+1) rows; row 0 is the top row).
+struct Cell {
+  int row = 0;
+  int col = 0;
+  friend bool operator==(const Cell&, const Cell&) = default;
+};
+
+// Up to four cells with non-negative weights that sum to 1, for interpolated lookup.
+struct CellStencil {
+  std::array<Cell, 4> cells{};
+  std::array<float, 4> weights{};
+  int count = 0;
+};
+
+class DirectionalSphere {
+ public:
+  // level in [0, 8]; anything else is kInvalidArgument.
+  static StatusOr<DirectionalSphere> Create(int level, DirectionalMap map);
+
+  int level() const { return level_; }
+  DirectionalMap map() const { return map_; }
+  int width() const { return 4 << level_; }   // 2^(L+2)
+  int height() const { return 2 << level_; }  // 2^(L+1)
+  int64_t cell_count() const { return int64_t(width()) * height(); }  // 8 * 4^L
+
+  // The leaf containing `direction` (any finite non-zero vector, normalised or not).
+  // Zero, NaN or infinite input is kInvalidArgument. Ties on boundaries follow spec/geometry.md.
+  StatusOr<Cell> locate(const glm::dvec3& direction) const;
+  // Hot-path form: the caller guarantees a finite non-zero direction.
+  Cell locate_unchecked(const glm::dvec3& direction) const;
+
+  // Interpolation stencil over the samples neighbouring `direction` (weights sum to 1).
+  CellStencil stencil(const glm::dvec3& direction) const;
+
+  // Unit direction of the leaf's sample (the image of its face triangle's centroid).
+  glm::dvec3 centre(Cell cell) const;
+  // The leaf's three corners on the unit sphere, counter-clockwise seen from outside.
+  std::array<glm::dvec3, 3> corners(Cell cell) const;
+  // Solid angle of the leaf's region on the unit sphere (steradians).
+  double solid_angle(Cell cell) const;
+
+  // Quadtree naming: base triangle index (0..7, see spec) and the concatenated 2-bit child
+  // labels, most significant first; bijective with Cell.
+  struct LeafCode { int base = 0; uint32_t path = 0; };
+  LeafCode code(Cell cell) const;
+  Cell cell(LeafCode code) const;
+
+ private:
+  DirectionalSphere(int level, DirectionalMap map) : level_(level), map_(map) {}
+  int level_ = 0;
+  DirectionalMap map_ = DirectionalMap::kOctahedral;
+};
+
+}  // namespace slf

@@ -1,0 +1,38 @@
+// The positional sphere: a tessellated polyhedron around the object whose vertices carry
+// directional spheres. See spec/geometry.md for the bases, the subdivision and the order.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "format/core/status.h"
+
+namespace slf {
+
+enum class PositionalBase : uint8_t {
+  kOctahedron = 0,    // 8 faces
+  kIcosahedron = 1,   // 20 faces
+  kBipyramid16 = 2,   // 16 faces: octagonal bipyramid
+};
+
+constexpr int kMaxPositionalLevel = 10;
+
+struct TriangleMesh {
+  std::vector<glm::dvec3> vertices;                // unit sphere, in storage (coherent) order
+  std::vector<std::array<uint32_t, 3>> triangles;  // counter-clockwise seen from outside
+};
+
+// Base subdivided `level` times, projected to the unit sphere, vertices in the documented
+// spatially coherent order. level in [0, kMaxPositionalLevel].
+StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level);
+
+// Vertex/triangle counts without building the mesh.
+int64_t positional_vertex_count(PositionalBase base, int level);
+int64_t positional_triangle_count(PositionalBase base, int level);
+
+const char* positional_base_name(PositionalBase base);  // "octahedron", "icosahedron", "bipyramid16"
+
+}  // namespace slf

@@ -1,0 +1,1 @@
+# slf_image: see the header files in this folder.

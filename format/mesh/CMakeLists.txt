@@ -1,0 +1,1 @@
+# slf_mesh: see the header files in this folder.

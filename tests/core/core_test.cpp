@@ -1,0 +1,96 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstring>
+#include <filesystem>
+#include <vector>
+
+#include "format/core/checked.h"
+#include "format/core/crc32c.h"
+#include "format/core/file_io.h"
+#include "format/core/parallel.h"
+#include "format/core/status.h"
+
+namespace slf {
+namespace {
+
+TEST(Crc32c, KnownVectors) {
+  // RFC 3720 B.4 test vectors.
+  EXPECT_EQ(crc32c("123456789", 9), 0xE3069283u);
+  std::vector<uint8_t> zeros(32, 0), ones(32, 0xFF), inc(32);
+  for (int i = 0; i < 32; ++i) inc[i] = uint8_t(i);
+  EXPECT_EQ(crc32c(zeros.data(), 32), 0x8A9136AAu);
+  EXPECT_EQ(crc32c(ones.data(), 32), 0x62A8AB43u);
+  EXPECT_EQ(crc32c(inc.data(), 32), 0x46DD794Eu);
+}
+
+TEST(Crc32c, IncrementalEqualsWhole) {
+  std::vector<uint8_t> data(1000);
+  for (size_t i = 0; i < data.size(); ++i) data[i] = uint8_t(i * 7 + 3);
+  uint32_t whole = crc32c(data.data(), data.size());
+  for (size_t split : {0u, 1u, 7u, 8u, 9u, 500u, 999u, 1000u}) {
+    uint32_t c = crc32c(data.data(), split);
+    c = crc32c(data.data() + split, data.size() - split, c);
+    EXPECT_EQ(c, whole) << split;
+  }
+}
+
+TEST(Checked, OverflowIsDetected) {
+  EXPECT_FALSE(checked_add(UINT64_MAX, 1).has_value());
+  EXPECT_FALSE(checked_mul(uint64_t(1) << 40, uint64_t(1) << 40).has_value());
+  EXPECT_EQ(*checked_mul3(2, 3, 4), 24u);
+  EXPECT_TRUE(range_within(0, 10, 10));
+  EXPECT_FALSE(range_within(5, 6, 10));
+  EXPECT_FALSE(range_within(UINT64_MAX, 2, 10));
+  EXPECT_FALSE(range_within(2, UINT64_MAX, 10));
+  EXPECT_EQ(align_up(9, 8), 16u);
+  EXPECT_EQ(align_up(16, 8), 16u);
+}
+
+TEST(StatusOr, CarriesValueOrError) {
+  StatusOr<int> v = 5;
+  ASSERT_TRUE(v.ok());
+  EXPECT_EQ(*v, 5);
+  StatusOr<int> e = FormatError("bad");
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.status().code(), ErrorCode::kFormatError);
+  EXPECT_EQ(e.status().to_string(), "format error: bad");
+  EXPECT_EQ(e.status().with_context("f.slf").message(), "f.slf: bad");
+}
+
+TEST(Parallel, EveryIndexOnceWhateverTheThreadCount) {
+  for (int threads : {1, 2, 5}) {
+    std::vector<std::atomic<int>> hits(1000);
+    parallel_for(0, 1000, [&](int64_t i) { hits[i].fetch_add(1); }, threads);
+    for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+  }
+}
+
+TEST(AtomicFile, UncommittedLeavesNothing) {
+  auto dir = std::filesystem::temp_directory_path() / "slf_core_test";
+  std::filesystem::create_directories(dir);
+  auto path = (dir / "a.bin").string();
+  std::filesystem::remove(path);
+  {
+    auto f = AtomicFile::Create(path);
+    ASSERT_TRUE(f.ok());
+    ASSERT_TRUE((*f)->write("abc", 3).ok());
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+  for (auto& e : std::filesystem::directory_iterator(dir)) ADD_FAILURE() << "left behind: " << e.path();
+  ASSERT_TRUE(write_file_atomic(path, "hello", 5).ok());
+  for (auto mode : {RandomAccessFile::Mode::kPread, RandomAccessFile::Mode::kMmap}) {
+    auto r = RandomAccessFile::Open(path, mode);
+    ASSERT_TRUE(r.ok());
+    char buf[5];
+    ASSERT_TRUE((*r)->read(0, 5, buf).ok());
+    EXPECT_EQ(std::memcmp(buf, "hello", 5), 0);
+    EXPECT_EQ((*r)->read(3, 5, buf).code(), ErrorCode::kTruncated);
+  }
+  auto big = read_file(path, 4);
+  EXPECT_EQ(big.status().code(), ErrorCode::kLimitExceeded);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace slf
