@@ -42,6 +42,10 @@ struct ColourTable {
   int channels = 3;
   int entries = 0;               // used entries, 1..256 (unused ones are absent)
   std::vector<uint8_t> data;     // entries * channels bytes
+  // Encoder bookkeeping, not needed to decode: entries [0, average_entries) were built for
+  // LL3 averages (read as unsigned bytes), the rest for details (read as int8). A reader
+  // interprets an entry by the coefficient that references it, never by this split.
+  int average_entries = 0;
 };
 
 struct EncodedGroup {
@@ -57,7 +61,8 @@ struct EncodeOptions {
   double alpha = 0.10;
   bool vq = true;                 // false: the stream stores coefficients themselves
   uint64_t seed = 0x5EED5EEDull;  // k-means++ seeding; fixed for reproducible files
-  int kmeans_iterations = 16;
+  int kmeans_iterations = 16;     // Lloyd steps after seeding, 0..1000
+  int threads = 0;                // parallel_for threads (0 = default); output is identical
 };
 
 // Encodes 1..8 units that share one colour table. Deterministic for given input and options.
@@ -74,6 +79,10 @@ struct UnitView {
   int channels = 3;
   const uint8_t* table = nullptr;    // colour table data when VQ; nullptr otherwise
   int table_entries = 0;
+  // Bytes available at `stream` (check_unit requires coefficient_count * (table ? 1 :
+  // channels) <= stream_bytes). kUnknownStreamBytes: the caller vouches for the length.
+  uint64_t stream_bytes = kUnknownStreamBytes;
+  static constexpr uint64_t kUnknownStreamBytes = ~uint64_t(0);
 };
 
 // `offsets_le` must outlive the view: EncodedUnit keeps u16 host-order, so callers that
@@ -94,15 +103,27 @@ void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out,
                   RankMethod rank = RankMethod::kPopcount);
 
 // Incremental decoding state for one directional sphere: the last root-to-leaf path.
+// Level index 0, 1, 2 = tree levels 3, 2, 1. key: node id (row * side + col) of the node
+// on the last path at that level, -1 = empty; value: the node's four reconstructed
+// children (c1..c4 = top-left, top-right, bottom-left, bottom-right), per channel, not
+// clamped. `unit` identifies the unit the path belongs to (its tags pointer): a lookup in
+// another unit starts afresh. Call reset() if the memory behind a unit is reused.
 struct PathCursor {
-  int32_t key[kHaarLevels] = {-1, -1, -1};  // node ids at levels 3, 2, 1 of the last path
-  int16_t value[kHaarLevels][4] = {};       // reconstructed averages along it
+  const void* unit = nullptr;
+  int32_t key[kHaarLevels] = {-1, -1, -1};
+  int16_t value[kHaarLevels][4][4] = {};
+  void reset() { unit = nullptr; key[0] = key[1] = key[2] = -1; }
 };
 
 struct DecodeStats {
   uint64_t lookups = 0;
   uint64_t level_hits = 0;    // levels reused from the cursor
   uint64_t level_misses = 0;  // levels recomputed
+  // Fraction of path levels reused (0 when nothing was looked up).
+  double hit_rate() const {
+    const uint64_t all = level_hits + level_misses;
+    return all ? double(level_hits) / double(all) : 0.0;
+  }
 };
 
 void decode_pixel_incremental(const UnitView& unit, int row, int col, PathCursor& cursor,
@@ -117,5 +138,14 @@ double unit_alpha(const EncodedUnit& unit);
 double unit_beta(const EncodedUnit& unit);
 // Bytes the paper counts for one unit: 16384*alpha*(vq ? 1 : channels) + 10*256*beta + 256.
 uint64_t unit_coded_bytes(const EncodedUnit& unit, bool vq, int channels);
+// The paper's rho for one unit (coded bytes / raw bytes, colour table excluded):
+// alpha/3 + 5*beta/96 + 1/192 for RGB with VQ.
+double unit_rho(const EncodedUnit& unit, bool vq, int channels);
+// Coded bytes of a whole group including its colour table (entries * channels bytes).
+uint64_t group_coded_bytes(const EncodedGroup& group, int channels);
+
+// The worst-case per-channel reconstruction error of the quantised transform with every
+// coefficient kept and VQ off (spec/codec.md §2): 10 coefficients, each off by <= 1/2.
+constexpr int kMaxQuantisationError = 5;
 
 }  // namespace slf

@@ -1,0 +1,183 @@
+#include "format/codec/vq.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "format/core/parallel.h"
+
+namespace slf::codec {
+namespace {
+
+uint64_t splitmix64(uint64_t& state) {
+  uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+double uniform01(uint64_t& state) { return double(splitmix64(state) >> 11) * 0x1.0p-53; }
+
+uint32_t pack(const int16_t* v, int channels) {
+  uint32_t key = 0;
+  for (int c = 0; c < channels; ++c) key = (key << 8) | uint32_t(uint8_t(v[c] + 128));
+  return key;
+}
+
+struct Distinct {
+  std::vector<double> point;  // n * channels
+  std::vector<int16_t> ipoint;
+  std::vector<double> weight;
+};
+
+double dist2(const double* a, const double* b, int channels) {
+  double d = 0;
+  for (int c = 0; c < channels; ++c) d += (a[c] - b[c]) * (a[c] - b[c]);
+  return d;
+}
+
+constexpr int64_t kChunk = 2048;
+
+// assignment[i] = nearest centre (lowest index on ties), best[i] = its squared distance.
+void assign(const Distinct& d, const std::vector<double>& centres, int k, int channels,
+            std::vector<int>& assignment, std::vector<double>& best, int threads) {
+  const int64_t n = int64_t(d.weight.size());
+  parallel_for(0, (n + kChunk - 1) / kChunk, [&](int64_t chunk) {
+    const int64_t end = std::min(n, (chunk + 1) * kChunk);
+    for (int64_t i = chunk * kChunk; i < end; ++i) {
+      const double* p = &d.point[size_t(i) * channels];
+      double bd = std::numeric_limits<double>::infinity();
+      int bi = 0;
+      for (int j = 0; j < k; ++j) {
+        const double dd = dist2(p, &centres[size_t(j) * channels], channels);
+        if (dd < bd) { bd = dd; bi = j; }
+      }
+      assignment[size_t(i)] = bi;
+      best[size_t(i)] = bd;
+    }
+  }, threads);
+}
+
+}  // namespace
+
+int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels) {
+  std::vector<uint32_t> keys(vectors.size());
+  for (size_t i = 0; i < vectors.size(); ++i) keys[i] = pack(vectors[i].v, channels);
+  std::sort(keys.begin(), keys.end());
+  return std::unique(keys.begin(), keys.end()) - keys.begin();
+}
+
+Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
+                        int lo, int hi, uint64_t seed, int iterations, int threads) {
+  Codebook book;
+  book.index.resize(vectors.size());
+  if (vectors.empty() || k <= 0) return book;
+
+  // Distinct vectors in ascending key order with summed weights.
+  std::vector<std::pair<uint32_t, uint32_t>> keyed(vectors.size());
+  for (size_t i = 0; i < vectors.size(); ++i) keyed[i] = {pack(vectors[i].v, channels), uint32_t(i)};
+  std::sort(keyed.begin(), keyed.end());
+  Distinct d;
+  std::vector<uint32_t> distinct_of(vectors.size());
+  for (size_t i = 0; i < keyed.size(); ++i) {
+    const WeightedVector& wv = vectors[keyed[i].second];
+    if (i == 0 || keyed[i].first != keyed[i - 1].first) {
+      for (int c = 0; c < channels; ++c) {
+        d.point.push_back(wv.v[c]);
+        d.ipoint.push_back(wv.v[c]);
+      }
+      d.weight.push_back(0);
+    }
+    d.weight.back() += double(wv.weight);
+    distinct_of[keyed[i].second] = uint32_t(d.weight.size() - 1);
+  }
+  const int64_t n = int64_t(d.weight.size());
+
+  if (n <= k) {
+    book.entries = d.ipoint;
+    for (size_t i = 0; i < vectors.size(); ++i) book.index[i] = uint16_t(distinct_of[i]);
+    return book;
+  }
+
+  // k-means++ seeding: each new centre drawn with probability weight * D^2.
+  uint64_t rng = seed;
+  std::vector<double> centres;
+  centres.reserve(size_t(k) * channels);
+  std::vector<double> best(size_t(n), std::numeric_limits<double>::infinity());
+  auto draw = [&](auto score) {
+    double total = 0;
+    for (int64_t i = 0; i < n; ++i) total += score(i);
+    const double target = uniform01(rng) * total;
+    double acc = 0;
+    int64_t pick = -1;
+    for (int64_t i = 0; i < n; ++i) {
+      const double s = score(i);
+      if (s <= 0) continue;
+      pick = i;  // last positive-score item: guards against rounding at the end
+      acc += s;
+      if (acc > target) break;
+    }
+    return pick;
+  };
+  auto add_centre = [&](int64_t i) {
+    const double* p = &d.point[size_t(i) * channels];
+    centres.insert(centres.end(), p, p + channels);
+    for (int64_t m = 0; m < n; ++m)
+      best[size_t(m)] = std::min(best[size_t(m)], dist2(&d.point[size_t(m) * channels], p, channels));
+  };
+  add_centre(draw([&](int64_t i) { return d.weight[size_t(i)]; }));
+  for (int j = 1; j < k; ++j) {
+    // Distinct points not yet chosen have D^2 >= 1, so a pick always exists while j < n.
+    add_centre(draw([&](int64_t i) { return d.weight[size_t(i)] * best[size_t(i)]; }));
+  }
+
+  std::vector<int> assignment(size_t(n), -1);
+  std::vector<int> previous;
+  std::vector<double> sums(size_t(k) * channels);
+  std::vector<double> mass(static_cast<size_t>(k));
+  for (int it = 0; it < iterations; ++it) {
+    previous = assignment;
+    assign(d, centres, k, channels, assignment, best, threads);
+    if (it > 0 && assignment == previous) break;
+    std::fill(sums.begin(), sums.end(), 0.0);
+    std::fill(mass.begin(), mass.end(), 0.0);
+    for (int64_t i = 0; i < n; ++i) {
+      const int a = assignment[size_t(i)];
+      mass[size_t(a)] += d.weight[size_t(i)];
+      for (int c = 0; c < channels; ++c)
+        sums[size_t(a) * channels + c] += d.weight[size_t(i)] * d.point[size_t(i) * channels + c];
+    }
+    for (int j = 0; j < k; ++j) {
+      if (mass[size_t(j)] > 0) {
+        for (int c = 0; c < channels; ++c)
+          centres[size_t(j) * channels + c] = sums[size_t(j) * channels + c] / mass[size_t(j)];
+        continue;
+      }
+      // Empty cluster: move it onto the point with the largest weighted error.
+      int64_t worst = 0;
+      double worst_score = -1;
+      for (int64_t i = 0; i < n; ++i) {
+        const double s = d.weight[size_t(i)] * best[size_t(i)];
+        if (s > worst_score) { worst_score = s; worst = i; }
+      }
+      for (int c = 0; c < channels; ++c)
+        centres[size_t(j) * channels + c] = d.point[size_t(worst) * channels + c];
+      best[size_t(worst)] = 0;
+    }
+  }
+
+  // Round to the integer grid the file stores, then map every point to its nearest entry.
+  book.entries.resize(size_t(k) * channels);
+  for (size_t i = 0; i < book.entries.size(); ++i) {
+    const double r = std::round(centres[i]);  // std::round: halves away from zero
+    book.entries[i] = int16_t(std::clamp(r, double(lo), double(hi)));
+    centres[i] = book.entries[i];
+  }
+  assign(d, centres, k, channels, assignment, best, threads);
+  for (size_t i = 0; i < vectors.size(); ++i)
+    book.index[i] = uint16_t(assignment[distinct_of[i]]);
+  return book;
+}
+
+}  // namespace slf::codec

@@ -1,0 +1,34 @@
+// Internal: weighted k-means vector quantisation of coefficient vectors (spec/codec.md §5).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace slf::codec {
+
+// A coefficient vector in interpreted value space (averages 0..255, details -127..127),
+// with the pixel-domain weight of its squared error.
+struct WeightedVector {
+  int16_t v[4] = {0, 0, 0, 0};
+  int64_t weight = 1;
+};
+
+struct Codebook {
+  std::vector<int16_t> entries;   // k * channels values, each inside [lo, hi]
+  std::vector<uint16_t> index;    // per input vector: its entry
+};
+
+// Quantises `vectors` to at most `k` entries. If there are <= k distinct vectors the
+// codebook holds exactly the distinct vectors (ascending lexicographic order) and every
+// vector maps to itself. Otherwise: k-means++ seeding (weighted D^2 sampling driven by
+// splitmix64(seed)), `iterations` Lloyd steps on the distinct vectors (ties go to the lowest
+// entry; an empty cluster takes the vector with the largest weighted error), centroids
+// rounded half away from zero and clamped to [lo, hi], and a final nearest-entry
+// assignment in integer space. Deterministic; output does not depend on `threads`.
+// Number of distinct vectors (first `channels` components).
+int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels);
+
+Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
+                        int lo, int hi, uint64_t seed, int iterations, int threads);
+
+}  // namespace slf::codec

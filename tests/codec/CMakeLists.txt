@@ -1,0 +1,2 @@
+slf_add_gtest(test_codec SOURCES test_unit_codec.cpp test_haar.cpp test_unit_layout.cpp
+              LIBS slf_codec)
