@@ -3,6 +3,7 @@
 // Every reader treats its file as hostile and honours ImageLimits before allocating.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@ struct ImageLimits {
   uint32_t max_width = 1 << 15;
   uint32_t max_height = 1 << 15;
   uint64_t max_pixels = uint64_t(1) << 28;  // 268 M pixels
+  uint64_t max_file_bytes = uint64_t(4) << 30;  // read_image refuses larger files unread
 };
 
 enum class ImageFileType { kAuto, kPng, kTiff, kExr, kSgi };
@@ -34,11 +36,16 @@ enum class ImageFileType { kAuto, kPng, kTiff, kExr, kSgi };
 // Type from the extension (.png .tif .tiff .exr .rgb .rgba .sgi .bw), or kAuto if unknown.
 ImageFileType image_type_from_path(const std::string& path);
 
-// Reads any supported file (by magic bytes, not by extension).
+// Type from the first bytes of a file, or kAuto if none matches.
+ImageFileType image_type_from_magic(const uint8_t* data, size_t size);
+
+// Reads any supported file (by magic bytes, not by extension). What each format accepts and
+// refuses: spec/files.md.
 StatusOr<Image> read_image(const std::string& path, const ImageLimits& limits = {});
 
 struct ImageWriteOptions {
-  int bits = 8;  // PNG/TIFF/SGI: 8 or 16; EXR: 16 (half) or 32 (float)
+  int bits = 8;  // PNG/SGI: 8 or 16; TIFF: 8, 16 or 32 (float); EXR: 16 (half) or 32 (float)
+  bool sgi_rle = true;  // SGI: run-length encoded (true) or verbatim storage
 };
 
 // Writes by extension; atomically (no partial file on failure).

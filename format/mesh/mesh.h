@@ -28,6 +28,10 @@ struct MeshLimits {
   uint64_t max_triangles = uint64_t(1) << 27;
 };
 
+// Rotates each triangle so its smallest index comes first (orientation kept), then sorts
+// the triangles: the order decode_draco returns, since Draco does not keep face order.
+void canonicalize_triangles(Mesh* mesh);
+
 StatusOr<Mesh> read_mesh(const std::string& path, const MeshLimits& limits = {});
 // .ply (binary little-endian) or .drc, by extension; atomic.
 Status write_mesh(const std::string& path, const Mesh& mesh);
@@ -42,6 +46,9 @@ struct DracoOptions {
 
 StatusOr<std::vector<uint8_t>> encode_draco(const Mesh& mesh, const DracoOptions& options = {});
 // Counts are checked against `limits` before Draco allocates anything it can avoid.
+// Vertices come back in their original order (with carry_vertex_ids), triangles in
+// canonical order (canonicalize_triangles). Positions, normals and texture coordinates are
+// bit-exact when position_bits = 0; colours are always exact.
 StatusOr<Mesh> decode_draco(const uint8_t* data, size_t size, const MeshLimits& limits = {});
 
 }  // namespace slf

@@ -1,0 +1,2 @@
+find_package(ZLIB REQUIRED)
+slf_add_gtest(image_test SOURCES image_test.cpp LIBS slf_image ZLIB::ZLIB)
