@@ -1,1 +1,10 @@
-# filled in by the converters implementation
+# slf_converters: light slabs, lumigraph cubes and camera grids -> spherical light fields,
+# and back out. See spec/converters.md.
+add_library(slf_converters STATIC
+  text_tokens.cpp
+  lightpack.cpp
+  slab_geometry.cpp
+  slab_source.cpp
+)
+target_link_libraries(slf_converters PUBLIC slf_core slf_image glm::glm PRIVATE nlohmann_json::nlohmann_json)
+slf_target_defaults(slf_converters)

@@ -1,0 +1,92 @@
+// Where a slab's samples sit in space, and which slab coordinates a viewing ray has.
+// Each quad is a plane (4 finite corners) or a cone of directions (4 corners with w = 0);
+// texture coordinates map onto it by the 2-D projective map fixed by the 4 corners.
+// A slab ray runs from its uv point towards its st point: the colour of sample
+// (u, v, s, t) is what a camera at the uv point sees looking towards the st point.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include <glm/mat3x3.hpp>
+#include <glm/vec3.hpp>
+
+#include "converters/lightpack.h"
+#include "converters/source/radiance_source.h"
+#include "format/core/status.h"
+
+namespace slf {
+
+// One quad: texture coordinates (a, b) <-> points of a plane, or directions.
+class SlabPlaneMap {
+ public:
+  // `field` names the quad in messages ("SLAB_UV" / "SLAB_ST"). Checks: finite numbers, all
+  // corners finite or all at infinity, coplanar (relative tolerance 1e-6), no three
+  // collinear, convex and consistently ordered against the texture coordinates.
+  static StatusOr<SlabPlaneMap> Create(const SlabQuad& quad, const std::string& field);
+
+  bool at_infinity() const { return at_infinity_; }
+  // Finite: the point of texture coordinates (a, b). At infinity: the unit direction.
+  glm::dvec3 point(double a, double b) const;
+  // Texture coordinates of a point on the plane (finite) or of a direction (at infinity).
+  // False where the point lies beyond the map's horizon or the result is not finite.
+  bool coordinates(const glm::dvec3& point_or_direction, double* a, double* b) const;
+  // Finite: unit plane normal and a point on the plane. At infinity: the unit direction of
+  // the quad's centre (normal) and the origin.
+  const glm::dvec3& normal() const { return normal_; }
+  const glm::dvec3& anchor() const { return anchor_; }
+  // Largest distance between corners (finite) or 0 (at infinity).
+  double extent() const { return extent_; }
+  const std::array<glm::dvec3, 4>& corners() const { return corners_; }
+
+ private:
+  bool at_infinity_ = false;
+  glm::dvec3 normal_{0.0}, anchor_{0.0}, axis_a_{0.0}, axis_b_{0.0};
+  glm::dmat3 tex_to_plane_{1.0}, plane_to_tex_{1.0};
+  double extent_ = 0;
+  std::array<glm::dvec3, 4> corners_{};
+};
+
+// The slab coordinates a ray has: texture coordinates in [0, 1] on each quad.
+struct SlabHit {
+  double u = 0, v = 0, s = 0, t = 0;
+  double alignment = 0;  // cosine between the ray and the slab's viewing axis (st normal)
+};
+
+class SlabGeometry {
+ public:
+  // Both quads at infinity is an error, as are quads whose centres coincide.
+  static StatusOr<SlabGeometry> Create(const SlabDescription& slab, const SlabConventions& conventions);
+
+  const SlabPlaneMap& uv() const { return uv_; }
+  const SlabPlaneMap& st() const { return st_; }
+  // Unit direction of the slab's viewing axis: from the uv quad's centre towards the st
+  // quad's centre.
+  const glm::dvec3& axis() const { return axis_; }
+
+  // Texture coordinate of sample index i along an axis with n samples (the conventions).
+  double uv_position(int i, int n) const;
+  double st_position(int j, int n) const;
+  // Continuous sample index of a texture coordinate (inverse of the above).
+  double uv_index(double a, int n) const;
+  double st_index(double a, int n) const;
+
+  // The viewing ray through texture coordinates (u, v) and (s, t). With the uv quad at
+  // infinity (orthographic) the origin is put 1e4 * (1 + st extent) back along the ray.
+  Ray ray(double u, double v, double s, double t) const;
+  // The viewing ray of sample (iu, iv, is, it) (t index 0 = bottom of the st quad).
+  Ray sample_ray(int iu, int iv, int is, int it, int nu, int nv, int ns, int nt) const;
+
+  // The slab coordinates of a viewing ray if the slab sees it: the ray must cross the uv
+  // quad and then the st quad in that order (a ray the other way round is the opposite
+  // ray, not seen). `tolerance` widens [0, 1] so that rays through corners count.
+  // Never produces NaN; rays parallel to a plane are not seen.
+  bool intersect(const Ray& ray, SlabHit* hit, double tolerance = 1e-9) const;
+
+ private:
+  SlabPlaneMap uv_, st_;
+  SlabConventions conventions_;
+  glm::dvec3 axis_{0.0, 0.0, 1.0};
+};
+
+}  // namespace slf

@@ -1,0 +1,58 @@
+// A set of light slabs as a RadianceSource: each viewing ray is intersected with every
+// slab's planes and the samples are interpolated in (u, v, s, t).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "converters/lightpack.h"
+#include "converters/slab_geometry.h"
+#include "converters/source/radiance_source.h"
+#include "format/core/status.h"
+
+namespace slf {
+
+enum class SlabFilter : uint8_t {
+  kNearest,  // the nearest of the 16 neighbouring samples in (u, v, s, t)
+  kLinear,   // quadrilinear interpolation of the 16 neighbours (clamped at the edges)
+};
+
+// Where more than one slab sees a ray.
+enum class SlabBlend : uint8_t {
+  kMostAligned,  // the slab whose viewing axis is closest to the ray's direction
+  kWeighted,     // all of them, weighted by cos^4 of the angle to each viewing axis
+};
+
+struct SlabSourceOptions {
+  SlabFilter filter = SlabFilter::kLinear;
+  SlabBlend blend = SlabBlend::kMostAligned;
+  double tolerance = 1e-9;  // how far outside [0, 1] a texture coordinate still counts
+};
+
+class SlabSource final : public RadianceSource {
+ public:
+  static StatusOr<std::unique_ptr<SlabSource>> Create(std::shared_ptr<const LightPack> pack,
+                                                      const SlabSourceOptions& options = {});
+
+  void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
+  RaySample sample_one(const Ray& ray) const;
+  // "slab <id> (<basename>)" per slab, in pack order (RaySample::source indexes them).
+  std::vector<std::string> part_names() const override;
+  // The box of the finite st-quad corners (the object sits near the st planes in every
+  // published configuration); if no st quad is finite, the box of the finite uv corners.
+  bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override;
+
+  const LightPack& pack() const { return *pack_; }
+  const std::vector<SlabGeometry>& geometry() const { return geometry_; }
+
+ private:
+  SlabSource() = default;
+  RaySample fetch(size_t slab, const SlabHit& hit) const;
+
+  std::shared_ptr<const LightPack> pack_;
+  std::vector<SlabGeometry> geometry_;
+  SlabSourceOptions options_;
+};
+
+}  // namespace slf
