@@ -41,8 +41,8 @@ struct BuildOptions {
   std::optional<double> radius;
   double radius_scale = 1.0;
 
-  bool rgba = false;                                  // 4 channels; uncovered rays get alpha 0
-  std::array<float, 4> background = {0, 0, 0, 1};     // colour of uncovered rays (RGB: a ignored)
+  bool rgba = false;                               // 4 channels (straight alpha)
+  std::array<float, 4> background = {0, 0, 0, 0};  // RGBA of uncovered rays (RGB fields: a ignored)
   ColourSpace colour_space = ColourSpace::kSrgb;      // what the source's values are
 
   int threads = 0;            // 0: all cores (resolve_thread_count)
