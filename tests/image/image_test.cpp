@@ -35,6 +35,7 @@ struct RoundTripCase {
   const char* extension;
   int bits;
   int channels;
+  bool sgi_rle = true;
 };
 
 class RoundTrip : public ::testing::TestWithParam<RoundTripCase> {};
@@ -47,6 +48,7 @@ TEST_P(RoundTrip, WriteThenReadIsExact) {
   const Image in = make_image(7, 5, c.channels, c.bits);
   ImageWriteOptions options;
   options.bits = c.bits;
+  options.sgi_rle = c.sgi_rle;
   ASSERT_TRUE(write_image(path, in, options).ok()) << write_image(path, in, options).to_string();
   auto out = read_image(path);
   ASSERT_TRUE(out.ok()) << out.status().to_string();
@@ -67,6 +69,26 @@ INSTANTIATE_TEST_SUITE_P(Png, RoundTrip,
                                            RoundTripCase{"png", 8, 3}, RoundTripCase{"png", 8, 4},
                                            RoundTripCase{"png", 16, 1}, RoundTripCase{"png", 16, 2},
                                            RoundTripCase{"png", 16, 3}, RoundTripCase{"png", 16, 4}));
+
+INSTANTIATE_TEST_SUITE_P(Tiff, RoundTrip,
+                         ::testing::Values(RoundTripCase{"tif", 8, 1}, RoundTripCase{"tif", 8, 2},
+                                           RoundTripCase{"tif", 8, 3}, RoundTripCase{"tiff", 8, 4},
+                                           RoundTripCase{"tif", 16, 1}, RoundTripCase{"tif", 16, 2},
+                                           RoundTripCase{"tif", 16, 3}, RoundTripCase{"tif", 16, 4},
+                                           RoundTripCase{"tif", 32, 1}, RoundTripCase{"tif", 32, 2},
+                                           RoundTripCase{"tif", 32, 3}, RoundTripCase{"tif", 32, 4}));
+
+INSTANTIATE_TEST_SUITE_P(Exr, RoundTrip,
+                         ::testing::Values(RoundTripCase{"exr", 32, 1}, RoundTripCase{"exr", 32, 2},
+                                           RoundTripCase{"exr", 32, 3}, RoundTripCase{"exr", 32, 4}));
+
+INSTANTIATE_TEST_SUITE_P(Sgi, RoundTrip,
+                         ::testing::Values(RoundTripCase{"bw", 8, 1}, RoundTripCase{"rgb", 8, 2},
+                                           RoundTripCase{"rgb", 8, 3}, RoundTripCase{"rgba", 8, 4},
+                                           RoundTripCase{"sgi", 16, 1}, RoundTripCase{"rgb", 16, 2},
+                                           RoundTripCase{"rgb", 16, 3}, RoundTripCase{"rgb", 16, 4},
+                                           RoundTripCase{"rgb", 8, 1, false}, RoundTripCase{"rgb", 8, 3, false},
+                                           RoundTripCase{"rgb", 16, 4, false}));
 
 TEST(Image, ToU8RoundsAndClamps) {
   EXPECT_EQ(to_u8(0.f), 0);
