@@ -1,1 +1,12 @@
-# filled in by the scene implementation
+# slf_scene: ray-cast scenes (volumes, meshes), ground-truth images, slabs and cubes.
+# See spec/scene.md.
+add_library(slf_scene STATIC
+  detail/models.cpp
+  phantom.cpp
+  render.cpp
+  scene.cpp
+  scene_json.cpp
+  transfer_function.cpp)
+target_link_libraries(slf_scene PUBLIC slf_core slf_image slf_mesh glm::glm
+                      PRIVATE nlohmann_json::nlohmann_json)
+slf_target_defaults(slf_scene)
