@@ -27,7 +27,8 @@ struct Cell {
   friend bool operator==(const Cell&, const Cell&) = default;
 };
 
-// Up to four cells with non-negative weights that sum to 1, for interpolated lookup.
+// Up to four cells with non-negative weights that sum to 1, for interpolated lookup; only the
+// first `count` entries are used, and none of them has weight 0.
 struct CellStencil {
   std::array<Cell, 4> cells{};
   std::array<float, 4> weights{};
@@ -51,8 +52,14 @@ class DirectionalSphere {
   // Hot-path form: the caller guarantees a finite non-zero direction.
   Cell locate_unchecked(const glm::dvec3& direction) const;
 
-  // Interpolation stencil over the samples neighbouring `direction` (weights sum to 1).
+  // Interpolation stencil over the samples neighbouring `direction`: 3 cells (4 next to the
+  // octahedron's vertices), weights >= 0 summing to 1, continuous in the direction and equal
+  // to 1 on a cell at its sample position (spec/geometry.md, "Interpolation"). Zero, NaN or
+  // infinite input gives the stencil of +z.
   CellStencil stencil(const glm::dvec3& direction) const;
+
+  // Whether `cell` lies inside the array. The functions below clamp a cell outside it.
+  bool contains(Cell cell) const;
 
   // Unit direction of the leaf's sample (the image of its face triangle's centroid).
   glm::dvec3 centre(Cell cell) const;
@@ -69,6 +76,7 @@ class DirectionalSphere {
 
  private:
   DirectionalSphere(int level, DirectionalMap map) : level_(level), map_(map) {}
+  Cell clamped(Cell cell) const;
   int level_ = 0;
   DirectionalMap map_ = DirectionalMap::kOctahedral;
 };

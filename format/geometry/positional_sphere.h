@@ -35,4 +35,9 @@ int64_t positional_triangle_count(PositionalBase base, int level);
 
 const char* positional_base_name(PositionalBase base);  // "octahedron", "icosahedron", "bipyramid16"
 
+// Coherence of a vertex order: mean angle (radians) between consecutive vertices, and the
+// same for a fixed pseudo-random permutation of them (deterministic for a given seed).
+double mean_consecutive_angle(const std::vector<glm::dvec3>& vertices);
+double mean_random_order_angle(const std::vector<glm::dvec3>& vertices, uint64_t seed = 1);
+
 }  // namespace slf

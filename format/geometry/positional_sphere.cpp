@@ -1,0 +1,237 @@
+// Positional sphere: base polyhedron, 4-way subdivision with shared edge midpoints, each new
+// vertex projected to the unit sphere, then vertices sorted along a 3-D Hilbert curve.
+#include "format/geometry/positional_sphere.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+namespace slf {
+namespace {
+
+using Tri = std::array<uint32_t, 3>;
+
+int64_t base_faces(PositionalBase base) {
+  switch (base) {
+    case PositionalBase::kOctahedron: return 8;
+    case PositionalBase::kIcosahedron: return 20;
+    case PositionalBase::kBipyramid16: return 16;
+  }
+  return 0;
+}
+
+bool valid_base(PositionalBase base) { return base_faces(base) != 0; }
+
+// Orients (a, b, c) counter-clockwise seen from outside (the polyhedra are star-shaped
+// around the origin, so "outside" is the side the centroid points to).
+Tri outward(const std::vector<glm::dvec3>& v, uint32_t a, uint32_t b, uint32_t c) {
+  const glm::dvec3 n = glm::cross(v[b] - v[a], v[c] - v[a]);
+  return glm::dot(n, v[a] + v[b] + v[c]) > 0 ? Tri{a, b, c} : Tri{a, c, b};
+}
+
+TriangleMesh base_mesh(PositionalBase base) {
+  TriangleMesh m;
+  auto& v = m.vertices;
+  switch (base) {
+    case PositionalBase::kOctahedron:
+      v = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+      for (uint32_t x : {0u, 1u})
+        for (uint32_t y : {2u, 3u})
+          for (uint32_t z : {4u, 5u}) m.triangles.push_back(outward(v, x, y, z));
+      break;
+    case PositionalBase::kBipyramid16: {
+      for (int k = 0; k < 8; ++k) {
+        const double phi = k * std::numbers::pi / 4;
+        v.push_back({std::cos(phi), std::sin(phi), 0});
+      }
+      v[2] = {0, 1, 0};  // keep the axis points exact
+      v[4] = {-1, 0, 0};
+      v[6] = {0, -1, 0};
+      v.push_back({0, 0, 1});
+      v.push_back({0, 0, -1});
+      for (uint32_t k = 0; k < 8; ++k) {
+        m.triangles.push_back(outward(v, 8, k, (k + 1) % 8));
+        m.triangles.push_back(outward(v, 9, k, (k + 1) % 8));
+      }
+      break;
+    }
+    case PositionalBase::kIcosahedron: {
+      const double g = std::numbers::phi;
+      for (double s1 : {-1.0, 1.0})
+        for (double s2 : {-1.0, 1.0}) {
+          v.push_back({0, s1, s2 * g});
+          v.push_back({s1, s2 * g, 0});
+          v.push_back({s2 * g, 0, s1});
+        }
+      // Faces: the triples of mutually adjacent vertices (edge length 2).
+      const auto adjacent = [&](uint32_t a, uint32_t b) {
+        return std::fabs(glm::distance(v[a], v[b]) - 2.0) < 1e-9;
+      };
+      for (uint32_t a = 0; a < 12; ++a)
+        for (uint32_t b = a + 1; b < 12; ++b)
+          for (uint32_t c = b + 1; c < 12; ++c)
+            if (adjacent(a, b) && adjacent(b, c) && adjacent(a, c))
+              m.triangles.push_back(outward(v, a, b, c));
+      for (auto& p : v) p = glm::normalize(p);
+      break;
+    }
+  }
+  return m;
+}
+
+// One 4-way subdivision: one midpoint per edge, shared by the two triangles on it.
+void subdivide(TriangleMesh& m) {
+  const size_t nt = m.triangles.size();
+  // Every edge once per triangle side, keyed (min, max); sorting pairs the two sides.
+  struct EdgeUse {
+    uint64_t key;
+    uint32_t slot;  // triangle * 3 + side
+  };
+  std::vector<EdgeUse> uses(nt * 3);
+  for (size_t t = 0; t < nt; ++t)
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t a = m.triangles[t][e], b = m.triangles[t][(e + 1) % 3];
+      uses[t * 3 + e] = {(uint64_t(std::min(a, b)) << 32) | std::max(a, b), uint32_t(t * 3 + e)};
+    }
+  std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+    return x.key != y.key ? x.key < y.key : x.slot < y.slot;
+  });
+  std::vector<uint32_t> midpoint(nt * 3);
+  m.vertices.reserve(m.vertices.size() + nt * 3 / 2);
+  for (size_t u = 0; u < uses.size(); ++u) {
+    if (u == 0 || uses[u].key != uses[u - 1].key) {
+      const uint32_t a = uint32_t(uses[u].key >> 32), b = uint32_t(uses[u].key);
+      m.vertices.push_back(glm::normalize(m.vertices[a] + m.vertices[b]));
+    }
+    midpoint[uses[u].slot] = uint32_t(m.vertices.size() - 1);
+  }
+  std::vector<Tri> out;
+  out.reserve(nt * 4);
+  for (size_t t = 0; t < nt; ++t) {
+    const Tri& v = m.triangles[t];
+    const uint32_t m01 = midpoint[t * 3], m12 = midpoint[t * 3 + 1], m20 = midpoint[t * 3 + 2];
+    out.push_back({v[0], m01, m20});
+    out.push_back({v[1], m12, m01});
+    out.push_back({v[2], m20, m12});
+    out.push_back({m01, m12, m20});
+  }
+  m.triangles = std::move(out);
+}
+
+// Index along a Hilbert curve of order `bits` in the cube [0, 2^bits)^3 (Skilling 2004).
+uint64_t hilbert_index(std::array<uint32_t, 3> x, int bits) {
+  const uint32_t top = 1u << (bits - 1);
+  for (uint32_t q = top; q > 1; q >>= 1) {
+    const uint32_t p = q - 1;
+    for (int i = 0; i < 3; ++i) {
+      if (x[i] & q) {
+        x[0] ^= p;
+      } else {
+        const uint32_t t = (x[0] ^ x[i]) & p;
+        x[0] ^= t;
+        x[i] ^= t;
+      }
+    }
+  }
+  for (int i = 1; i < 3; ++i) x[i] ^= x[i - 1];
+  uint32_t t = 0;
+  for (uint32_t q = top; q > 1; q >>= 1)
+    if (x[2] & q) t ^= q - 1;
+  for (int i = 0; i < 3; ++i) x[i] ^= t;
+  uint64_t key = 0;
+  for (int b = bits - 1; b >= 0; --b)
+    for (int i = 0; i < 3; ++i) key = (key << 1) | ((x[i] >> b) & 1);
+  return key;
+}
+
+void sort_coherently(TriangleMesh& m) {
+  constexpr int kBits = 21;
+  const double scale = double((1u << kBits) - 1) / 2.0;
+  const size_t nv = m.vertices.size();
+  std::vector<std::pair<uint64_t, uint32_t>> order(nv);
+  for (size_t i = 0; i < nv; ++i) {
+    std::array<uint32_t, 3> q;
+    for (int a = 0; a < 3; ++a)
+      q[a] = uint32_t(std::lround(std::clamp(m.vertices[i][a], -1.0, 1.0) * scale + scale));
+    order[i] = {hilbert_index(q, kBits), uint32_t(i)};
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<uint32_t> new_index(nv);
+  std::vector<glm::dvec3> vertices(nv);
+  for (size_t r = 0; r < nv; ++r) {
+    new_index[order[r].second] = uint32_t(r);
+    vertices[r] = m.vertices[order[r].second];
+  }
+  m.vertices = std::move(vertices);
+  for (Tri& t : m.triangles) {
+    for (uint32_t& v : t) v = new_index[v];
+    // Rotate (keeps the orientation) so the smallest index leads; then order the triangles.
+    const int lead = int(std::min_element(t.begin(), t.end()) - t.begin());
+    std::rotate(t.begin(), t.begin() + lead, t.end());
+  }
+  std::sort(m.triangles.begin(), m.triangles.end());
+}
+
+}  // namespace
+
+int64_t positional_triangle_count(PositionalBase base, int level) {
+  if (!valid_base(base) || level < 0 || level > kMaxPositionalLevel) return 0;
+  return base_faces(base) << (2 * level);
+}
+
+int64_t positional_vertex_count(PositionalBase base, int level) {
+  const int64_t f = positional_triangle_count(base, level);
+  return f == 0 ? 0 : 2 + f / 2;  // Euler: V - E + F = 2 with E = 3F / 2
+}
+
+const char* positional_base_name(PositionalBase base) {
+  switch (base) {
+    case PositionalBase::kOctahedron: return "octahedron";
+    case PositionalBase::kIcosahedron: return "icosahedron";
+    case PositionalBase::kBipyramid16: return "bipyramid16";
+  }
+  return "unknown";
+}
+
+StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level) {
+  if (!valid_base(base))
+    return InvalidArgument("unknown positional base " + std::to_string(int(base)));
+  if (level < 0 || level > kMaxPositionalLevel)
+    return InvalidArgument("positional sphere level " + std::to_string(level) +
+                           " is outside [0, " + std::to_string(kMaxPositionalLevel) + "]");
+  TriangleMesh m = base_mesh(base);
+  for (int l = 0; l < level; ++l) subdivide(m);
+  sort_coherently(m);
+  if (int64_t(m.vertices.size()) != positional_vertex_count(base, level) ||
+      int64_t(m.triangles.size()) != positional_triangle_count(base, level))
+    return Internal("positional sphere counts do not match Euler's formula");
+  return m;
+}
+
+double mean_consecutive_angle(const std::vector<glm::dvec3>& vertices) {
+  if (vertices.size() < 2) return 0;
+  double sum = 0;
+  for (size_t i = 1; i < vertices.size(); ++i) {
+    const glm::dvec3& a = vertices[i - 1];
+    const glm::dvec3& b = vertices[i];
+    sum += std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
+  }
+  return sum / double(vertices.size() - 1);
+}
+
+double mean_random_order_angle(const std::vector<glm::dvec3>& vertices, uint64_t seed) {
+  std::vector<glm::dvec3> shuffled = vertices;
+  // Fisher-Yates with a fixed 64-bit LCG: the same permutation on every platform.
+  uint64_t state = seed;
+  for (size_t i = shuffled.size(); i > 1; --i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    const size_t j = size_t((state >> 33) % i);
+    std::swap(shuffled[i - 1], shuffled[j]);
+  }
+  return mean_consecutive_angle(shuffled);
+}
+
+}  // namespace slf
