@@ -1,0 +1,126 @@
+/* The slf C API: read spherical light field (.slf) files from C, Python (ctypes), game
+ * engines. Opaque handles, size-tagged option and info structs (set struct_size first), and
+ * error codes with messages. All functions are thread-safe on one slf_field, provided each
+ * thread uses its own slf_cursor (or none). Format: spec/slf.md. */
+#ifndef SLF_H_
+#define SLF_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SLF_VERSION_MAJOR 1
+#define SLF_VERSION_MINOR 0
+
+/* Stable values (they equal slf::ErrorCode). */
+typedef enum slf_error {
+  SLF_OK = 0,
+  SLF_ERROR_INVALID_ARGUMENT = 1,
+  SLF_ERROR_IO = 2,
+  SLF_ERROR_FORMAT = 3,
+  SLF_ERROR_UNSUPPORTED = 4,
+  SLF_ERROR_LIMIT_EXCEEDED = 5,
+  SLF_ERROR_OUT_OF_RANGE = 6,
+  SLF_ERROR_CHECKSUM = 7,
+  SLF_ERROR_TRUNCATED = 8,
+  SLF_ERROR_NOT_FOUND = 9,
+  SLF_ERROR_INTERNAL = 10
+} slf_error;
+
+typedef enum slf_open_mode { SLF_OPEN_MMAP = 0, SLF_OPEN_PREAD = 1 } slf_open_mode;
+typedef enum slf_filter { SLF_FILTER_NEAREST = 0, SLF_FILTER_INTERPOLATED = 1 } slf_filter;
+typedef enum slf_frame { SLF_FRAME_NORMALISED = 0, SLF_FRAME_MODEL = 1, SLF_FRAME_WORLD = 2 } slf_frame;
+
+typedef struct slf_field slf_field;   /* an open file */
+typedef struct slf_cursor slf_cursor; /* incremental-decoding state; one per thread */
+
+typedef struct slf_open_options {
+  size_t struct_size; /* sizeof(slf_open_options) */
+  int mode;           /* slf_open_mode */
+  int verify_checksums; /* non-zero: check chunk CRCs (default 1) */
+  int eager;          /* non-zero: load and check everything during slf_open (default 0) */
+  uint64_t max_memory_bytes;
+  uint64_t max_chunk_bytes;
+  uint64_t max_vertices;
+  uint64_t max_units;
+  uint64_t max_triangles;
+  uint32_t max_chunks;
+  uint32_t max_metadata_entries;
+} slf_open_options;
+
+/* Fills the defaults (and struct_size). */
+void slf_open_options_init(slf_open_options* options);
+
+typedef struct slf_field_info {
+  size_t struct_size; /* sizeof(slf_field_info); fields past it are not written */
+  uint16_t version_major, version_minor;
+  uint64_t file_size;
+  uint64_t vertex_count;
+  uint64_t unit_count;
+  int positional_kind;  /* 0 generated, 1 explicit mesh */
+  int positional_base;  /* 0 octahedron, 1 icosahedron, 2 bipyramid16 */
+  int positional_level;
+  int directional_level;
+  int directional_map;  /* 0 octahedral, 1 equal-area */
+  int directional_width, directional_height; /* samples per sphere: width x height */
+  int group_size;
+  int vq;
+  int channels;         /* 3 or 4 */
+  int colour_space;     /* 0 sRGB-encoded, 1 linear */
+  int alpha_mode;       /* 0 none, 1 straight, 2 premultiplied */
+  double centre[3];
+  double radius;
+  double world_transform[16]; /* row-major */
+  double stated_alpha, stated_beta, stated_ratio;
+} slf_field_info;
+
+/* Opens `path`. options may be NULL (defaults). On failure *out is NULL and
+ * slf_last_error_message() describes the problem. */
+slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out);
+void slf_close(slf_field* field);
+
+/* The message of the last failed call on this thread ("" if none). Valid until the next
+ * failing call on the same thread. */
+const char* slf_last_error_message(void);
+/* A short name for a code, e.g. "format error". */
+const char* slf_error_name(slf_error code);
+
+slf_error slf_field_info_get(const slf_field* field, slf_field_info* info);
+
+slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
+void slf_cursor_destroy(slf_cursor* cursor);
+
+/* omega: the viewing ray's direction in the model frame's axes (spec/slf.md 5.2).
+ * rgba receives 4 bytes (alpha 255 for RGB fields). cursor may be NULL. */
+slf_error slf_lookup(const slf_field* field, slf_cursor* cursor, uint64_t vertex,
+                     const double omega[3], int filter, uint8_t rgba[4]);
+/* Vertices first .. first + count - 1 at one direction; rgba receives 4 * count bytes. */
+slf_error slf_lookup_batch(const slf_field* field, slf_cursor* cursor, const double omega[3],
+                           uint64_t first, uint64_t count, int filter, uint8_t* rgba);
+/* A ray through the model-frame point p (not the centre) along omega. */
+slf_error slf_ray(const slf_field* field, slf_cursor* cursor, const double p[3],
+                  const double omega[3], int filter, uint8_t rgba[4]);
+/* The vertex's directional sphere, height rows of width samples of `channels` bytes;
+ * out_size must be at least width * height * channels. */
+slf_error slf_decode_sphere(const slf_field* field, uint64_t vertex, uint8_t* out, size_t out_size);
+
+slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64_t* triangle_count);
+/* Copies the mesh: vertices (3 floats each, in `frame`) and triangles (3 indices each, counter-
+ * clockwise seen from outside). Either pointer may be NULL; capacities are in elements. */
+slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity,
+                   uint32_t* triangles, uint64_t triangle_capacity);
+
+uint64_t slf_metadata_count(const slf_field* field);
+/* Entry i in key order; the strings live as long as the field. */
+slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value);
+/* SLF_ERROR_NOT_FOUND if the key is absent. */
+slf_error slf_metadata_get(const slf_field* field, const char* key, const char** value);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SLF_H_ */

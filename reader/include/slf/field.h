@@ -1,0 +1,162 @@
+// Reading .slf files (spec/slf.md): open by memory map or pread, lazy chunk decoding under
+// caller-set limits, and lock-free concurrent lookups whose incremental-decoding state lives
+// in a caller-owned cursor (one per thread).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "format/codec/unit_codec.h"
+#include "format/container/field_description.h"
+#include "format/core/status.h"
+#include "format/geometry/directional_sphere.h"
+#include "format/geometry/positional_sphere.h"
+
+namespace slf {
+
+// What a hostile file may make the reader spend. Every declared size is compared with these
+// before anything is allocated for it.
+struct Limits {
+  uint64_t max_memory_bytes = uint64_t(4) << 30;  // all chunk bytes the reader allocates
+  uint64_t max_chunk_bytes = uint64_t(2) << 30;   // raw_length of any one chunk it loads
+  uint32_t max_chunks = 1024;
+  uint64_t max_vertices = uint64_t(1) << 26;
+  uint64_t max_units = uint64_t(1) << 26;
+  uint64_t max_triangles = uint64_t(1) << 27;
+  uint64_t max_metadata_entries = 4096;
+};
+
+enum class OpenMode : uint8_t { kMmap = 0, kPread = 1 };
+
+struct OpenOptions {
+  OpenMode mode = OpenMode::kMmap;
+  Limits limits;
+  // Off: chunk CRCs are not checked (unit structure still is). For trusted files only.
+  bool verify_checksums = true;
+  // On: every chunk is loaded and checked and every unit's structure verified during Open,
+  // so that later calls never fail on the file's content.
+  bool eager = false;
+};
+
+enum class Filter : uint8_t {
+  kNearest = 0,       // the sample of the cell containing the direction
+  kInterpolated = 1,  // DirectionalSphere::stencil weights over neighbouring samples
+};
+
+using Rgba = std::array<uint8_t, 4>;  // alpha is 255 for RGB8 fields
+
+struct ChunkInfo {
+  std::string type;
+  bool critical = false;
+  bool known = false;
+  std::string coding;  // "none" or "zstd"
+  uint32_t crc = 0;
+  uint64_t offset = 0;
+  uint64_t stored_length = 0;
+  uint64_t raw_length = 0;
+};
+
+struct FileInfo {
+  std::string path;
+  uint16_t version_major = 0;
+  uint16_t version_minor = 0;
+  uint64_t required_features = 0;
+  uint64_t compatible_features = 0;
+  uint64_t file_size = 0;
+  uint64_t table_offset = 0;
+  std::vector<ChunkInfo> chunks;
+};
+
+class Field;
+
+// Incremental-decoding state for every directional sphere of one field (one PathCursor per
+// sphere, as the paper keeps one stack per sphere). Not shared between threads.
+class LookupCursor {
+ public:
+  explicit LookupCursor(const Field& field);
+  void reset();
+  DecodeStats stats;
+
+ private:
+  friend class Field;
+  const void* owner_ = nullptr;
+  std::vector<PathCursor> paths_;
+};
+
+class Field {
+ public:
+  static StatusOr<std::unique_ptr<Field>> Open(const std::string& path, const OpenOptions& options = {});
+  ~Field();
+  Field(const Field&) = delete;
+  Field& operator=(const Field&) = delete;
+
+  const FieldDescription& description() const;
+  const FileInfo& file_info() const;
+  const DirectionalSphere& directional_sphere() const;
+  uint64_t vertex_count() const;
+  uint64_t unit_count() const;
+  uint64_t group_count() const;
+  int channels() const;
+
+  // --- Lookups. Directions are in the model frame's global axes (spec/slf.md 5.2), finite
+  // and non-zero; omega points along the viewing ray. A null cursor decodes from scratch.
+  StatusOr<Rgba> lookup(uint64_t vertex, const glm::dvec3& omega, Filter filter = Filter::kNearest,
+                        LookupCursor* cursor = nullptr) const;
+  StatusOr<Rgba> sample(uint64_t vertex, Cell cell, LookupCursor* cursor = nullptr) const;
+  // Vertices first_vertex .. first_vertex + out.size() - 1 at one direction (the parallel
+  // projection case: the direction is located once).
+  Status lookup_vertices(const glm::dvec3& omega, uint64_t first_vertex, std::span<Rgba> out,
+                         Filter filter = Filter::kNearest, LookupCursor* cursor = nullptr) const;
+  // (vertices[i], omegas[i]) pairs, e.g. a perspective view.
+  Status lookup_pairs(std::span<const uint64_t> vertices, std::span<const glm::dvec3> omegas,
+                      std::span<Rgba> out, Filter filter = Filter::kNearest,
+                      LookupCursor* cursor = nullptr) const;
+  // The ray through the model-frame point p (any point but the centre; its direction from the
+  // centre picks the positional triangle) travelling along omega: the three vertex samples
+  // blended with p's barycentric weights in that triangle.
+  StatusOr<Rgba> ray(const glm::dvec3& p, const glm::dvec3& omega, Filter filter = Filter::kNearest,
+                     LookupCursor* cursor = nullptr) const;
+
+  // --- Whole images.
+  // The vertex's directional sphere: height() rows of width() samples, `channels` bytes each.
+  StatusOr<std::vector<uint8_t>> decode_sphere(uint64_t vertex) const;
+  StatusOr<UnitImage> decode_unit(uint64_t unit) const;
+  // A checked view into the file's bytes; valid while the Field lives.
+  StatusOr<UnitView> unit_view(uint64_t unit) const;
+  // Group j's units and table as the encoder produced them (for joining files without
+  // re-encoding: FieldWriter::add_group accepts it).
+  StatusOr<EncodedGroup> encoded_group(uint64_t group) const;
+
+  // --- Geometry. The mesh on the normalised sphere (triangles in canonical order).
+  StatusOr<const TriangleMesh*> mesh() const;
+  // Model-frame vertices c + r * v, and world-frame ones (then the world transform).
+  StatusOr<std::vector<glm::dvec3>> model_vertices() const;
+  StatusOr<std::vector<glm::dvec3>> world_vertices() const;
+
+  // --- Metadata, sorted by key.
+  const std::vector<std::pair<std::string, std::string>>& metadata() const;
+  std::optional<std::string_view> metadata_value(std::string_view key) const;
+
+  // Loads and checks everything not checked yet (CRCs, every unit, tables, mesh).
+  Status verify_all() const;
+  // Bytes the reader currently holds for decoded or read chunks.
+  uint64_t memory_in_use() const;
+
+  struct Impl;
+
+ private:
+  explicit Field(std::unique_ptr<Impl> impl);
+  friend class LookupCursor;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace slf

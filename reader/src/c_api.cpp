@@ -1,0 +1,265 @@
+// The C API over slf::Field: no exception or C++ type crosses it.
+#include "slf.h"
+
+#include <cstring>
+#include <new>
+#include <string>
+
+#include "slf/field.h"
+
+struct slf_field {
+  std::unique_ptr<slf::Field> field;
+};
+struct slf_cursor {
+  const slf_field* owner;
+  slf::LookupCursor cursor;
+};
+
+namespace {
+
+thread_local std::string g_last_error;
+
+slf_error fail(const slf::Status& s) {
+  g_last_error = s.to_string();
+  return slf_error(int(s.code()));
+}
+slf_error fail(slf_error code, const char* message) {
+  g_last_error = message;
+  return code;
+}
+
+slf::Filter to_filter(int f) { return f == SLF_FILTER_INTERPOLATED ? slf::Filter::kInterpolated : slf::Filter::kNearest; }
+
+bool valid_filter(int f) { return f == SLF_FILTER_NEAREST || f == SLF_FILTER_INTERPOLATED; }
+
+slf::LookupCursor* cursor_of(const slf_field* field, slf_cursor* c) { return c && c->owner == field ? &c->cursor : nullptr; }
+
+template <typename F>
+slf_error guarded(F&& body) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return fail(SLF_ERROR_LIMIT_EXCEEDED, "out of memory");
+  } catch (...) {
+    return fail(SLF_ERROR_INTERNAL, "unexpected exception inside slf");
+  }
+}
+
+}  // namespace
+
+extern "C" {
+
+void slf_open_options_init(slf_open_options* o) {
+  if (!o) return;
+  std::memset(o, 0, sizeof *o);
+  const slf::Limits l;
+  o->struct_size = sizeof *o;
+  o->mode = SLF_OPEN_MMAP;
+  o->verify_checksums = 1;
+  o->eager = 0;
+  o->max_memory_bytes = l.max_memory_bytes;
+  o->max_chunk_bytes = l.max_chunk_bytes;
+  o->max_vertices = l.max_vertices;
+  o->max_units = l.max_units;
+  o->max_triangles = l.max_triangles;
+  o->max_chunks = l.max_chunks;
+  o->max_metadata_entries = uint32_t(l.max_metadata_entries);
+}
+
+slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out) {
+  if (!out) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_open: out is NULL");
+  *out = nullptr;
+  if (!path) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_open: path is NULL");
+  return guarded([&] {
+    slf_open_options o;
+    slf_open_options_init(&o);
+    if (options) {
+      if (options->struct_size < offsetof(slf_open_options, max_memory_bytes) || options->struct_size > (1u << 16))
+        return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_open: options->struct_size is wrong (call slf_open_options_init)");
+      std::memcpy(&o, options, std::min(options->struct_size, sizeof o));
+    }
+    if (o.mode != SLF_OPEN_MMAP && o.mode != SLF_OPEN_PREAD)
+      return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_open: unknown mode");
+    slf::OpenOptions opts;
+    opts.mode = o.mode == SLF_OPEN_PREAD ? slf::OpenMode::kPread : slf::OpenMode::kMmap;
+    opts.verify_checksums = o.verify_checksums != 0;
+    opts.eager = o.eager != 0;
+    opts.limits.max_memory_bytes = o.max_memory_bytes;
+    opts.limits.max_chunk_bytes = o.max_chunk_bytes;
+    opts.limits.max_vertices = o.max_vertices;
+    opts.limits.max_units = o.max_units;
+    opts.limits.max_triangles = o.max_triangles;
+    opts.limits.max_chunks = o.max_chunks;
+    opts.limits.max_metadata_entries = o.max_metadata_entries;
+    auto f = slf::Field::Open(path, opts);
+    if (!f.ok()) return fail(f.status());
+    *out = new slf_field{std::move(*f)};
+    return SLF_OK;
+  });
+}
+
+void slf_close(slf_field* field) { delete field; }
+
+const char* slf_last_error_message(void) { return g_last_error.c_str(); }
+
+const char* slf_error_name(slf_error code) { return slf::error_code_name(slf::ErrorCode(int(code))); }
+
+slf_error slf_field_info_get(const slf_field* field, slf_field_info* info) {
+  if (!field || !info) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_info_get: NULL argument");
+  if (info->struct_size < sizeof(size_t) || info->struct_size > (1u << 16))
+    return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_info_get: info->struct_size is wrong");
+  const slf::FieldDescription& d = field->field->description();
+  const slf::FileInfo& fi = field->field->file_info();
+  slf_field_info o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  o.version_major = fi.version_major;
+  o.version_minor = fi.version_minor;
+  o.file_size = fi.file_size;
+  o.vertex_count = d.vertex_count;
+  o.unit_count = d.unit_count;
+  o.positional_kind = int(d.positional_kind);
+  o.positional_base = int(d.positional_base);
+  o.positional_level = d.positional_level;
+  o.directional_level = d.directional_level;
+  o.directional_map = int(d.directional_map);
+  o.directional_width = field->field->directional_sphere().width();
+  o.directional_height = field->field->directional_sphere().height();
+  o.group_size = d.group_size;
+  o.vq = d.vq ? 1 : 0;
+  o.channels = d.channels;
+  o.colour_space = int(d.colour_space);
+  o.alpha_mode = int(d.alpha_mode);
+  for (int i = 0; i < 3; ++i) o.centre[i] = d.centre[i];
+  o.radius = d.radius;
+  for (int i = 0; i < 16; ++i) o.world_transform[i] = d.world_transform[size_t(i)];
+  o.stated_alpha = d.stated_alpha;
+  o.stated_beta = d.stated_beta;
+  o.stated_ratio = d.stated_ratio;
+  const size_t caller_size = info->struct_size;
+  std::memcpy(info, &o, std::min(caller_size, sizeof o));
+  info->struct_size = std::min(caller_size, sizeof o);
+  return SLF_OK;
+}
+
+slf_error slf_cursor_create(const slf_field* field, slf_cursor** out) {
+  if (!field || !out) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_cursor_create: NULL argument");
+  *out = nullptr;
+  return guarded([&] {
+    *out = new slf_cursor{field, slf::LookupCursor(*field->field)};
+    return SLF_OK;
+  });
+}
+
+void slf_cursor_destroy(slf_cursor* cursor) { delete cursor; }
+
+slf_error slf_lookup(const slf_field* field, slf_cursor* cursor, uint64_t vertex, const double omega[3],
+                     int filter, uint8_t rgba[4]) {
+  return slf_lookup_batch(field, cursor, omega, vertex, 1, filter, rgba);
+}
+
+slf_error slf_lookup_batch(const slf_field* field, slf_cursor* cursor, const double omega[3], uint64_t first,
+                           uint64_t count, int filter, uint8_t* rgba) {
+  if (!field || !omega || (!rgba && count)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_lookup: NULL argument");
+  if (!valid_filter(filter)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_lookup: unknown filter");
+  if (cursor && cursor->owner != field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_lookup: cursor of another field");
+  return guarded([&] {
+    static_assert(sizeof(slf::Rgba) == 4);
+    std::span<slf::Rgba> out(reinterpret_cast<slf::Rgba*>(rgba), size_t(count));
+    slf::Status s = field->field->lookup_vertices({omega[0], omega[1], omega[2]}, first, out, to_filter(filter),
+                                                  cursor_of(field, cursor));
+    return s.ok() ? SLF_OK : fail(s);
+  });
+}
+
+slf_error slf_ray(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3], int filter,
+                  uint8_t rgba[4]) {
+  if (!field || !p || !omega || !rgba) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray: NULL argument");
+  if (!valid_filter(filter)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray: unknown filter");
+  if (cursor && cursor->owner != field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray: cursor of another field");
+  return guarded([&] {
+    auto r = field->field->ray({p[0], p[1], p[2]}, {omega[0], omega[1], omega[2]}, to_filter(filter),
+                               cursor_of(field, cursor));
+    if (!r.ok()) return fail(r.status());
+    std::memcpy(rgba, r->data(), 4);
+    return SLF_OK;
+  });
+}
+
+slf_error slf_decode_sphere(const slf_field* field, uint64_t vertex, uint8_t* out, size_t out_size) {
+  if (!field || !out) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_decode_sphere: NULL argument");
+  return guarded([&] {
+    const auto& ds = field->field->directional_sphere();
+    const size_t need = size_t(ds.width()) * size_t(ds.height()) * size_t(field->field->channels());
+    if (out_size < need) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_decode_sphere: output buffer too small");
+    auto img = field->field->decode_sphere(vertex);
+    if (!img.ok()) return fail(img.status());
+    std::memcpy(out, img->data(), need);
+    return SLF_OK;
+  });
+}
+
+slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64_t* triangle_count) {
+  if (!field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh_counts: NULL field");
+  return guarded([&] {
+    auto m = field->field->mesh();
+    if (!m.ok()) return fail(m.status());
+    if (vertex_count) *vertex_count = (*m)->vertices.size();
+    if (triangle_count) *triangle_count = (*m)->triangles.size();
+    return SLF_OK;
+  });
+}
+
+slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity, uint32_t* triangles,
+                   uint64_t triangle_capacity) {
+  if (!field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: NULL field");
+  if (frame < SLF_FRAME_NORMALISED || frame > SLF_FRAME_WORLD) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: unknown frame");
+  return guarded([&] {
+    auto m = field->field->mesh();
+    if (!m.ok()) return fail(m.status());
+    const slf::TriangleMesh& mesh = **m;
+    if (vertices) {
+      if (vertex_capacity < mesh.vertices.size()) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: vertex capacity too small");
+      std::vector<glm::dvec3> v;
+      if (frame == SLF_FRAME_NORMALISED) {
+        v = mesh.vertices;
+      } else {
+        auto r = frame == SLF_FRAME_MODEL ? field->field->model_vertices() : field->field->world_vertices();
+        if (!r.ok()) return fail(r.status());
+        v = std::move(*r);
+      }
+      for (size_t i = 0; i < v.size(); ++i)
+        for (int k = 0; k < 3; ++k) vertices[3 * i + size_t(k)] = float(v[i][k]);
+    }
+    if (triangles) {
+      if (triangle_capacity < mesh.triangles.size()) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: triangle capacity too small");
+      for (size_t i = 0; i < mesh.triangles.size(); ++i)
+        for (int k = 0; k < 3; ++k) triangles[3 * i + size_t(k)] = mesh.triangles[i][size_t(k)];
+    }
+    return SLF_OK;
+  });
+}
+
+uint64_t slf_metadata_count(const slf_field* field) { return field ? field->field->metadata().size() : 0; }
+
+slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value) {
+  if (!field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_metadata_at: NULL field");
+  const auto& m = field->field->metadata();
+  if (index >= m.size()) return fail(SLF_ERROR_OUT_OF_RANGE, "slf_metadata_at: index out of range");
+  if (key) *key = m[size_t(index)].first.c_str();
+  if (value) *value = m[size_t(index)].second.c_str();
+  return SLF_OK;
+}
+
+slf_error slf_metadata_get(const slf_field* field, const char* key, const char** value) {
+  if (!field || !key) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_metadata_get: NULL argument");
+  for (const auto& [k, v] : field->field->metadata()) {
+    if (k == key) {
+      if (value) *value = v.c_str();
+      return SLF_OK;
+    }
+  }
+  return fail(SLF_ERROR_NOT_FOUND, (std::string("metadata key '") + key + "' not found").c_str());
+}
+
+}  // extern "C"

@@ -1,0 +1,610 @@
+#include "slf/field.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+
+#include "format/codec/unit_layout.h"
+#include "format/container/chunk_io.h"
+#include "format/container/chunks.h"
+#include "format/container/mesh_chunk.h"
+#include "format/core/bytes.h"
+#include "format/core/checked.h"
+#include "format/core/crc32c.h"
+#include "format/core/file_io.h"
+#include "reader/src/triangle_locator.h"
+
+namespace slf {
+
+using namespace container;
+
+namespace {
+
+bool finite_nonzero(const glm::dvec3& d) {
+  return std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z) &&
+         (d.x != 0 || d.y != 0 || d.z != 0);
+}
+
+Status bad_direction(const glm::dvec3& d) {
+  return InvalidArgument("direction (" + std::to_string(d.x) + ", " + std::to_string(d.y) + ", " +
+                         std::to_string(d.z) + ") is zero, NaN or infinite");
+}
+
+uint8_t round_channel(float v) {
+  return uint8_t(std::clamp(std::lround(v), 0l, 255l));
+}
+
+// A chunk's content, loaded, checked and (if zstd) decoded on first use, exactly once.
+struct LazyChunk {
+  const ChunkEntry* entry = nullptr;
+  std::once_flag once;
+  Status status;
+  const uint8_t* data = nullptr;
+  std::vector<uint8_t> owned;
+};
+
+enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2 };
+
+}  // namespace
+
+struct Field::Impl {
+  std::unique_ptr<RandomAccessFile> file;
+  OpenOptions options;
+  FileInfo info;
+  std::vector<ChunkEntry> entries;
+  FieldDescription desc;
+  std::optional<DirectionalSphere> sphere;
+  std::optional<UnitLayout> layout;
+  std::vector<std::pair<std::string, std::string>> metadata;
+  uint64_t group_count = 0;
+  uint64_t payload_bytes_per_coefficient = 1;
+
+  LazyChunk udat, uidx, ctab, pmsh;
+  std::atomic<uint64_t> memory{0};
+  std::unique_ptr<std::atomic<uint8_t>[]> unit_state;
+  std::once_flag bulk_once;
+  Status bulk_status;
+  std::once_flag mesh_once;
+  Status mesh_status;
+  TriangleMesh mesh;
+  std::once_flag locator_once;
+  std::unique_ptr<detail::TriangleLocator> locator;
+
+  std::string where() const { return "'" + info.path + "': "; }
+
+  Status reserve_memory(uint64_t n, const std::string& what) {
+    const Limits& l = options.limits;
+    if (n > l.max_chunk_bytes)
+      return LimitExceeded(where() + what + " needs " + std::to_string(n) +
+                           " bytes, over the chunk limit of " + std::to_string(l.max_chunk_bytes));
+    const uint64_t before = memory.fetch_add(n);
+    if (before + n > l.max_memory_bytes || before + n < before) {
+      memory.fetch_sub(n);
+      return LimitExceeded(where() + what + " needs " + std::to_string(n) +
+                           " more bytes, over the memory limit of " + std::to_string(l.max_memory_bytes));
+    }
+    return Status::Ok();
+  }
+
+  Status load_chunk(LazyChunk& c) {
+    std::call_once(c.once, [&] { c.status = load_chunk_now(c); });
+    return c.status;
+  }
+
+  Status load_chunk_now(LazyChunk& c) {
+    const ChunkEntry& e = *c.entry;
+    const std::string name = "chunk '" + type_name(e.type) + "' at offset " + std::to_string(e.offset);
+    // Sizes are checked against the limits before a single byte is allocated for them.
+    std::vector<uint8_t> stored;
+    const uint8_t* stored_ptr = nullptr;
+    if (file->mapped()) {
+      stored_ptr = file->mapped() + e.offset;
+    } else {
+      SLF_RETURN_IF_ERROR(reserve_memory(e.stored_length, name));
+      stored.resize(size_t(e.stored_length));
+      if (Status s = file->read(e.offset, stored.size(), stored.data()); !s.ok())
+        return s.with_context(where() + name);
+      stored_ptr = stored.data();
+    }
+    if (options.verify_checksums && crc32c(stored_ptr, size_t(e.stored_length)) != e.crc)
+      return ChecksumMismatch(where() + name + ": CRC-32C of the stored bytes does not match");
+    if (e.coding == ChunkCoding::kNone) {
+      if (file->mapped()) {
+        c.data = stored_ptr;
+      } else {
+        c.owned = std::move(stored);
+        c.data = c.owned.data();
+      }
+      return Status::Ok();
+    }
+    SLF_RETURN_IF_ERROR(reserve_memory(e.raw_length, name + " (decoded)"));
+    c.owned.resize(size_t(e.raw_length));
+    if (Status s = zstd_decode_exact(stored_ptr, size_t(e.stored_length), c.owned.data(), e.raw_length); !s.ok())
+      return FormatError(where() + name + ": " + s.message());
+    if (!stored.empty()) {
+      memory.fetch_sub(stored.size());
+      stored = {};
+    }
+    c.data = c.owned.data();
+    return Status::Ok();
+  }
+
+  Status open(const std::string& path, const OpenOptions& opts);
+  Status check_index();
+  Status load_bulk();
+  Status load_mesh();
+  Status build_locator();
+
+  UnitRecord record(uint64_t u) const { return load_unit_record(uidx.data + u * kUnitRecordSize); }
+
+  UnitView view_unchecked(uint64_t u) const {
+    const UnitRecord r = record(u);
+    UnitView v;
+    v.tags = udat.data + r.data_offset;
+    v.flags = v.tags + kSubblockCount;
+    v.offsets = v.flags + 8 * size_t(r.nonnull_subblocks);
+    v.stream = v.offsets + 2 * size_t(r.nonnull_subblocks);
+    v.nonnull_subblocks = r.nonnull_subblocks;
+    v.coefficient_count = r.coefficient_count;
+    v.channels = desc.channels;
+    v.stream_bytes = uint64_t(r.coefficient_count) * payload_bytes_per_coefficient;
+    if (desc.vq) {
+      const uint8_t* t = ctab.data + (u / uint64_t(desc.group_size)) * colour_table_stride(desc.channels);
+      v.table = t + 4;
+      v.table_entries = load_u16le(t);
+    }
+    return v;
+  }
+
+  // Ensures the bulk chunks are loaded and unit u is checked; one atomic load after the first
+  // time. Threads racing on an unchecked unit each check it: the result is the same.
+  Status unit_ready(uint64_t u) {
+    if (unit_state[u].load(std::memory_order_acquire) == kGood) return Status::Ok();
+    SLF_RETURN_IF_ERROR(load_bulk());
+    if (Status s = check_unit(view_unchecked(u)); !s.ok()) {
+      unit_state[u].store(kBad, std::memory_order_release);
+      return FormatError(where() + "unit " + std::to_string(u) + " at UDAT byte " +
+                         std::to_string(record(u).data_offset) + ": " + s.message());
+    }
+    unit_state[u].store(kGood, std::memory_order_release);
+    return Status::Ok();
+  }
+
+  // Memory still reserved for a chunk that is about to be dropped.
+  void release(LazyChunk& c) { memory.fetch_sub(c.owned.size()); }
+
+  Status sample_into(uint64_t vertex, Cell cell, PathCursor* path, DecodeStats* stats, float* acc, float w) {
+    const UnitLayout::Location loc = layout->locate(int64_t(vertex), cell.row, cell.col);
+    SLF_RETURN_IF_ERROR(unit_ready(uint64_t(loc.unit)));
+    const UnitView v = view_unchecked(uint64_t(loc.unit));
+    uint8_t px[4] = {0, 0, 0, 255};
+    if (path)
+      decode_pixel_incremental(v, loc.row, loc.col, *path, px, RankMethod::kPopcount, stats);
+    else
+      decode_pixel(v, loc.row, loc.col, px);
+    for (int c = 0; c < 4; ++c) acc[c] += w * float(px[c]);
+    return Status::Ok();
+  }
+
+  Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor,
+                    const CellStencil* stencil, Cell nearest, Rgba& out);
+};
+
+Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Field::~Field() = default;
+
+LookupCursor::LookupCursor(const Field& field)
+    : owner_(field.impl_.get()), paths_(size_t(field.vertex_count())) {}
+
+void LookupCursor::reset() {
+  for (PathCursor& p : paths_) p.reset();
+  stats = {};
+}
+
+Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
+  options = opts;
+  info.path = path;
+  SLF_ASSIGN_OR_RETURN(file, RandomAccessFile::Open(path, opts.mode == OpenMode::kMmap
+                                                              ? RandomAccessFile::Mode::kMmap
+                                                              : RandomAccessFile::Mode::kPread));
+  const uint64_t size = file->size();
+  std::array<uint8_t, kHeaderSize> head{};
+  const size_t head_n = size_t(std::min<uint64_t>(size, kHeaderSize));
+  SLF_RETURN_IF_ERROR(file->read(0, head_n, head.data()));
+  auto header = parse_header(std::span<const uint8_t>(head.data(), head_n), size);
+  if (!header.ok()) return header.status().with_context(where());
+  const Header& h = *header;
+  info.version_major = h.version_major;
+  info.version_minor = h.version_minor;
+  info.required_features = h.required_features;
+  info.compatible_features = h.compatible_features;
+  info.file_size = h.file_size;
+  info.table_offset = h.table_offset;
+  if (h.chunk_count > opts.limits.max_chunks)
+    return LimitExceeded(where() + std::to_string(h.chunk_count) + " chunks exceed the limit of " +
+                         std::to_string(opts.limits.max_chunks));
+  std::vector<uint8_t> table(size_t(h.chunk_count) * kChunkEntrySize);
+  SLF_RETURN_IF_ERROR(file->read(h.table_offset, table.size(), table.data()));
+  auto parsed = parse_chunk_table(table, h);
+  if (!parsed.ok()) return parsed.status().with_context(where());
+  entries = std::move(*parsed);
+  const ChunkEntry* fdsc = nullptr;
+  const ChunkEntry* meta = nullptr;
+  for (const ChunkEntry& e : entries) {
+    info.chunks.push_back({type_name(e.type), is_critical(e.type), is_known_type(e.type),
+                           coding_name(e.coding), e.crc, e.offset, e.stored_length, e.raw_length});
+    if (e.type == kFieldDesc) fdsc = &e;
+    if (e.type == kMetadata) meta = &e;
+    if (e.type == kUnitData) udat.entry = &e;
+    if (e.type == kUnitIndex) uidx.entry = &e;
+    if (e.type == kColourTables) ctab.entry = &e;
+    if (e.type == kPositionalMesh) pmsh.entry = &e;
+  }
+  for (auto [entry, name] : {std::pair{fdsc, "FDSC"}, {udat.entry, "UDAT"}, {uidx.entry, "UIDX"},
+                             {pmsh.entry, "PMSH"}})
+    if (!entry) return FormatError(where() + "required chunk '" + std::string(name) + "' is missing");
+
+  LazyChunk fdsc_chunk;
+  fdsc_chunk.entry = fdsc;
+  if (fdsc->raw_length > 4096) return FormatError(where() + "'FDSC' raw_length " + std::to_string(fdsc->raw_length) + " is implausible");
+  SLF_RETURN_IF_ERROR(load_chunk(fdsc_chunk));
+  auto d = parse_field_description({fdsc_chunk.data, size_t(fdsc->raw_length)}, h.version_minor);
+  if (!d.ok()) return d.status().with_context(where());
+  desc = *d;
+  release(fdsc_chunk);
+  if (desc.vertex_count > opts.limits.max_vertices)
+    return LimitExceeded(where() + std::to_string(desc.vertex_count) + " vertices exceed the limit of " +
+                         std::to_string(opts.limits.max_vertices));
+  if (desc.unit_count > opts.limits.max_units)
+    return LimitExceeded(where() + std::to_string(desc.unit_count) + " units exceed the limit of " +
+                         std::to_string(opts.limits.max_units));
+  if (desc.vq != (ctab.entry != nullptr))
+    return FormatError(where() + (desc.vq ? "VQ field without a 'CTAB' chunk" : "'CTAB' chunk in a field without VQ"));
+  SLF_ASSIGN_OR_RETURN(DirectionalSphere ds, DirectionalSphere::Create(desc.directional_level, desc.directional_map));
+  sphere = ds;
+  SLF_ASSIGN_OR_RETURN(UnitLayout ul, UnitLayout::Create(desc.directional_level, int64_t(desc.vertex_count)));
+  layout = ul;
+  group_count = (desc.unit_count + uint64_t(desc.group_size) - 1) / uint64_t(desc.group_size);
+  payload_bytes_per_coefficient = desc.vq ? 1 : uint64_t(desc.channels);
+
+  if (meta) {
+    LazyChunk mc;
+    mc.entry = meta;
+    SLF_RETURN_IF_ERROR(load_chunk(mc));
+    MetadataLimits ml;
+    ml.max_entries = opts.limits.max_metadata_entries;
+    auto m = parse_metadata({mc.data, size_t(meta->raw_length)}, ml);
+    if (!m.ok()) return m.status().with_context(where());
+    metadata = std::move(*m);
+    release(mc);
+  }
+  SLF_RETURN_IF_ERROR(check_index());
+  SLF_RETURN_IF_ERROR(reserve_memory(desc.unit_count, "unit check flags"));
+  unit_state.reset(new std::atomic<uint8_t>[size_t(desc.unit_count)]);
+  for (uint64_t u = 0; u < desc.unit_count; ++u) unit_state[u].store(kUnchecked, std::memory_order_relaxed);
+  if (opts.eager) {
+    for (uint64_t u = 0; u < desc.unit_count; ++u) SLF_RETURN_IF_ERROR(unit_ready(u));
+    SLF_RETURN_IF_ERROR(load_mesh());
+  }
+  return Status::Ok();
+}
+
+Status Field::Impl::check_index() {
+  const ChunkEntry& e = *uidx.entry;
+  auto expected = checked_mul(desc.unit_count, kUnitRecordSize);
+  if (!expected || e.raw_length != *expected)
+    return FormatError(where() + "'UIDX' raw_length " + std::to_string(e.raw_length) + ", expected 16 * " +
+                       std::to_string(desc.unit_count) + " units");
+  SLF_RETURN_IF_ERROR(load_chunk(uidx));
+  uint64_t offset = 0, coefficients = 0, nonnull = 0;
+  for (uint64_t u = 0; u < desc.unit_count; ++u) {
+    const uint8_t* p = uidx.data + u * kUnitRecordSize;
+    const UnitRecord r = load_unit_record(p);
+    const std::string at = where() + "'UIDX' record " + std::to_string(u) + ": ";
+    if (load_u16le(p + 14) != 0) return FormatError(at + "reserved field is not 0");
+    if (r.coefficient_count > uint32_t(kUnitPixels))
+      return FormatError(at + "coefficient_count " + std::to_string(r.coefficient_count) + " > 16384");
+    if (r.nonnull_subblocks > kSubblockCount)
+      return FormatError(at + "nonnull_subblocks " + std::to_string(r.nonnull_subblocks) + " > 256");
+    if (r.data_offset != offset)
+      return FormatError(at + "data_offset " + std::to_string(r.data_offset) + ", expected " + std::to_string(offset));
+    offset += unit_payload_length(r.coefficient_count, r.nonnull_subblocks, desc.vq, desc.channels);
+    coefficients += r.coefficient_count;
+    nonnull += r.nonnull_subblocks;
+  }
+  if (offset != udat.entry->raw_length)
+    return FormatError(where() + "the units end at UDAT byte " + std::to_string(offset) + " but 'UDAT' has raw_length " +
+                       std::to_string(udat.entry->raw_length));
+  if (coefficients != desc.coefficient_total || nonnull != desc.nonnull_total)
+    return FormatError(where() + "'FDSC' coefficient_total/nonnull_total disagree with the unit index");
+  const double alpha = double(coefficients) / double(uint64_t(kUnitPixels) * desc.unit_count);
+  const double beta = double(nonnull) / double(uint64_t(kSubblockCount) * desc.unit_count);
+  if (alpha != desc.stated_alpha || beta != desc.stated_beta)
+    return FormatError(where() + "'FDSC' stated_alpha/stated_beta disagree with the unit index");
+  return Status::Ok();
+}
+
+// UDAT and CTAB, the chunks every lookup needs, and the figure that depends on both.
+Status Field::Impl::load_bulk() {
+  std::call_once(bulk_once, [&] {
+    bulk_status = [&]() -> Status {
+      SLF_RETURN_IF_ERROR(load_chunk(udat));
+      uint64_t colour_bytes = 0;
+      if (desc.vq) {
+        const uint64_t stride = colour_table_stride(desc.channels);
+        if (ctab.entry->raw_length != group_count * stride)
+          return FormatError(where() + "'CTAB' raw_length " + std::to_string(ctab.entry->raw_length) + ", expected " +
+                             std::to_string(group_count) + " tables of " + std::to_string(stride) + " bytes");
+        SLF_RETURN_IF_ERROR(load_chunk(ctab));
+        for (uint64_t g = 0; g < group_count; ++g) {
+          const uint8_t* t = ctab.data + g * stride;
+          const unsigned entries = load_u16le(t);
+          const std::string at = where() + "'CTAB' table " + std::to_string(g) + ": ";
+          if (entries < 1 || entries > 256) return FormatError(at + "entries " + std::to_string(entries) + " outside 1..256");
+          if (load_u16le(t + 2)) return FormatError(at + "reserved field is not 0");
+          for (uint64_t i = 4 + uint64_t(entries) * uint64_t(desc.channels); i < stride; ++i)
+            if (t[i]) return FormatError(at + "unused entries are not 0");
+          colour_bytes += uint64_t(entries) * uint64_t(desc.channels);
+        }
+      }
+      const uint64_t raw = desc.vertex_count * sphere_samples(desc.directional_level) * uint64_t(desc.channels);
+      if (double(raw) / double(udat.entry->raw_length + colour_bytes) != desc.stated_ratio)
+        return FormatError(where() + "'FDSC' stated_ratio disagrees with the units and tables");
+      return Status::Ok();
+    }();
+  });
+  return bulk_status;
+}
+
+Status Field::Impl::load_mesh() {
+  std::call_once(mesh_once, [&] {
+    mesh_status = [&]() -> Status {
+      if (pmsh.entry->raw_length < kMeshHeaderSize)
+        return FormatError(where() + "'PMSH' is shorter than its 24-byte head");
+      SLF_RETURN_IF_ERROR(load_chunk(pmsh));
+      MeshChunkLimits ml;
+      ml.max_vertices = options.limits.max_vertices;
+      ml.max_triangles = options.limits.max_triangles;
+      auto m = decode_mesh_chunk({pmsh.data, size_t(pmsh.entry->raw_length)}, desc.vertex_count, ml);
+      if (!m.ok()) return m.status().with_context(where());
+      mesh = std::move(*m);
+      release(pmsh);
+      pmsh.owned = {};
+      return Status::Ok();
+    }();
+  });
+  return mesh_status;
+}
+
+Status Field::Impl::build_locator() {
+  SLF_RETURN_IF_ERROR(load_mesh());
+  std::call_once(locator_once, [&] { locator = std::make_unique<detail::TriangleLocator>(mesh); });
+  return Status::Ok();
+}
+
+StatusOr<std::unique_ptr<Field>> Field::Open(const std::string& path, const OpenOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  SLF_RETURN_IF_ERROR(impl->open(path, options));
+  return std::unique_ptr<Field>(new Field(std::move(impl)));
+}
+
+const FieldDescription& Field::description() const { return impl_->desc; }
+const FileInfo& Field::file_info() const { return impl_->info; }
+const DirectionalSphere& Field::directional_sphere() const { return *impl_->sphere; }
+uint64_t Field::vertex_count() const { return impl_->desc.vertex_count; }
+uint64_t Field::unit_count() const { return impl_->desc.unit_count; }
+uint64_t Field::group_count() const { return impl_->group_count; }
+int Field::channels() const { return impl_->desc.channels; }
+const std::vector<std::pair<std::string, std::string>>& Field::metadata() const { return impl_->metadata; }
+uint64_t Field::memory_in_use() const { return impl_->memory.load(); }
+
+std::optional<std::string_view> Field::metadata_value(std::string_view key) const {
+  const auto& m = impl_->metadata;
+  auto it = std::lower_bound(m.begin(), m.end(), key, [](const auto& e, std::string_view k) { return e.first < k; });
+  if (it == m.end() || it->first != key) return std::nullopt;
+  return std::string_view(it->second);
+}
+
+Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor,
+                               const CellStencil* stencil, Cell nearest, Rgba& out) {
+  PathCursor* path = cursor ? &cursor->paths_[vertex] : nullptr;
+  DecodeStats* stats = cursor ? &cursor->stats : nullptr;
+  float acc[4] = {0, 0, 0, 0};
+  if (filter == Filter::kNearest) {
+    SLF_RETURN_IF_ERROR(sample_into(vertex, nearest, path, stats, acc, 1.0f));
+  } else {
+    for (int i = 0; i < stencil->count; ++i)
+      SLF_RETURN_IF_ERROR(sample_into(vertex, stencil->cells[i], path, stats, acc, stencil->weights[i]));
+  }
+  for (int c = 0; c < 4; ++c) out[c] = round_channel(acc[c]);
+  if (desc.channels == 3) out[3] = 255;
+  return Status::Ok();
+}
+
+StatusOr<Rgba> Field::lookup(uint64_t vertex, const glm::dvec3& omega, Filter filter, LookupCursor* cursor) const {
+  Rgba out{};
+  SLF_RETURN_IF_ERROR(lookup_vertices(omega, vertex, std::span<Rgba>(&out, 1), filter, cursor));
+  return out;
+}
+
+StatusOr<Rgba> Field::sample(uint64_t vertex, Cell cell, LookupCursor* cursor) const {
+  Impl& m = *impl_;
+  if (vertex >= m.desc.vertex_count) return OutOfRange("vertex " + std::to_string(vertex) + " >= " + std::to_string(m.desc.vertex_count));
+  if (cell.row < 0 || cell.row >= m.sphere->height() || cell.col < 0 || cell.col >= m.sphere->width())
+    return OutOfRange("cell (" + std::to_string(cell.row) + ", " + std::to_string(cell.col) + ") outside the directional sphere");
+  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  Rgba out{};
+  SLF_RETURN_IF_ERROR(m.lookup_one(vertex, Filter::kNearest, cursor, nullptr, cell, out));
+  return out;
+}
+
+Status Field::lookup_vertices(const glm::dvec3& omega, uint64_t first, std::span<Rgba> out, Filter filter,
+                              LookupCursor* cursor) const {
+  Impl& m = *impl_;
+  if (!finite_nonzero(omega)) return bad_direction(omega);
+  if (first > m.desc.vertex_count || out.size() > m.desc.vertex_count - first)
+    return OutOfRange("vertices " + std::to_string(first) + ".." + std::to_string(first + out.size()) +
+                      " outside 0.." + std::to_string(m.desc.vertex_count));
+  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  CellStencil stencil;
+  Cell nearest;
+  if (filter == Filter::kInterpolated)
+    stencil = m.sphere->stencil(omega);
+  else
+    nearest = m.sphere->locate_unchecked(omega);
+  for (size_t i = 0; i < out.size(); ++i)
+    SLF_RETURN_IF_ERROR(m.lookup_one(first + i, filter, cursor, &stencil, nearest, out[i]));
+  return Status::Ok();
+}
+
+Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const glm::dvec3> omegas,
+                           std::span<Rgba> out, Filter filter, LookupCursor* cursor) const {
+  Impl& m = *impl_;
+  if (vertices.size() != omegas.size() || vertices.size() != out.size())
+    return InvalidArgument("lookup_pairs: vertices, directions and output differ in length");
+  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    if (vertices[i] >= m.desc.vertex_count)
+      return OutOfRange("vertex " + std::to_string(vertices[i]) + " >= " + std::to_string(m.desc.vertex_count));
+    if (!finite_nonzero(omegas[i])) return bad_direction(omegas[i]);
+    CellStencil stencil;
+    Cell nearest;
+    if (filter == Filter::kInterpolated)
+      stencil = m.sphere->stencil(omegas[i]);
+    else
+      nearest = m.sphere->locate_unchecked(omegas[i]);
+    SLF_RETURN_IF_ERROR(m.lookup_one(vertices[i], filter, cursor, &stencil, nearest, out[i]));
+  }
+  return Status::Ok();
+}
+
+StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter filter, LookupCursor* cursor) const {
+  Impl& m = *impl_;
+  if (!finite_nonzero(omega)) return bad_direction(omega);
+  const glm::dvec3 q = p - m.desc.centre;
+  if (!finite_nonzero(q))
+    return InvalidArgument("ray: the point is the sphere's centre or not finite");
+  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.build_locator());
+  const detail::TriangleHit hit = m.locator->locate(q);
+  CellStencil stencil;
+  Cell nearest;
+  if (filter == Filter::kInterpolated)
+    stencil = m.sphere->stencil(omega);
+  else
+    nearest = m.sphere->locate_unchecked(omega);
+  double acc[4] = {0, 0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    if (hit.weights[k] == 0) continue;
+    Rgba c{};
+    SLF_RETURN_IF_ERROR(m.lookup_one(hit.vertices[k], filter, cursor, &stencil, nearest, c));
+    for (int i = 0; i < 4; ++i) acc[i] += hit.weights[k] * c[i];
+  }
+  Rgba out{};
+  for (int i = 0; i < 4; ++i) out[i] = uint8_t(std::clamp(std::lround(acc[i]), 0l, 255l));
+  return out;
+}
+
+StatusOr<UnitView> Field::unit_view(uint64_t unit) const {
+  if (unit >= impl_->desc.unit_count)
+    return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(impl_->desc.unit_count));
+  SLF_RETURN_IF_ERROR(impl_->unit_ready(unit));
+  return impl_->view_unchecked(unit);
+}
+
+StatusOr<UnitImage> Field::decode_unit(uint64_t unit) const {
+  SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(unit));
+  UnitImage img;
+  img.channels = impl_->desc.channels;
+  img.pixels.resize(size_t(kUnitPixels) * size_t(img.channels));
+  slf::decode_unit(v, img.pixels.data());
+  return img;
+}
+
+StatusOr<std::vector<uint8_t>> Field::decode_sphere(uint64_t vertex) const {
+  Impl& m = *impl_;
+  if (vertex >= m.desc.vertex_count)
+    return OutOfRange("vertex " + std::to_string(vertex) + " >= " + std::to_string(m.desc.vertex_count));
+  const int w = m.sphere->width(), h = m.sphere->height(), ch = m.desc.channels;
+  std::vector<uint8_t> out(size_t(w) * size_t(h) * size_t(ch));
+  const bool whole_units = int64_t(w) * h >= 8192;
+  std::vector<uint8_t> unit_pixels;
+  int64_t decoded_unit = -1;
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const UnitLayout::Location loc = m.layout->locate(int64_t(vertex), r, c);
+      SLF_RETURN_IF_ERROR(m.unit_ready(uint64_t(loc.unit)));
+      uint8_t* dst = &out[(size_t(r) * size_t(w) + size_t(c)) * size_t(ch)];
+      if (!whole_units) {
+        decode_pixel(m.view_unchecked(uint64_t(loc.unit)), loc.row, loc.col, dst);
+        continue;
+      }
+      if (loc.unit != decoded_unit) {
+        unit_pixels.resize(size_t(kUnitPixels) * size_t(ch));
+        slf::decode_unit(m.view_unchecked(uint64_t(loc.unit)), unit_pixels.data());
+        decoded_unit = loc.unit;
+      }
+      std::memcpy(dst, &unit_pixels[(size_t(loc.row) * kUnitSize + size_t(loc.col)) * size_t(ch)], size_t(ch));
+    }
+  }
+  return out;
+}
+
+StatusOr<EncodedGroup> Field::encoded_group(uint64_t group) const {
+  Impl& m = *impl_;
+  if (group >= m.group_count)
+    return OutOfRange("group " + std::to_string(group) + " >= " + std::to_string(m.group_count));
+  EncodedGroup g;
+  const uint64_t first = group * uint64_t(m.desc.group_size);
+  const uint64_t last = std::min(m.desc.unit_count, first + uint64_t(m.desc.group_size));
+  for (uint64_t u = first; u < last; ++u) {
+    SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(u));
+    EncodedUnit e;
+    e.nonnull_subblocks = v.nonnull_subblocks;
+    e.coefficient_count = v.coefficient_count;
+    std::memcpy(e.tags.data(), v.tags, kSubblockCount);
+    e.flags.assign(v.flags, v.flags + 8 * size_t(v.nonnull_subblocks));
+    e.offsets.resize(v.nonnull_subblocks);
+    for (size_t i = 0; i < e.offsets.size(); ++i) e.offsets[i] = load_u16le(v.offsets + 2 * i);
+    e.stream.assign(v.stream, v.stream + v.stream_bytes);
+    g.units.push_back(std::move(e));
+    if (m.desc.vq && u == first) {
+      ColourTable t;
+      t.channels = m.desc.channels;
+      t.entries = v.table_entries;
+      t.data.assign(v.table, v.table + size_t(t.entries) * size_t(t.channels));
+      g.table = std::move(t);
+    }
+  }
+  return g;
+}
+
+StatusOr<const TriangleMesh*> Field::mesh() const {
+  SLF_RETURN_IF_ERROR(impl_->load_mesh());
+  return &impl_->mesh;
+}
+
+StatusOr<std::vector<glm::dvec3>> Field::model_vertices() const {
+  SLF_ASSIGN_OR_RETURN(const TriangleMesh* m, mesh());
+  std::vector<glm::dvec3> out(m->vertices.size());
+  for (size_t i = 0; i < out.size(); ++i) out[i] = impl_->desc.centre + impl_->desc.radius * m->vertices[i];
+  return out;
+}
+
+StatusOr<std::vector<glm::dvec3>> Field::world_vertices() const {
+  SLF_ASSIGN_OR_RETURN(std::vector<glm::dvec3> out, model_vertices());
+  const auto& t = impl_->desc.world_transform;
+  for (glm::dvec3& v : out)
+    v = {t[0] * v.x + t[1] * v.y + t[2] * v.z + t[3], t[4] * v.x + t[5] * v.y + t[6] * v.z + t[7],
+         t[8] * v.x + t[9] * v.y + t[10] * v.z + t[11]};
+  return out;
+}
+
+Status Field::verify_all() const {
+  for (uint64_t u = 0; u < impl_->desc.unit_count; ++u) SLF_RETURN_IF_ERROR(impl_->unit_ready(u));
+  return impl_->load_mesh();
+}
+
+}  // namespace slf
