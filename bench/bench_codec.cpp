@@ -1,0 +1,194 @@
+// Unit codec benchmarks (issue 3, item 9). Each benchmark measures its baseline in the same
+// run and reports the ratio as a counter:
+//   BM_Encode/vq:{0,1}             MB/s of raw unit data; x_vs_novq = VQ-off time / this time
+//   BM_RandomAccess/rank:{0,1}     ns per cold lookup of random pixels; x_vs_raw = this /
+//                                  raw-array read, x_decode_unit = decode_unit / this lookup
+//   BM_Turntable/rank/incremental  ns per lookup along a turntable walk (64 spheres, 1 degree
+//                                  a frame); x_vs_cold = cold decode_pixel / this, hit_rate
+// Run: build-*/bench/bench_codec  (or scripts/bench.sh).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "format/codec/unit_codec.h"
+#include "format/codec/unit_layout.h"
+
+namespace slf {
+namespace {
+
+uint64_t lcg(uint64_t& s) {
+  s = s * 6364136223846793005ull + 1442695040888963407ull;
+  return s >> 33;
+}
+
+// Eight level-4 units of smooth "directional sphere" images with mild noise.
+std::vector<UnitImage> sample_units() {
+  std::vector<UnitImage> units(8);
+  uint64_t s = 7;
+  for (size_t u = 0; u < units.size(); ++u) {
+    units[u].channels = 3;
+    units[u].pixels.resize(size_t(kUnitPixels) * 3);
+    for (int r = 0; r < kUnitSize; ++r)
+      for (int c = 0; c < kUnitSize; ++c)
+        for (int ch = 0; ch < 3; ++ch) {
+          const double x = std::sin(0.05 * (c % 64) * (ch + 1) + 0.3 * double(u)) * std::cos(0.09 * (r % 32));
+          units[u].pixels[(size_t(r) * kUnitSize + c) * 3 + ch] = uint8_t(std::lround(127 + 100 * x) + int(lcg(s) % 7) - 3);
+        }
+  }
+  return units;
+}
+
+template <typename F>
+double seconds_of(F&& f, int reps) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < reps; ++i) f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+}
+
+struct Coded {
+  std::vector<UnitImage> raw = sample_units();
+  EncodedGroup group;
+  std::vector<std::vector<uint8_t>> offsets;
+  std::vector<UnitView> views;
+  Coded() {
+    EncodeOptions o;
+    o.alpha = 0.10;
+    group = std::move(encode_group(raw, o)).value();
+    for (const EncodedUnit& u : group.units) offsets.push_back(serialise_offsets(u));
+    for (size_t i = 0; i < group.units.size(); ++i)
+      views.push_back(make_view(group.units[i], offsets[i], &*group.table, 3));
+  }
+};
+
+const Coded& coded() {
+  static const Coded c;
+  return c;
+}
+
+void BM_Encode(benchmark::State& state) {
+  const std::vector<UnitImage> units = sample_units();
+  EncodeOptions o;
+  o.alpha = 0.10;
+  o.vq = state.range(0) != 0;
+  for (auto _ : state) benchmark::DoNotOptimize(encode_group(units, o));
+  const double raw_bytes = double(units.size()) * kUnitPixels * 3;
+  state.SetBytesProcessed(int64_t(state.iterations() * raw_bytes));
+  EncodeOptions off = o;
+  off.vq = false;
+  const double t_off = seconds_of([&] { benchmark::DoNotOptimize(encode_group(units, off)); }, 5);
+  const double t_this = seconds_of([&] { benchmark::DoNotOptimize(encode_group(units, o)); }, 5);
+  state.counters["MB_per_s"] = raw_bytes / t_this / 1e6;
+  state.counters["x_vs_novq"] = t_off / t_this;
+}
+BENCHMARK(BM_Encode)->ArgName("vq")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+struct Probe {
+  uint8_t unit, row, col;
+};
+
+std::vector<Probe> random_probes(size_t n) {
+  std::vector<Probe> p(n);
+  uint64_t s = 3;
+  for (Probe& q : p) q = {uint8_t(lcg(s) % 8), uint8_t(lcg(s) % 128), uint8_t(lcg(s) % 128)};
+  return p;
+}
+
+void BM_RandomAccess(benchmark::State& state) {
+  const Coded& c = coded();
+  const RankMethod rank = state.range(0) ? RankMethod::kTable16 : RankMethod::kPopcount;
+  const std::vector<Probe> probes = random_probes(1 << 14);
+  uint8_t px[4];
+  unsigned sink = 0;
+  auto lookups = [&] {
+    for (const Probe& q : probes) {
+      decode_pixel(c.views[q.unit], q.row, q.col, px, rank);
+      sink += px[0];
+    }
+  };
+  for (auto _ : state) {
+    lookups();
+    benchmark::DoNotOptimize(sink);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations() * probes.size()));
+  const double t_this = seconds_of(lookups, 20) / double(probes.size());
+  const double t_raw = seconds_of([&] {
+    for (const Probe& q : probes) {
+      std::memcpy(px, &c.raw[q.unit].pixels[(size_t(q.row) * kUnitSize + q.col) * 3], 3);
+      sink += px[0];
+      benchmark::ClobberMemory();
+    }
+  }, 20) / double(probes.size());
+  std::vector<uint8_t> whole(size_t(kUnitPixels) * 3);
+  const double t_unit = seconds_of([&] { decode_unit(c.views[sink % 8], whole.data()); benchmark::ClobberMemory(); }, 50);
+  benchmark::DoNotOptimize(sink);
+  state.counters["ns_per_lookup"] = t_this * 1e9;
+  state.counters["ns_raw_read"] = t_raw * 1e9;
+  state.counters["x_vs_raw"] = t_this / t_raw;
+  state.counters["x_decode_unit"] = t_unit / t_this;
+}
+BENCHMARK(BM_RandomAccess)->ArgName("rank")->Arg(0)->Arg(1);
+
+// 64 level-4 spheres (8 per unit, 2 across x 4 down); each frame the object turns by one
+// degree, so every sphere's texel column advances by 64/360 of a texel on a fixed row (a
+// latitude-longitude stand-in for the directional map).
+std::vector<Probe> turntable_probes(int frames) {
+  auto layout = UnitLayout::Create(4, 64).value();
+  std::vector<Probe> p;
+  uint64_t s = 11;
+  std::vector<int> rows(64), phase(64);
+  for (int v = 0; v < 64; ++v) { rows[size_t(v)] = int(lcg(s) % 32); phase[size_t(v)] = int(lcg(s) % 360); }
+  for (int f = 0; f < frames; ++f)
+    for (int v = 0; v < 64; ++v) {
+      const int col = ((f + phase[size_t(v)]) % 360) * 64 / 360;
+      const auto at = layout.locate(v, rows[size_t(v)], col);
+      p.push_back({uint8_t(at.unit), uint8_t(at.row), uint8_t(at.col)});
+    }
+  return p;
+}
+
+void BM_Turntable(benchmark::State& state) {
+  const Coded& c = coded();
+  const RankMethod rank = state.range(0) ? RankMethod::kTable16 : RankMethod::kPopcount;
+  const bool incremental = state.range(1) != 0;
+  const std::vector<Probe> probes = turntable_probes(360);
+  std::vector<PathCursor> cursors(64);
+  DecodeStats stats;
+  uint8_t px[4];
+  unsigned sink = 0;
+  auto walk = [&](bool inc, DecodeStats* st) {
+    for (size_t i = 0; i < probes.size(); ++i) {
+      const Probe& q = probes[i];
+      if (inc) decode_pixel_incremental(c.views[q.unit], q.row, q.col, cursors[i % 64], px, rank, st);
+      else decode_pixel(c.views[q.unit], q.row, q.col, px, rank);
+      sink += px[0];
+    }
+  };
+  for (auto _ : state) {
+    walk(incremental, &stats);
+    benchmark::DoNotOptimize(sink);
+  }
+  state.SetItemsProcessed(int64_t(state.iterations() * probes.size()));
+  const double t_this = seconds_of([&] { walk(incremental, nullptr); }, 10) / double(probes.size());
+  const double t_cold = seconds_of([&] { walk(false, nullptr); }, 10) / double(probes.size());
+  const double t_raw = seconds_of([&] {
+    for (const Probe& q : probes) {
+      std::memcpy(px, &c.raw[q.unit].pixels[(size_t(q.row) * kUnitSize + q.col) * 3], 3);
+      sink += px[0];
+      benchmark::ClobberMemory();
+    }
+  }, 10) / double(probes.size());
+  benchmark::DoNotOptimize(sink);
+  state.counters["ns_per_lookup"] = t_this * 1e9;
+  state.counters["x_vs_cold"] = t_cold / t_this;
+  state.counters["x_vs_raw"] = t_this / t_raw;
+  if (incremental) state.counters["hit_rate"] = stats.hit_rate();
+}
+BENCHMARK(BM_Turntable)->ArgNames({"rank", "incremental"})->ArgsProduct({{0, 1}, {0, 1}});
+
+}  // namespace
+}  // namespace slf
+
+BENCHMARK_MAIN();
