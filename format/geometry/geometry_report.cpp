@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
+
 #include "format/geometry/directional_sphere.h"
 #include "format/geometry/positional_sphere.h"
 
@@ -22,8 +24,18 @@ struct PositionalRow {
   const char* base;
   int level;
   int64_t vertices, triangles;
-  double coherent_deg, random_deg;
+  double coherent_deg, random_deg, edge_deg;
 };
+
+double mean_edge_angle(const TriangleMesh& m) {
+  double sum = 0;
+  for (const auto& t : m.triangles) {
+    const glm::dvec3& a = m.vertices[t[0]];
+    const glm::dvec3& b = m.vertices[t[1]];
+    sum += std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
+  }
+  return m.triangles.empty() ? 0 : sum / double(m.triangles.size());
+}
 
 constexpr int kReportPositionalLevels = 7;
 
@@ -69,7 +81,8 @@ void write_geometry_report(std::ostream& out, bool json) {
       pos.push_back({positional_base_name(base), level, int64_t(mesh->vertices.size()),
                      int64_t(mesh->triangles.size()),
                      mean_consecutive_angle(mesh->vertices) * kDeg,
-                     mean_random_order_angle(mesh->vertices) * kDeg});
+                     mean_random_order_angle(mesh->vertices) * kDeg,
+                     mean_edge_angle(*mesh) * kDeg});
     }
   }
 
@@ -89,7 +102,8 @@ void write_geometry_report(std::ostream& out, bool json) {
       out << "    {\"base\": \"" << r.base << "\", \"level\": " << r.level
           << ", \"vertices\": " << r.vertices << ", \"triangles\": " << r.triangles
           << ", \"mean_consecutive_angle_deg\": " << fmt("%.6f", r.coherent_deg)
-          << ", \"mean_random_order_angle_deg\": " << fmt("%.6f", r.random_deg) << "}"
+          << ", \"mean_random_order_angle_deg\": " << fmt("%.6f", r.random_deg)
+          << ", \"mean_edge_angle_deg\": " << fmt("%.6f", r.edge_deg) << "}"
           << (i + 1 < pos.size() ? ",\n" : "\n");
     }
     out << "  ]\n}\n";
@@ -107,14 +121,16 @@ void write_geometry_report(std::ostream& out, bool json) {
     out << line;
   }
   out << "\nPositional sphere (base subdivided L times, projected; vertices in 3-D Hilbert order)\n"
-      << "base         level    vertices   triangles   mean angle between consecutive vertices\n"
-      << "                                             stored order  random order   ratio\n";
+      << "base         level    vertices   triangles   mean angle between consecutive vertices"
+         "      mean edge\n"
+      << "                                             stored order    random order   ratio\n";
   for (const auto& r : pos) {
     char line[160];
-    std::snprintf(line, sizeof line, "%-12s %5d  %10lld  %10lld  %10.4f deg  %10.4f deg  %6.3f\n",
+    std::snprintf(line, sizeof line,
+                  "%-12s %5d  %10lld  %10lld  %10.4f deg  %10.4f deg  %6.3f  %10.4f deg\n",
                   r.base, r.level, static_cast<long long>(r.vertices),
                   static_cast<long long>(r.triangles), r.coherent_deg, r.random_deg,
-                  r.random_deg > 0 ? r.coherent_deg / r.random_deg : 0.0);
+                  r.random_deg > 0 ? r.coherent_deg / r.random_deg : 0.0, r.edge_deg);
     out << line;
   }
 }
