@@ -279,7 +279,9 @@ StatusOr<scene_detail::VoxelGrid> read_raw_volume(const Fields& f, const json& v
                          std::to_string(limits.max_voxels) + " voxels");
   const uint64_t payload = *voxels * uint64_t(bits / 8);
   const std::string file = resolve(base_dir, path);
-  SLF_ASSIGN_OR_RETURN(auto bytes, read_file(file, std::min(limits.max_raw_bytes, payload + uint64_t(header))));
+  auto read = read_file(file, std::min(limits.max_raw_bytes, payload + uint64_t(header)));
+  if (!read.ok()) return read.status().with_context("'" + f.file() + "': volume.path");
+  const std::vector<uint8_t>& bytes = *read;
   if (!range_within(uint64_t(header), payload, bytes.size()))
     return Truncated("'" + file + "': expected " + std::to_string(payload) + " bytes of voxels after " +
                      std::to_string(header) + " header bytes, the file has " + std::to_string(bytes.size()));

@@ -1,0 +1,208 @@
+// slf render-scene: ray-cast a scene (JSON, or the embedded phantom) into ground-truth
+// images, light slabs, lumigraph cubes or a .slf field sampled from exact rays.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "cli/command.h"
+#include "converters/field_builder.h"
+#include "scene/scene.h"
+
+namespace slf::cli {
+namespace {
+
+struct RenderSceneOptions {
+  std::string scene_path;
+  bool phantom = false;
+  bool no_skin = false;
+  bool describe = false;
+  std::string image;
+  std::string projection = "perspective";
+  double azimuth = 0, elevation = 0, distance = 4, fov = 40, ortho_height = 2.4;
+  std::string size = "256x256";
+  std::string up = "z";
+  std::vector<double> target = {0, 0, 0};
+  std::string cube_dir, slab_dir, slab_face = "px", format = "png";
+  int cube_uv = 8, cube_st = 64;
+  double st_half = 1.1, uv_distance = 3.0, uv_half = 0.0;
+  std::string slf_path;
+  std::string positional = "octahedron";
+  int positional_level = 5, directional_level = 4;
+  double alpha = 0.10, radius = 0.0;
+  int threads = 0;
+  bool quiet = false;
+};
+
+Status parse_size(const std::string& text, int& w, int& h) {
+  char x = 0;
+  std::istringstream s(text);
+  if (!(s >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0 || w > 32768 || h > 32768 || !s.eof())
+    return InvalidArgument("--size: expected WIDTHxHEIGHT (1..32768), got \"" + text + "\"");
+  return Status::Ok();
+}
+
+StatusOr<Camera> make_camera(const RenderSceneOptions& o) {
+  Camera c;
+  if (o.projection == "parallel") c.projection = Projection::kParallel;
+  else if (o.projection == "perspective") c.projection = Projection::kPerspective;
+  else return InvalidArgument("--projection: expected parallel or perspective");
+  if (o.up == "z") c.up_axis = UpAxis::kZ;
+  else if (o.up == "y") c.up_axis = UpAxis::kY;
+  else return InvalidArgument("--up: expected z or y");
+  if (o.target.size() != 3) return InvalidArgument("--target: expected 3 numbers");
+  c.target = {o.target[0], o.target[1], o.target[2]};
+  c.azimuth_deg = o.azimuth;
+  c.elevation_deg = o.elevation;
+  c.distance = o.distance;
+  c.fov_y_deg = o.fov;
+  c.ortho_height = o.ortho_height;
+  SLF_RETURN_IF_ERROR(parse_size(o.size, c.width, c.height));
+  if (const std::string why = c.check(); !why.empty()) return InvalidArgument(why);
+  return c;
+}
+
+StatusOr<PositionalBase> parse_base(const std::string& s) {
+  if (s == "octahedron") return PositionalBase::kOctahedron;
+  if (s == "icosahedron") return PositionalBase::kIcosahedron;
+  return InvalidArgument("--positional: expected octahedron or icosahedron, got \"" + s + "\"");
+}
+
+int run(const RenderSceneOptions& o) {
+  const char* cmd = "render-scene";
+  if (o.phantom == !o.scene_path.empty()) {
+    std::cerr << "slf render-scene: give a SCENE.json or --phantom (not both)\n";
+    return kExitUsage;
+  }
+  if (o.image.empty() && o.cube_dir.empty() && o.slab_dir.empty() && o.slf_path.empty() && !o.describe) {
+    std::cerr << "slf render-scene: nothing to do: give --image, --cube, --slab, --slf or --describe\n";
+    return kExitUsage;
+  }
+  std::unique_ptr<Scene> scene;
+  if (o.phantom) {
+    PhantomOptions po;
+    po.skin = !o.no_skin;
+    scene = make_phantom_scene(po);
+  } else {
+    auto loaded = load_scene(o.scene_path);
+    if (!loaded.ok()) return report_error(cmd, loaded.status());
+    scene = std::move(loaded).value();
+  }
+  if (o.describe) std::cout << scene->describe() << "\n";
+  RenderOptions ro;
+  ro.threads = o.threads;
+  ro.progress = o.quiet ? Progress::Mode::kQuiet : Progress::Mode::kAuto;
+
+  if (!o.image.empty()) {
+    auto camera = make_camera(o);
+    if (!camera.ok()) return report_error(cmd, camera.status());
+    auto image = render_image(*scene, *camera, ro);
+    if (!image.ok()) return report_error(cmd, image.status());
+    if (Status s = write_render(*image, o.image); !s.ok()) return report_error(cmd, s);
+    if (!o.quiet) std::cerr << "wrote " << o.image << "\n";
+  }
+  CubeOptions co;
+  co.st_half = o.st_half;
+  co.uv_distance = o.uv_distance;
+  co.uv_half = o.uv_half > 0.0 ? o.uv_half : o.uv_distance;
+  co.samples_uv = o.cube_uv;
+  co.samples_st = o.cube_st;
+  co.extension = o.format;
+  co.render = ro;
+  if (!o.cube_dir.empty()) {
+    if (Status s = render_cube(*scene, co, o.cube_dir); !s.ok()) return report_error(cmd, s);
+    if (!o.quiet) std::cerr << "wrote " << o.cube_dir << "/cube.lid and 6 x " << co.samples_uv * co.samples_uv
+                            << " images\n";
+  }
+  if (!o.slab_dir.empty()) {
+    const auto slabs = cube_slabs(co);
+    const SlabGeometry* face = nullptr;
+    for (const auto& s : slabs)
+      if (s.name == "cube_" + o.slab_face) face = &s;
+    if (!face) {
+      std::cerr << "slf render-scene: --face: expected px, nx, py, ny, pz or nz\n";
+      return kExitUsage;
+    }
+    if (Status s = render_slab_images(*scene, *face, o.slab_dir, o.format, ro); !s.ok()) return report_error(cmd, s);
+    if (Status s = write_slab_lid({*face}, o.slab_dir, "slab.lid", o.format); !s.ok()) return report_error(cmd, s);
+    if (!o.quiet) std::cerr << "wrote " << o.slab_dir << "/slab.lid\n";
+  }
+  if (!o.slf_path.empty()) {
+    BuildOptions bo;
+    auto base = parse_base(o.positional);
+    if (!base.ok()) return report_error(cmd, base.status());
+    bo.positional_base = *base;
+    bo.positional_level = o.positional_level;
+    bo.directional_level = o.directional_level;
+    bo.alpha = o.alpha;
+    bo.threads = o.threads;
+    bo.progress = ro.progress;
+    if (o.radius > 0.0) {
+      bo.centre = glm::dvec3(0.0);
+      bo.radius = o.radius;
+    }
+    bo.metadata.push_back({"source", o.phantom ? std::string("embedded phantom") : o.scene_path});
+    bo.metadata.push_back({"sampling", "exact rays from slf render-scene"});
+    auto report = build_field(*scene, bo, o.slf_path);
+    if (!report.ok()) return report_error(cmd, report.status());
+    if (!o.quiet)
+      std::cerr << "wrote " << o.slf_path << ": " << report->vertex_count << " vertices, coverage "
+                << report->coverage() * 100.0 << " %\n";
+  }
+  return kExitOk;
+}
+
+std::function<int()> setup_render_scene(CLI::App& sub) {
+  auto o = std::make_shared<RenderSceneOptions>();
+  sub.add_option("scene", o->scene_path, "Scene description (JSON, spec/scene.md)");
+  sub.add_flag("--phantom", o->phantom,
+               "Use the embedded default: the Kak-Slaney 3-D Shepp-Logan head phantom in [-1,1]^3");
+  sub.add_flag("--no-skin", o->no_skin, "With --phantom: leave out the semi-transparent skin ellipsoid");
+  sub.add_flag("--describe", o->describe, "Print what the scene holds and which effects it computes");
+  sub.add_option("--image", o->image,
+                 "Ground-truth image: .png (8-bit RGB), .exr (float RGBA, premultiplied), .tif (16-bit RGB)");
+  sub.add_option("--projection", o->projection, "parallel or perspective")->capture_default_str();
+  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (up z: 0 = eye on +x, 90 = on +y)")
+      ->capture_default_str();
+  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees (90 = above)")->capture_default_str();
+  sub.add_option("--distance", o->distance, "Eye distance from the target")->capture_default_str();
+  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view in degrees")->capture_default_str();
+  sub.add_option("--ortho-height", o->ortho_height, "Parallel: full vertical extent of the view")
+      ->capture_default_str();
+  sub.add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  sub.add_option("--up", o->up, "Up axis: z or y (spec/scene.md, camera model)")->capture_default_str();
+  sub.add_option("--target", o->target, "Orbit centre x y z")->expected(3);
+  sub.add_option("--cube", o->cube_dir, "Write a lumigraph cube (6 slabs, cube.lid + images) into this folder");
+  sub.add_option("--slab", o->slab_dir, "Write one slab (slab.lid + images), the cube face --face");
+  sub.add_option("--face", o->slab_face, "With --slab: px, nx, py, ny, pz or nz")->capture_default_str();
+  sub.add_option("--format", o->format, "Slab image format: png, exr or tif")->capture_default_str();
+  sub.add_option("--cube-uv", o->cube_uv, "Cameras per side of each slab")->capture_default_str();
+  sub.add_option("--cube-st", o->cube_st, "Pixels per side of each slab image")->capture_default_str();
+  sub.add_option("--st-half", o->st_half, "Half size of the cube whose faces are the st planes")
+      ->capture_default_str();
+  sub.add_option("--uv-distance", o->uv_distance, "Distance of the uv (camera) planes from the centre")
+      ->capture_default_str();
+  sub.add_option("--uv-half", o->uv_half, "Half size of the uv planes (default: --uv-distance)");
+  sub.add_option("--slf", o->slf_path, "Write a .slf field sampled from exact rays (no slab resampling)");
+  sub.add_option("--positional", o->positional, "With --slf: octahedron or icosahedron")->capture_default_str();
+  sub.add_option("--positional-level", o->positional_level, "With --slf: positional subdivision level")
+      ->capture_default_str();
+  sub.add_option("--directional-level", o->directional_level, "With --slf: directional level")
+      ->capture_default_str();
+  sub.add_option("--alpha", o->alpha, "With --slf: fraction of wavelet coefficients kept")->capture_default_str();
+  sub.add_option("--radius", o->radius,
+                 "With --slf: positional sphere radius about the origin (default: from the scene's bounds)");
+  sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub.add_flag("--quiet", o->quiet, "No progress output");
+  return [o]() { return run(*o); };
+}
+
+}  // namespace
+}  // namespace slf::cli
+
+SLF_REGISTER_COMMAND(render_scene, "render-scene",
+                     "Ray-cast a scene (or the embedded phantom) into images, slabs, cubes or a .slf",
+                     slf::cli::setup_render_scene)
