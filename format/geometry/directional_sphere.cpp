@@ -30,6 +30,22 @@ int base_of(const glm::dvec3& d) {
 
 }  // namespace
 
+Cell cell_of_local(int base, int lr, int lc, int level) {
+  const int n = 1 << level;
+  return {(base & 2) ? n + lr : n - 1 - lr,
+          ((base & 1) ? n + lc : n - 1 - lc) + ((base & 4) ? 2 * n : 0)};
+}
+
+int local_of_cell(Cell cell, int level, int* lr, int* lc) {
+  const int n = 1 << level;
+  const int hemi = cell.col >= 2 * n ? 1 : 0;
+  const int col = cell.col - hemi * 2 * n;
+  const bool bottom = cell.row >= n, right = col >= n;
+  *lr = bottom ? cell.row - n : n - 1 - cell.row;
+  *lc = right ? col - n : n - 1 - col;
+  return (right ? 1 : 0) | (bottom ? 2 : 0) | (hemi ? 4 : 0);
+}
+
 FacePoint face_point(const glm::dvec3& direction, DirectionalMap map) {
   const glm::dvec3 d = rescaled(direction);
   FacePoint p;
@@ -113,22 +129,12 @@ Cell array_cell(int base, const LatticeCell& lc, int level) {
     lr = (lr << 1) | (label >> 1);
     lcol = (lcol << 1) | (label & 1);
   }
-  const int n = 1 << level;
-  Cell cell;
-  cell.row = (base & 2) ? n + lr : n - 1 - lr;
-  cell.col = ((base & 1) ? n + lcol : n - 1 - lcol) + ((base & 4) ? 2 * n : 0);
-  return cell;
+  return cell_of_local(base, lr, lcol, level);
 }
 
 LatticeCell lattice_of(Cell cell, int level, int* base) {
-  const int n = 1 << level;
-  const int hemi = cell.col >= 2 * n ? 1 : 0;
-  const int col = cell.col - hemi * 2 * n;
-  const bool bottom = cell.row >= n;
-  const bool right = col >= n;
-  *base = (right ? 1 : 0) | (bottom ? 2 : 0) | (hemi ? 4 : 0);
-  const int lr = bottom ? cell.row - n : n - 1 - cell.row;
-  const int lcol = right ? col - n : n - 1 - col;
+  int lr = 0, lcol = 0;
+  *base = local_of_cell(cell, level, &lr, &lcol);
   // Rebuild from the leaf upwards: a leaf is the whole triangle of a size-1 lattice.
   LatticeCell lc;
   int size = 1;
@@ -243,33 +249,22 @@ double DirectionalSphere::solid_angle(Cell cell) const {
 }
 
 DirectionalSphere::LeafCode DirectionalSphere::code(Cell cell) const {
-  const Cell c = clamped(cell);
-  const int n = 1 << level_;
-  const int hemi = c.col >= 2 * n ? 1 : 0;
-  const int col = c.col - hemi * 2 * n;
-  const bool bottom = c.row >= n, right = col >= n;
-  const uint32_t lr = bottom ? c.row - n : n - 1 - c.row;
-  const uint32_t lcol = right ? col - n : n - 1 - col;
+  int lr = 0, lcol = 0;
   LeafCode out;
-  out.base = (right ? 1 : 0) | (bottom ? 2 : 0) | (hemi ? 4 : 0);
+  out.base = gd::local_of_cell(clamped(cell), level_, &lr, &lcol);
   for (int d = level_ - 1; d >= 0; --d)
-    out.path = (out.path << 2) | (((lr >> d) & 1) << 1) | ((lcol >> d) & 1);
+    out.path = (out.path << 2) | (((uint32_t(lr) >> d) & 1) << 1) | ((uint32_t(lcol) >> d) & 1);
   return out;
 }
 
 Cell DirectionalSphere::cell(LeafCode code) const {
-  const int n = 1 << level_;
-  const int base = code.base & 7;
   uint32_t lr = 0, lcol = 0;
   for (int d = level_ - 1; d >= 0; --d) {
     const uint32_t label = (code.path >> (2 * d)) & 3;
     lr = (lr << 1) | (label >> 1);
     lcol = (lcol << 1) | (label & 1);
   }
-  Cell out;
-  out.row = (base & 2) ? n + int(lr) : n - 1 - int(lr);
-  out.col = ((base & 1) ? n + int(lcol) : n - 1 - int(lcol)) + ((base & 4) ? 2 * n : 0);
-  return out;
+  return gd::cell_of_local(code.base & 7, int(lr), int(lcol), level_);
 }
 
 namespace {

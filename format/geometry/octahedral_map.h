@@ -39,6 +39,9 @@ struct LatticeCell {
 
 // The leaf of the level-`level` lattice containing (a, b, c), tie rules of spec/geometry.md.
 LatticeCell lattice_cell(double a, double b, double c, int level);
+// Face-local square position (row lr, column lc; (0, 0) at the pole) <-> array cell.
+Cell cell_of_local(int base, int lr, int lc, int level);
+int local_of_cell(Cell cell, int level, int* lr, int* lc);  // returns the base
 // Lattice cell <-> array cell.
 Cell array_cell(int base, const LatticeCell& lc, int level);
 LatticeCell lattice_of(Cell cell, int level, int* base);
