@@ -6,11 +6,14 @@
 #include <cstring>
 #include <memory>
 
+#include <glm/geometric.hpp>
+
 #include "format/codec/unit_codec.h"
 #include "format/codec/unit_layout.h"
 #include "format/container/chunks.h"
 #include "format/container/field_writer.h"
 #include "format/core/bytes.h"
+#include "format/core/checked.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
 #include "format/core/parallel.h"
@@ -360,7 +363,7 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
     uint64_t rays = 0, covered = 0;
     std::vector<uint64_t> part_covered;
   };
-  std::vector<Slot> slots(size_t(in_flight));
+  std::vector<Slot> slots(static_cast<size_t>(in_flight));
   uint64_t units_in_range = std::min(plan.units, report.end_group * plan.group_size) -
                             report.first_group * plan.group_size;
   Progress progress(o.shard_count > 1 ? "converting shard" : "converting", units_in_range, "units", o.progress);

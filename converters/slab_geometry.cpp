@@ -12,6 +12,16 @@ namespace {
 
 bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// Unit vector along v, also for denormal or huge components; false for zero or non-finite.
+bool unit_direction(const glm::dvec3& v, glm::dvec3* out) {
+  if (!finite3(v)) return false;
+  double m = std::max({std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)});
+  if (!(m > 0)) return false;
+  glm::dvec3 w = v / m;
+  *out = w / glm::length(w);
+  return finite3(*out);
+}
+
 // The matrix that maps the projective frame (e0, e1, e2, e0+e1+e2) onto p0..p3; false if
 // three of the points are collinear (projectively), which leaves no unique map.
 bool frame_matrix(std::array<glm::dvec3, 4> p, glm::dmat3* out) {
@@ -70,16 +80,18 @@ StatusOr<SlabPlaneMap> SlabPlaneMap::Create(const SlabQuad& quad, const std::str
         return InvalidArgument(corner_error(field, "corner " + std::to_string(i) + " overflows after division by w"));
     }
     double extent = 0;
-    glm::dvec3 centroid(0.0), newell(0.0);
+    glm::dvec3 centroid(0.0), normal(0.0);
     for (int i = 0; i < 4; ++i) {
       centroid += map.corners_[i] * 0.25;
-      newell += glm::cross(map.corners_[i], map.corners_[(i + 1) % 4]);
       for (int j = i + 1; j < 4; ++j) extent = std::max(extent, glm::length(map.corners_[i] - map.corners_[j]));
+      // The plane of the largest corner triangle: robust whatever the quad's shape.
+      glm::dvec3 n = glm::cross(map.corners_[(i + 1) % 4] - map.corners_[i], map.corners_[(i + 2) % 4] - map.corners_[i]);
+      if (glm::length(n) > glm::length(normal)) normal = n;
     }
-    if (!(extent > 0) || !(glm::length(newell) > 1e-12 * extent * extent))
+    if (!(extent > 0) || !(glm::length(normal) > 1e-12 * extent * extent))
       return InvalidArgument(corner_error(field, "degenerate quad (zero area)"));
     map.extent_ = extent;
-    map.normal_ = glm::normalize(newell);
+    map.normal_ = glm::normalize(normal);
     map.anchor_ = centroid;
     for (int i = 0; i < 4; ++i) {
       double off = std::fabs(glm::dot(map.corners_[i] - centroid, map.normal_));
@@ -237,10 +249,8 @@ bool within(double* x, double tol) {
 
 bool SlabGeometry::intersect(const Ray& ray, SlabHit* hit, double tolerance) const {
   const glm::dvec3& o = ray.origin;
-  if (!finite3(o) || !finite3(ray.direction)) return false;
-  double len = glm::length(ray.direction);
-  if (!(len > 0) || !std::isfinite(len)) return false;
-  glm::dvec3 d = ray.direction / len;
+  glm::dvec3 d;
+  if (!finite3(o) || !unit_direction(ray.direction, &d)) return false;
 
   double lu = 0, ls = 0;
   glm::dvec3 pu, ps;

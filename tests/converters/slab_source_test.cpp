@@ -1,0 +1,199 @@
+// Slabs as a RadianceSource against closed-form colours: a textured plane seen through a
+// slab, direction-only radiance seen through 4- and 6-slab sets, planes at infinity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include "converters/slab_source.h"
+#include "tests/converters/test_util.h"
+
+namespace slf {
+namespace {
+
+using testing::quad;
+
+// A linear texture on the plane z = 0.
+glm::vec4 texture(const glm::dvec3& p) { return {float(0.5 + 0.2 * p.x), float(0.5 + 0.15 * p.y), 0.25f, 1.0f}; }
+glm::dvec3 on_plane(const glm::dvec3& o, const glm::dvec3& d) { return o + d * (-o.z / d.z); }
+// Radiance that depends on direction only.
+glm::vec4 sky(const glm::dvec3& d) {
+  glm::dvec3 n = glm::normalize(d);
+  return {float(0.5 + 0.4 * n.x), float(0.5 + 0.4 * n.y), float(0.5 + 0.4 * n.z), 1.0f};
+}
+
+SlabDescription desc(const SlabQuad& uv, const SlabQuad& st, int nuv, int nst, int id = 0) {
+  SlabDescription d;
+  d.id = id;
+  d.basename = std::string("s").append(std::to_string(id));
+  d.uv = uv;
+  d.st = st;
+  d.nu = d.nv = nuv;
+  d.ns = d.nt = nst;
+  return d;
+}
+
+std::unique_ptr<SlabSource> source_of(LightPack pack, SlabSourceOptions o = {}) {
+  auto src = SlabSource::Create(std::make_shared<LightPack>(std::move(pack)), o);
+  EXPECT_TRUE(src.ok()) << src.status().to_string();
+  return std::move(*src);
+}
+
+TEST(SlabSource, TexturedPlaneIsReproducedExactly) {
+  // st quad on the textured plane: every ray's colour is the texture where it meets z = 0,
+  // linear in (s, t) and constant in (u, v), so quadrilinear interpolation is exact.
+  SlabDescription d = desc(quad({-4, -4, 6}, {4, -4, 6}, {4, 4, 6}, {-4, 4, 6}),
+                           quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}), 5, 32);
+  LightPack pack;
+  pack.slabs.push_back(testing::synthetic_slab(d, {}, SampleStorage::kF32, [](auto o, auto dir) {
+    return texture(on_plane(o, dir));
+  }));
+  auto src = source_of(std::move(pack));
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> in(-1 + 1.0 / 32, 1 - 1.0 / 32), eye(-3.5, 3.5);
+  int seen = 0;
+  for (int i = 0; i < 2000; ++i) {
+    glm::dvec3 target(in(rng), in(rng), 0), from(eye(rng), eye(rng), 6 - 1e-9 * i);
+    Ray r{from + (target - from) * 0.3, glm::normalize(target - from)};
+    RaySample s = src->sample_one(r);
+    ASSERT_TRUE(s.covered);
+    ++seen;
+    glm::vec4 want = texture(target);
+    EXPECT_NEAR(s.r, want.r, 1e-5);
+    EXPECT_NEAR(s.g, want.g, 1e-5);
+    EXPECT_NEAR(s.b, want.b, 1e-5);
+    EXPECT_EQ(s.a, 1.0f);
+    EXPECT_EQ(s.source, 0);
+  }
+  EXPECT_EQ(seen, 2000);
+  // Rays the slab does not hold: outside the quads, or the opposite way.
+  EXPECT_FALSE(src->sample_one(Ray{{0, 0, 6}, {0, 0, 1}}).covered);
+  EXPECT_FALSE(src->sample_one(Ray{{30, 0, 6}, {0, 0, -1}}).covered);
+  EXPECT_FALSE(src->sample_one(Ray{{0, 0, 3}, {1, 0, 0}}).covered);
+}
+
+TEST(SlabSource, NearestPicksOneSample) {
+  SlabDescription d = desc(quad({-4, -4, 6}, {4, -4, 6}, {4, 4, 6}, {-4, 4, 6}),
+                           quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}), 3, 4);
+  LightPack pack;
+  pack.slabs.push_back(testing::synthetic_slab(d, {}, SampleStorage::kU8, [](auto o, auto dir) {
+    return texture(on_plane(o, dir));
+  }));
+  SlabSourceOptions o;
+  o.filter = SlabFilter::kNearest;
+  auto src = source_of(std::move(pack), o);
+  // Ray from camera (1, 1) (the centre, at (0, 0, 6)) to pixel (0, 3)'s centre.
+  glm::dvec3 target(-0.75 + 0.1, 0.75 - 0.1, 0);
+  glm::dvec3 from(0, 0, 6);
+  RaySample s = src->sample_one(Ray{from, glm::normalize(target - from)});
+  ASSERT_TRUE(s.covered);
+  EXPECT_FLOAT_EQ(s.r, to_u8(texture({-0.75, 0.75, 0}).r) / 255.0f);
+  EXPECT_FLOAT_EQ(s.g, to_u8(texture({-0.75, 0.75, 0}).g) / 255.0f);
+}
+
+// Six slabs on the faces of the cube [-1, 1]^3 (a lumigraph), uv planes at distance `dist`.
+LightPack cube(int faces, double dist, int nuv, int nst) {
+  LightPack pack;
+  const glm::dvec3 axes[6] = {{0, 0, 1}, {1, 0, 0}, {0, 0, -1}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+  for (int f = 0; f < faces; ++f) {
+    glm::dvec3 n = axes[f];
+    glm::dvec3 a = std::fabs(n.y) > 0.5 ? glm::dvec3(1, 0, 0) : glm::cross(glm::dvec3(0, 1, 0), n);
+    glm::dvec3 b = glm::cross(n, a);
+    double w = dist * 1.5;
+    SlabQuad uv = quad(n * dist - a * w - b * w, n * dist + a * w - b * w, n * dist + a * w + b * w, n * dist - a * w + b * w);
+    SlabQuad st = quad(n - a - b, n + a - b, n + a + b, n - a + b);
+    pack.slabs.push_back(testing::synthetic_slab(desc(uv, st, nuv, nst, f), {}, SampleStorage::kF32,
+                                                 [](auto, auto dir) { return sky(dir); }));
+  }
+  return pack;
+}
+
+double max_error_through_centre(const SlabSource& src, int* uncovered, std::vector<int>* parts, bool horizontal) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  double worst = 0;
+  *uncovered = 0;
+  for (int i = 0; i < 3000; ++i) {
+    glm::dvec3 d(n(rng), n(rng), n(rng));
+    if (horizontal && std::fabs(d.y) > 0.8 * std::max(std::fabs(d.x), std::fabs(d.z))) continue;
+    d = glm::normalize(d);
+    glm::dvec3 through(n(rng) * 0.05, n(rng) * 0.05, n(rng) * 0.05);
+    RaySample s = src.sample_one(Ray{through - d * 2.0, d});
+    if (!s.covered) {
+      ++*uncovered;
+      continue;
+    }
+    glm::vec4 want = sky(d);
+    worst = std::max({worst, double(std::fabs(s.r - want.r)), double(std::fabs(s.g - want.g)),
+                      double(std::fabs(s.b - want.b))});
+    if (parts) (*parts)[s.source]++;
+  }
+  return worst;
+}
+
+TEST(SlabSource, SixSlabCubeCoversEveryDirection) {
+  auto src = source_of(cube(6, 4, 9, 24));
+  int uncovered;
+  std::vector<int> parts(6, 0);
+  double worst = max_error_through_centre(*src, &uncovered, &parts, false);
+  EXPECT_EQ(uncovered, 0);
+  // Stated tolerance: direction-only radiance, 9x9 cameras, 24x24 pixels: within 0.02.
+  EXPECT_LT(worst, 0.02);
+  for (int p : parts) EXPECT_GT(p, 200);
+  EXPECT_EQ(src->part_names().size(), 6u);
+  glm::dvec3 lo, hi;
+  ASSERT_TRUE(src->bounds(lo, hi));
+  EXPECT_EQ(lo, glm::dvec3(-1));
+  EXPECT_EQ(hi, glm::dvec3(1));
+}
+
+TEST(SlabSource, FourSlabsCoverTheHorizonOnly) {
+  auto src = source_of(cube(4, 4, 9, 24));
+  int uncovered;
+  double worst = max_error_through_centre(*src, &uncovered, nullptr, true);
+  EXPECT_EQ(uncovered, 0);
+  EXPECT_LT(worst, 0.02);
+  EXPECT_FALSE(src->sample_one(Ray{{0, 3, 0}, {0, -1, 0}}).covered);  // straight down: no slab
+}
+
+TEST(SlabSource, WeightedBlendAgreesWithTheClosedForm) {
+  SlabSourceOptions o;
+  o.blend = SlabBlend::kWeighted;
+  auto src = source_of(cube(6, 4, 9, 24), o);
+  int uncovered;
+  EXPECT_LT(max_error_through_centre(*src, &uncovered, nullptr, false), 0.02);
+  EXPECT_EQ(uncovered, 0);
+}
+
+TEST(SlabSource, OrthographicSlabSeesThePlane) {
+  // uv at infinity: each image is an orthographic view along -(x, y, 1).
+  SlabDescription d = desc(quad({-0.3, -0.3, 1}, {0.3, -0.3, 1}, {0.3, 0.3, 1}, {-0.3, 0.3, 1}, 0),
+                           quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}), 5, 32);
+  LightPack pack;
+  pack.slabs.push_back(testing::synthetic_slab(d, {}, SampleStorage::kF32, [](auto o, auto dir) {
+    return texture(on_plane(o, dir));
+  }));
+  auto src = source_of(std::move(pack));
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> in(-0.9, 0.9), tilt(-0.25, 0.25);
+  for (int i = 0; i < 500; ++i) {
+    glm::dvec3 target(in(rng), in(rng), 0), dir = glm::normalize(glm::dvec3(tilt(rng), tilt(rng), -1));
+    RaySample s = src->sample_one(Ray{target - dir * 3.0, dir});
+    ASSERT_TRUE(s.covered);
+    EXPECT_NEAR(s.r, texture(target).r, 1e-5);
+    EXPECT_NEAR(s.g, texture(target).g, 1e-5);
+  }
+}
+
+TEST(SlabSource, RejectsBadPacks) {
+  EXPECT_FALSE(SlabSource::Create(std::make_shared<LightPack>()).ok());
+  SlabSourceOptions o;
+  o.tolerance = -1;
+  EXPECT_FALSE(SlabSource::Create(std::make_shared<LightPack>(cube(1, 4, 2, 2)), o).ok());
+}
+
+}  // namespace
+}  // namespace slf
