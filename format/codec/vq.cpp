@@ -68,18 +68,16 @@ int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels)
   return std::unique(keys.begin(), keys.end()) - keys.begin();
 }
 
-Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
-                        int lo, int hi, uint64_t seed, int iterations, int threads) {
-  Codebook book;
-  book.index.resize(vectors.size());
-  if (vectors.empty() || k <= 0) return book;
+namespace {
 
-  // Distinct vectors in ascending key order with summed weights.
+// Distinct vectors in ascending key order with summed weights; distinct_of maps inputs.
+Distinct make_distinct(const std::vector<WeightedVector>& vectors, int channels,
+                       std::vector<uint32_t>& distinct_of) {
   std::vector<std::pair<uint32_t, uint32_t>> keyed(vectors.size());
   for (size_t i = 0; i < vectors.size(); ++i) keyed[i] = {pack(vectors[i].v, channels), uint32_t(i)};
   std::sort(keyed.begin(), keyed.end());
   Distinct d;
-  std::vector<uint32_t> distinct_of(vectors.size());
+  distinct_of.assign(vectors.size(), 0);
   for (size_t i = 0; i < keyed.size(); ++i) {
     const WeightedVector& wv = vectors[keyed[i].second];
     if (i == 0 || keyed[i].first != keyed[i - 1].first) {
@@ -92,6 +90,84 @@ Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels
     d.weight.back() += double(wv.weight);
     distinct_of[keyed[i].second] = uint32_t(d.weight.size() - 1);
   }
+  return d;
+}
+
+// Lloyd steps from `centres` (k * channels), rounding, final assignment.
+void refine(const Distinct& d, const std::vector<uint32_t>& distinct_of, std::vector<double> centres,
+            int channels, int lo, int hi, int iterations, int threads, Codebook& book) {
+  const int64_t n = int64_t(d.weight.size());
+  const int k = int(centres.size()) / channels;
+  std::vector<double> best(size_t(n), std::numeric_limits<double>::infinity());
+  std::vector<int> assignment(size_t(n), -1);
+  std::vector<int> previous;
+  std::vector<double> sums(size_t(k) * channels);
+  std::vector<double> mass(static_cast<size_t>(k));
+  for (int it = 0; it < iterations; ++it) {
+    previous = assignment;
+    assign(d, centres, k, channels, assignment, best, threads);
+    if (it > 0 && assignment == previous) break;
+    std::fill(sums.begin(), sums.end(), 0.0);
+    std::fill(mass.begin(), mass.end(), 0.0);
+    for (int64_t i = 0; i < n; ++i) {
+      const int a = assignment[size_t(i)];
+      mass[size_t(a)] += d.weight[size_t(i)];
+      for (int c = 0; c < channels; ++c)
+        sums[size_t(a) * channels + c] += d.weight[size_t(i)] * d.point[size_t(i) * channels + c];
+    }
+    for (int j = 0; j < k; ++j) {
+      if (mass[size_t(j)] > 0) {
+        for (int c = 0; c < channels; ++c)
+          centres[size_t(j) * channels + c] = sums[size_t(j) * channels + c] / mass[size_t(j)];
+        continue;
+      }
+      // Empty cluster: move it onto the point with the largest weighted error.
+      int64_t worst = 0;
+      double worst_score = -1;
+      for (int64_t i = 0; i < n; ++i) {
+        const double s = d.weight[size_t(i)] * best[size_t(i)];
+        if (s > worst_score) { worst_score = s; worst = i; }
+      }
+      for (int c = 0; c < channels; ++c)
+        centres[size_t(j) * channels + c] = d.point[size_t(worst) * channels + c];
+      best[size_t(worst)] = 0;
+      ++book.empty_clusters_moved;
+    }
+  }
+
+  // Round to the integer grid the file stores, then map every point to its nearest entry.
+  book.entries.resize(size_t(k) * channels);
+  for (size_t i = 0; i < book.entries.size(); ++i) {
+    const double r = std::round(centres[i]);  // std::round: halves away from zero
+    book.entries[i] = int16_t(std::clamp(r, double(lo), double(hi)));
+    centres[i] = book.entries[i];
+  }
+  assign(d, centres, k, channels, assignment, best, threads);
+  book.index.resize(distinct_of.size());
+  for (size_t i = 0; i < distinct_of.size(); ++i) book.index[i] = uint16_t(assignment[distinct_of[i]]);
+}
+
+}  // namespace
+
+Codebook refine_codebook(const std::vector<WeightedVector>& vectors, int channels,
+                         const std::vector<int16_t>& initial, int lo, int hi, int iterations,
+                         int threads) {
+  Codebook book;
+  if (vectors.empty() || initial.empty()) return book;
+  std::vector<uint32_t> distinct_of;
+  const Distinct d = make_distinct(vectors, channels, distinct_of);
+  refine(d, distinct_of, std::vector<double>(initial.begin(), initial.end()), channels, lo, hi,
+         iterations, threads, book);
+  return book;
+}
+
+Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
+                        int lo, int hi, uint64_t seed, int iterations, int threads) {
+  Codebook book;
+  book.index.resize(vectors.size());
+  if (vectors.empty() || k <= 0) return book;
+  std::vector<uint32_t> distinct_of;
+  const Distinct d = make_distinct(vectors, channels, distinct_of);
   const int64_t n = int64_t(d.weight.size());
 
   if (n <= k) {
@@ -132,51 +208,7 @@ Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels
     add_centre(draw([&](int64_t i) { return d.weight[size_t(i)] * best[size_t(i)]; }));
   }
 
-  std::vector<int> assignment(size_t(n), -1);
-  std::vector<int> previous;
-  std::vector<double> sums(size_t(k) * channels);
-  std::vector<double> mass(static_cast<size_t>(k));
-  for (int it = 0; it < iterations; ++it) {
-    previous = assignment;
-    assign(d, centres, k, channels, assignment, best, threads);
-    if (it > 0 && assignment == previous) break;
-    std::fill(sums.begin(), sums.end(), 0.0);
-    std::fill(mass.begin(), mass.end(), 0.0);
-    for (int64_t i = 0; i < n; ++i) {
-      const int a = assignment[size_t(i)];
-      mass[size_t(a)] += d.weight[size_t(i)];
-      for (int c = 0; c < channels; ++c)
-        sums[size_t(a) * channels + c] += d.weight[size_t(i)] * d.point[size_t(i) * channels + c];
-    }
-    for (int j = 0; j < k; ++j) {
-      if (mass[size_t(j)] > 0) {
-        for (int c = 0; c < channels; ++c)
-          centres[size_t(j) * channels + c] = sums[size_t(j) * channels + c] / mass[size_t(j)];
-        continue;
-      }
-      // Empty cluster: move it onto the point with the largest weighted error.
-      int64_t worst = 0;
-      double worst_score = -1;
-      for (int64_t i = 0; i < n; ++i) {
-        const double s = d.weight[size_t(i)] * best[size_t(i)];
-        if (s > worst_score) { worst_score = s; worst = i; }
-      }
-      for (int c = 0; c < channels; ++c)
-        centres[size_t(j) * channels + c] = d.point[size_t(worst) * channels + c];
-      best[size_t(worst)] = 0;
-    }
-  }
-
-  // Round to the integer grid the file stores, then map every point to its nearest entry.
-  book.entries.resize(size_t(k) * channels);
-  for (size_t i = 0; i < book.entries.size(); ++i) {
-    const double r = std::round(centres[i]);  // std::round: halves away from zero
-    book.entries[i] = int16_t(std::clamp(r, double(lo), double(hi)));
-    centres[i] = book.entries[i];
-  }
-  assign(d, centres, k, channels, assignment, best, threads);
-  for (size_t i = 0; i < vectors.size(); ++i)
-    book.index[i] = uint16_t(assignment[distinct_of[i]]);
+  refine(d, distinct_of, std::move(centres), channels, lo, hi, iterations, threads, book);
   return book;
 }
 

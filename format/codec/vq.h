@@ -16,6 +16,7 @@ struct WeightedVector {
 struct Codebook {
   std::vector<int16_t> entries;   // k * channels values, each inside [lo, hi]
   std::vector<uint16_t> index;    // per input vector: its entry
+  int empty_clusters_moved = 0;   // how often the empty-cluster rule fired (for tests)
 };
 
 // Quantises `vectors` to at most `k` entries. If there are <= k distinct vectors the
@@ -30,5 +31,11 @@ int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels)
 
 Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
                         int lo, int hi, uint64_t seed, int iterations, int threads);
+
+// The Lloyd stage of build_codebook alone, from given initial centres (k * channels values,
+// any k >= 1; they need not be data points): exposed so tests can force empty clusters.
+Codebook refine_codebook(const std::vector<WeightedVector>& vectors, int channels,
+                         const std::vector<int16_t>& initial, int lo, int hi, int iterations,
+                         int threads);
 
 }  // namespace slf::codec

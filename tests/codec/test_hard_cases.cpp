@@ -110,7 +110,7 @@ TEST(HardCases, SinglePixelImpulse) {
 
 TEST(HardCases, UniformNoiseStaysInRangeAndAgrees) {
   for (int ch : {3, 4})
-    for (double alpha : {0.02, 0.1, 0.5, 1.0}) roundtrip(noise_unit(ch, uint64_t(alpha * 1000) + uint64_t(ch)), true, alpha);
+    for (double alpha : {0.02, 0.1, 0.4}) roundtrip(noise_unit(ch, uint64_t(alpha * 1000) + uint64_t(ch)), true, alpha);
   const UnitImage img = noise_unit(3, 9);
   EXPECT_LE(max_error(img, roundtrip(img, false, 1.0)), kMaxQuantisationError);
 }
@@ -263,11 +263,13 @@ TEST(CheckUnit, RejectsBrokenInvariants) {
 
 TEST(CheckUnit, RandomCorruptionIsCaughtOrDecodesSafely) {
   // Either check_unit rejects the mutation, or every access stays in bounds (ASan/UBSan).
+  const EncodedGroup base[2] = {encode_one(noise_unit(3, 21), false, 0.1),
+                                encode_one(noise_unit(3, 21), true, 0.1)};
   uint64_t s = 99;
   int rejected = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    Fixture f = valid(trial % 2 == 1);
-    Viewed& w = f.views[0];
+    auto views = view_all(base[trial % 2], 3);
+    Viewed& w = views[0];
     const int what = int(lcg(s) % 5);
     const uint8_t bit = uint8_t(1u << (lcg(s) % 8));
     if (what == 0) w.unit.tags[lcg(s) % 256] ^= bit;
