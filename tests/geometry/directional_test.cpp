@@ -143,6 +143,47 @@ TEST(DirectionalSphere, ExactLatticePointsFollowTheTieRule) {
   }
 }
 
+// Both maps: every lattice vertex and lattice-edge midpoint, carried to the sphere by the map,
+// lands in a leaf whose face triangle contains it (to rounding): on the arcs themselves.
+TEST(DirectionalSphere, LatticeVerticesAndMidpointsLandInAnAdjacentLeaf) {
+  for (auto map : kMaps)
+    for (int level = 0; level <= 6; ++level) {
+      const auto s = sphere(level, map);
+      const int n2 = 2 << level;  // half-lattice: vertices and edge midpoints
+      for (int base = 0; base < 8; ++base)
+        for (int i = 0; i <= n2; ++i)
+          for (int j = 0; i + j <= n2; ++j) {
+            const gd::FacePoint fp{base, double(i) / n2, double(j) / n2,
+                                   double(n2 - i - j) / n2};
+            const glm::dvec3 d = gd::direction_of(fp, map);
+            ASSERT_TRUE(finite(d));
+            const Cell c = *s.locate(d);
+            int leaf_base = 0;
+            const gd::LatticeCell lc = gd::lattice_of(c, level, &leaf_base);
+            const double n = 1 << level;
+            // Barycentric coordinates of the point in the leaf, in lattice units.
+            const double pa = fp.a * n - lc.i, pb = fp.b * n - lc.j, pc = fp.c * n - lc.k;
+            const double tol = 1e-9;
+            bool inside;
+            if (lc.upright) {
+              inside = pa >= -tol && pb >= -tol && pc >= -tol;
+            } else {
+              inside = pa <= 1 + tol && pb <= 1 + tol && pc <= 1 + tol;
+            }
+            // A point on a face edge may be claimed by the neighbouring face (tie rule 1):
+            // then it must be on that edge, and the mirrored coordinates must fit.
+            if (leaf_base != base) {
+              const gd::FacePoint q = gd::face_point(d, map);
+              const double qa = q.a * n - lc.i, qb = q.b * n - lc.j, qc = q.c * n - lc.k;
+              inside = lc.upright ? (qa >= -tol && qb >= -tol && qc >= -tol)
+                                  : (qa <= 1 + tol && qb <= 1 + tol && qc <= 1 + tol);
+            }
+            EXPECT_TRUE(inside) << "map " << int(map) << " level " << level << " base " << base
+                                << " point " << i << "," << j;
+          }
+    }
+}
+
 TEST(DirectionalSphere, TinyDenormalAndHugeComponents) {
   const double denorm = std::numeric_limits<double>::denorm_min();
   for (auto map : kMaps)
