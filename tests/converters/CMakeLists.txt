@@ -1,3 +1,3 @@
 slf_add_gtest(converters_sources_test
-  SOURCES lid_test.cpp slab_geometry_test.cpp slab_source_test.cpp test_util.cpp
+  SOURCES lid_test.cpp lif_test.cpp slab_geometry_test.cpp slab_source_test.cpp test_util.cpp
   LIBS slf_converters)
