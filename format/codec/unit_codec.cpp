@@ -138,36 +138,66 @@ void write_raw_stream(StagedUnit& s, int channels) {
           uint8_t(s.coeffs[size_t(s.positions[i]) * channels + ch]);  // int8 two's complement
 }
 
-// Splits the 256 entries between averages and details in proportion to the pixel-domain
-// weight each side carries, never giving a side more entries than it has distinct vectors.
-std::pair<int, int> split_entries(int64_t distinct_avg, int64_t distinct_det, double weight_avg,
-                                  double weight_det) {
-  if (distinct_avg + distinct_det <= kColourTableEntries)
-    return {int(distinct_avg), int(distinct_det)};
-  int ka = int(std::lround(kColourTableEntries * weight_avg / (weight_avg + weight_det)));
-  ka = std::clamp(ka, distinct_avg > 0 ? 1 : 0, kColourTableEntries - (distinct_det > 0 ? 1 : 0));
-  ka = int(std::min<int64_t>(ka, distinct_avg));
-  int kd = int(std::min<int64_t>(kColourTableEntries - ka, distinct_det));
-  ka = int(std::min<int64_t>(kColourTableEntries - kd, distinct_avg));
+// Weighted squared error of a codebook over its vectors (the pixel-domain error, section 5).
+double weighted_error(const codec::Codebook& book, const std::vector<codec::WeightedVector>& v, int ch) {
+  double e = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    double d = 0;
+    for (int c = 0; c < ch; ++c) {
+      const double x = double(v[i].v[c] - book.entries[size_t(book.index[i]) * ch + c]);
+      d += x * x;
+    }
+    e += double(v[i].weight) * d;
+  }
+  return e;
+}
+
+// Splits the 256 entries between averages and details (spec/codec.md §5): each side is
+// quantised once with kTrialEntries entries; with the high-rate model D(k) = c k^(-2/C) the
+// total error is least when k_avg / k_det = (c_avg / c_det)^(C / (C + 2)).
+std::pair<int, int> split_entries(const std::vector<codec::WeightedVector>& avg,
+                                  const std::vector<codec::WeightedVector>& det, const EncodeOptions& o) {
+  constexpr int kTrialEntries = 64;
+  constexpr int kTrialIterations = 4;
+  const int ch = o.channels;
+  const int64_t na = codec::count_distinct(avg, ch), nd = codec::count_distinct(det, ch);
+  if (na + nd <= kColourTableEntries) return {int(na), int(nd)};
+  if (na == 0) return {0, kColourTableEntries};
+  if (nd == 0) return {kColourTableEntries, 0};
+  int ka;
+  if (na <= kTrialEntries) {
+    ka = int(na);  // the averages fit exactly in the trial size: give them just that
+  } else if (nd <= kTrialEntries) {
+    ka = kColourTableEntries - int(nd);
+  } else {
+    const double ea = weighted_error(codec::build_codebook(avg, ch, kTrialEntries, 0, 255, o.seed,
+                                                           kTrialIterations, o.threads), avg, ch);
+    const double ed = weighted_error(codec::build_codebook(det, ch, kTrialEntries, -127, 127,
+                                                           o.seed ^ 0xD37A11ull, kTrialIterations,
+                                                           o.threads), det, ch);
+    const double ratio = ed > 0 ? std::pow(ea / ed, double(ch) / double(ch + 2)) : 1e9;
+    ka = int(std::lround(kColourTableEntries * ratio / (1 + ratio)));
+  }
+  ka = std::clamp(ka, 1, kColourTableEntries - 1);
+  ka = int(std::min<int64_t>(ka, na));
+  const int kd = int(std::min<int64_t>(kColourTableEntries - ka, nd));
+  ka = int(std::min<int64_t>(kColourTableEntries - kd, na));
   return {ka, kd};
 }
 
 ColourTable quantise_group(std::vector<StagedUnit>& staged, const EncodeOptions& o) {
   const int ch = o.channels;
   std::vector<codec::WeightedVector> avg, det;
-  double weight_avg = 0, weight_det = 0;
   for (const StagedUnit& s : staged) {
     for (uint16_t pos : s.positions) {
       codec::WeightedVector v;
       for (int c = 0; c < ch; ++c) v.v[c] = s.coeffs[size_t(pos) * ch + c];
       const int level = coefficient_level(pos / kUnitSize, pos % kUnitSize);
       v.weight = coefficient_weight(level);
-      if (level == 0) { avg.push_back(v); weight_avg += double(v.weight); }
-      else { det.push_back(v); weight_det += double(v.weight); }
+      (level == 0 ? avg : det).push_back(v);
     }
   }
-  const auto [ka, kd] = split_entries(codec::count_distinct(avg, ch), codec::count_distinct(det, ch),
-                                      weight_avg, weight_det);
+  const auto [ka, kd] = split_entries(avg, det, o);
   // Distinct seeds for the two halves so their draws are independent.
   const codec::Codebook books[2] = {
       codec::build_codebook(avg, ch, ka, 0, 255, o.seed, o.kmeans_iterations, o.threads),
