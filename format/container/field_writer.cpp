@@ -50,6 +50,9 @@ StatusOr<std::unique_ptr<FieldWriter>> FieldWriter::Create(const std::string& pa
   if (Status s = validate_description(description); !s.ok()) return s.with_context(where);
   auto impl = std::make_unique<Impl>();
   impl->desc = description;
+  // The stated figures are computed from the units added, whatever the caller's copy says.
+  impl->desc.coefficient_total = impl->desc.nonnull_total = 0;
+  impl->desc.stated_alpha = impl->desc.stated_beta = impl->desc.stated_ratio = 0.0;
   impl->options = options;
   SLF_ASSIGN_OR_RETURN(UnitLayout layout,
                        UnitLayout::Create(description.directional_level, int64_t(description.vertex_count)));

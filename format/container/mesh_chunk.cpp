@@ -109,9 +109,10 @@ StatusOr<TriangleMesh> decode_mesh_chunk(std::span<const uint8_t> b, uint64_t ex
     out.triangles.resize(t);
     for (auto& tri : out.triangles) tri = {r.u32(), r.u32(), r.u32()};
   } else {
+    // Draco's own point count may exceed v (it can split vertices); the caller's limits bound it.
     MeshLimits ml;
-    ml.max_vertices = v;
-    ml.max_triangles = t;
+    ml.max_vertices = limits.max_vertices;
+    ml.max_triangles = limits.max_triangles;
     SLF_ASSIGN_OR_RETURN(Mesh m, decode_draco(b.data() + kHead, b.size() - kHead, ml));
     if (m.positions.size() != v || m.triangles.size() != t)
       return FormatError("'PMSH': the Draco mesh has " + std::to_string(m.positions.size()) + " vertices and " +

@@ -1,0 +1,6 @@
+if(TARGET zstd::libzstd_shared)
+  set(SLF_TEST_ZSTD zstd::libzstd_shared)
+else()
+  set(SLF_TEST_ZSTD ${SLF_ZSTD})
+endif()
+slf_add_gtest(test_container SOURCES container_test.cpp LIBS slf_container ${SLF_TEST_ZSTD})

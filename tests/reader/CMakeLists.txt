@@ -1,0 +1,29 @@
+if(TARGET zstd::libzstd_shared)
+  set(SLF_TEST_ZSTD zstd::libzstd_shared)
+else()
+  set(SLF_TEST_ZSTD ${SLF_ZSTD})
+endif()
+slf_add_gtest(test_reader SOURCES reader_test.cpp LIBS slf slf_container ${SLF_TEST_ZSTD})
+
+# The C API from C: a sample field, the example program compiled as C against the in-tree
+# library, and the same program against the installed package (CMake config and pkg-config).
+add_executable(slf_make_sample_field make_sample_field.cpp)
+target_link_libraries(slf_make_sample_field PRIVATE slf_container)
+slf_target_defaults(slf_make_sample_field)
+add_executable(c_api_example c_api_example.c)
+target_link_libraries(c_api_example PRIVATE slf_shared)
+target_compile_options(c_api_example PRIVATE -Wall -Wextra -Wpedantic)
+set_target_properties(c_api_example PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+
+set(SLF_SAMPLE_FIELD ${CMAKE_CURRENT_BINARY_DIR}/sample.slf)
+add_test(NAME reader.make_sample_field COMMAND slf_make_sample_field ${SLF_SAMPLE_FIELD})
+set_tests_properties(reader.make_sample_field PROPERTIES FIXTURES_SETUP slf_sample LABELS reader)
+add_test(NAME reader.c_api_example COMMAND c_api_example ${SLF_SAMPLE_FIELD})
+set_tests_properties(reader.c_api_example PROPERTIES FIXTURES_REQUIRED slf_sample LABELS reader)
+add_test(NAME reader.install_consumer
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test -DSAMPLE=${SLF_SAMPLE_FIELD}
+                 -DC_COMPILER=${CMAKE_C_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+# Needs libslf.so built (it is part of `all`); a consumer build takes a few seconds.
+set_tests_properties(reader.install_consumer PROPERTIES FIXTURES_REQUIRED slf_sample LABELS "reader;no-asan"
+                     TIMEOUT 300)

@@ -1,0 +1,446 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <thread>
+
+#include <zstd.h>
+
+#include "format/container/chunks.h"
+#include "slf/field.h"
+#include "tests/container/field_fixture.h"
+#include "tests/container/file_surgery.h"
+
+// Largest single allocation since the last reset: lets a test prove that a hostile declared
+// size was rejected before anything was allocated for it.
+static std::atomic<size_t> g_largest_allocation{0};
+// The replaced pair is malloc/free underneath; GCC cannot see that they match.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(size_t n) {
+  size_t seen = g_largest_allocation.load(std::memory_order_relaxed);
+  while (n > seen && !g_largest_allocation.compare_exchange_weak(seen, n)) {
+  }
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { ::operator delete(p); }
+
+namespace slf {
+namespace {
+
+using namespace container;
+using testing::FieldParams;
+using testing::LooseFile;
+using testing::read_bytes;
+using testing::temp_path;
+using testing::write_bytes;
+using testing::write_field;
+
+std::unique_ptr<Field> open_ok(const std::string& path, OpenOptions o = {}) {
+  auto f = Field::Open(path, o);
+  EXPECT_TRUE(f.ok()) << f.status().to_string();
+  return f.ok() ? std::move(*f) : nullptr;
+}
+
+// Every sample of every sphere, read through the file, equals the codec's reconstruction.
+void expect_round_trip(const testing::WrittenField& ref, const Field& field) {
+  const auto& ds = field.directional_sphere();
+  LookupCursor cursor(field);
+  for (uint64_t v = 0; v < ref.desc.vertex_count; ++v) {
+    auto sphere = field.decode_sphere(v);
+    ASSERT_TRUE(sphere.ok()) << sphere.status().to_string();
+    for (int r = 0; r < ds.height(); ++r) {
+      for (int c = 0; c < ds.width(); ++c) {
+        const auto want = testing::reference_sample(ref, int64_t(v), r, c);
+        auto got = field.sample(v, {r, c}, &cursor);
+        ASSERT_TRUE(got.ok()) << got.status().to_string();
+        for (int k = 0; k < ref.desc.channels; ++k) {
+          ASSERT_EQ((*got)[size_t(k)], want[size_t(k)]) << "v " << v << " r " << r << " c " << c;
+          ASSERT_EQ((*sphere)[(size_t(r) * size_t(ds.width()) + size_t(c)) * size_t(ref.desc.channels) + size_t(k)],
+                    want[size_t(k)]);
+        }
+      }
+    }
+  }
+}
+
+struct Variant {
+  const char* name;
+  FieldParams params;
+};
+
+std::vector<Variant> variants() {
+  std::vector<Variant> v;
+  v.push_back({"vq_raw_mesh", {}});
+  v.back().params.writer.mesh_encoding = MeshEncoding::kRaw;
+  v.push_back({"vq_draco_zstd", {}});
+  v.back().params.writer = WriterOptions::all_zstd(3);
+  v.push_back({"novq_rgba_level5", {}});
+  v.back().params.vq = false;
+  v.back().params.channels = 4;
+  v.back().params.directional_level = 5;
+  v.push_back({"level2_g1", {}});
+  v.back().params.directional_level = 2;
+  v.back().params.group_size = 1;
+  v.push_back({"level6_spans_units", {}});
+  v.back().params.directional_level = 6;
+  v.back().params.positional_level = 0;
+  v.back().params.group_size = 4;
+  return v;
+}
+
+TEST(Reader, RoundTripEqualsCodecForEverySampleInBothModes) {
+  for (const Variant& var : variants()) {
+    SCOPED_TRACE(var.name);
+    const auto path = temp_path("rt.slf");
+    const auto ref = write_field(path.string(), var.params);
+    for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+      OpenOptions o;
+      o.mode = mode;
+      auto f = open_ok(path.string(), o);
+      ASSERT_TRUE(f);
+      EXPECT_EQ(f->vertex_count(), ref.desc.vertex_count);
+      EXPECT_EQ(f->metadata_value("creator").value_or(""), "slf tests");
+      EXPECT_FALSE(f->metadata_value("nope").has_value());
+      expect_round_trip(ref, *f);
+    }
+  }
+}
+
+// Reads every lookup kind, for comparing files that must read identically.
+std::vector<uint8_t> all_reads(const Field& f) {
+  std::vector<uint8_t> out;
+  const glm::dvec3 dirs[] = {{0, 0, -1}, {0.3, -0.2, 0.9}, {1, 1, 1}, {-1, 0, 0}, {1e-300, 0, -1}};
+  LookupCursor cursor(f);
+  for (const auto& d : dirs) {
+    for (Filter filter : {Filter::kNearest, Filter::kInterpolated}) {
+      std::vector<Rgba> batch(f.vertex_count());
+      EXPECT_TRUE(f.lookup_vertices(d, 0, batch, filter, &cursor).ok());
+      for (const Rgba& c : batch) out.insert(out.end(), c.begin(), c.end());
+      auto r = f.ray(glm::dvec3(0.5, -1.0, 2.0) + glm::dvec3(0.2, 0.7, -0.4), d, filter, &cursor);
+      EXPECT_TRUE(r.ok()) << r.status().to_string();
+      if (r.ok()) out.insert(out.end(), r->begin(), r->end());
+    }
+  }
+  auto mesh = f.mesh();
+  EXPECT_TRUE(mesh.ok()) << mesh.status().to_string();
+  if (mesh.ok()) {
+    for (const auto& v : (*mesh)->vertices) {
+      const auto* p = reinterpret_cast<const uint8_t*>(&v);
+      out.insert(out.end(), p, p + sizeof v);
+    }
+    for (const auto& t : (*mesh)->triangles) {
+      const auto* p = reinterpret_cast<const uint8_t*>(&t);
+      out.insert(out.end(), p, p + sizeof t);
+    }
+  }
+  return out;
+}
+
+TEST(Reader, ZstdAndDracoDoNotChangeWhatIsRead) {
+  std::vector<std::vector<uint8_t>> reads;
+  for (bool zstd : {false, true}) {
+    for (MeshEncoding mesh : {MeshEncoding::kRaw, MeshEncoding::kDraco}) {
+      FieldParams p;
+      if (zstd) p.writer = WriterOptions::all_zstd(9);
+      p.writer.mesh_encoding = mesh;
+      const auto path = temp_path("same.slf");
+      write_field(path.string(), p);
+      for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+        OpenOptions o;
+        o.mode = mode;
+        auto f = open_ok(path.string(), o);
+        ASSERT_TRUE(f);
+        reads.push_back(all_reads(*f));
+      }
+    }
+  }
+  for (size_t i = 1; i < reads.size(); ++i) EXPECT_EQ(reads[i], reads[0]) << "variant " << i;
+}
+
+TEST(Reader, LookupsAgreeWithSamplesAndEachOther) {
+  FieldParams p;
+  const auto path = temp_path("lookups.slf");
+  write_field(path.string(), p);
+  auto f = open_ok(path.string());
+  ASSERT_TRUE(f);
+  const auto& ds = f->directional_sphere();
+  LookupCursor cursor(*f);
+  const glm::dvec3 dirs[] = {{0, 0, 1}, {1, 0, 0}, {0.2, 0.5, -0.8}, {-1, -1, 0}, {0, 1e-320, -1}};
+  for (const auto& d : dirs) {
+    const Cell cell = *ds.locate(d);
+    std::vector<Rgba> batch(f->vertex_count());
+    ASSERT_TRUE(f->lookup_vertices(d, 0, batch, Filter::kNearest, &cursor).ok());
+    const CellStencil st = ds.stencil(d);
+    std::vector<Rgba> interp(f->vertex_count());
+    ASSERT_TRUE(f->lookup_vertices(d, 0, interp, Filter::kInterpolated).ok());
+    std::vector<uint64_t> ids;
+    std::vector<glm::dvec3> ds_(f->vertex_count(), d);
+    for (uint64_t v = 0; v < f->vertex_count(); ++v) ids.push_back(v);
+    std::vector<Rgba> pairs(f->vertex_count());
+    ASSERT_TRUE(f->lookup_pairs(ids, ds_, pairs, Filter::kNearest, &cursor).ok());
+    for (uint64_t v = 0; v < f->vertex_count(); ++v) {
+      EXPECT_EQ(batch[v], *f->sample(v, cell));
+      EXPECT_EQ(batch[v], *f->lookup(v, d));
+      EXPECT_EQ(pairs[v], batch[v]);
+      float acc[3] = {0, 0, 0};
+      for (int i = 0; i < st.count; ++i) {
+        const Rgba s = *f->sample(v, st.cells[size_t(i)]);
+        for (int k = 0; k < 3; ++k) acc[k] += st.weights[size_t(i)] * float(s[size_t(k)]);
+      }
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(interp[v][size_t(k)], acc[k], 0.51f);
+      EXPECT_EQ(interp[v][3], 255);
+      // A ray through the vertex itself is that vertex's sample.
+      const auto world = *f->model_vertices();
+      EXPECT_EQ(*f->ray(world[v], d, Filter::kNearest, &cursor), batch[v]);
+    }
+  }
+  EXPECT_EQ(f->lookup(0, {0, 0, 0}).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(f->lookup(0, {std::nan(""), 0, 1}).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(f->lookup(0, {INFINITY, 0, 1}).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(f->lookup(f->vertex_count(), {0, 0, 1}).status().code(), ErrorCode::kOutOfRange);
+  EXPECT_EQ(f->ray(f->description().centre, {0, 0, 1}).status().code(), ErrorCode::kInvalidArgument);
+  std::vector<Rgba> too_many(f->vertex_count());
+  EXPECT_EQ(f->lookup_vertices({0, 0, 1}, 1, too_many).code(), ErrorCode::kOutOfRange);
+}
+
+TEST(Reader, RayBlendsTheTriangleCorners) {
+  FieldParams p;
+  const auto path = temp_path("ray.slf");
+  write_field(path.string(), p);
+  auto f = open_ok(path.string());
+  ASSERT_TRUE(f);
+  const TriangleMesh& mesh = **f->mesh();
+  const auto model = *f->model_vertices();
+  const glm::dvec3 omega(0.1, -0.3, -1.0);
+  for (const auto& t : mesh.triangles) {
+    const glm::dvec3 c = f->description().centre;
+    const glm::dvec3 p_mid = c + 5.0 * ((model[t[0]] + model[t[1]] + model[t[2]]) / 3.0 - c);  // any distance
+    auto got = f->ray(p_mid, omega);
+    ASSERT_TRUE(got.ok());
+    for (int k = 0; k < 3; ++k) {
+      double want = 0;
+      for (uint32_t v : t) want += double((*f->lookup(v, omega))[size_t(k)]) / 3.0;
+      EXPECT_NEAR((*got)[size_t(k)], want, 1.01);
+    }
+  }
+  // Directions on the octant planes and poles stay finite and inside.
+  for (const glm::dvec3 d : {glm::dvec3(0, 0, 1), glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::dvec3(1, 1, 0),
+                             glm::dvec3(1e-310, 1e-310, 1)})
+    EXPECT_TRUE(f->ray(f->description().centre + d, omega).ok());
+}
+
+TEST(Reader, ConcurrentLookupsWithOwnCursors) {
+  FieldParams p;
+  p.positional_level = 2;
+  const auto path = temp_path("threads.slf");
+  write_field(path.string(), p);
+  auto f = open_ok(path.string());
+  ASSERT_TRUE(f);
+  auto run = [&](int seed) {
+    LookupCursor cursor(*f);
+    std::vector<uint8_t> out;
+    for (int i = 0; i < 40; ++i) {
+      const double a = 0.157 * (i + seed * 0);
+      std::vector<Rgba> batch(f->vertex_count());
+      EXPECT_TRUE(f->lookup_vertices({std::cos(a), std::sin(a), 0.3}, 0, batch, Filter::kInterpolated, &cursor).ok());
+      for (const Rgba& c : batch) out.insert(out.end(), c.begin(), c.end());
+    }
+    return out;
+  };
+  const auto single = run(0);
+  std::vector<std::vector<uint8_t>> results(4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) threads.emplace_back([&, t] { results[size_t(t)] = run(t); });
+  for (auto& t : threads) t.join();
+  for (const auto& r : results) EXPECT_EQ(r, single);
+}
+
+TEST(Reader, EncodedGroupsRebuildTheSameFile) {
+  FieldParams p;
+  p.writer = WriterOptions::all_zstd(3);
+  const auto path = temp_path("orig.slf"), copy = temp_path("copy.slf");
+  write_field(path.string(), p);
+  auto f = open_ok(path.string());
+  ASSERT_TRUE(f);
+  auto w = FieldWriter::Create(copy.string(), f->description(), p.writer);
+  ASSERT_TRUE(w.ok());
+  for (uint64_t g = 0; g < f->group_count(); ++g) {
+    auto group = f->encoded_group(g);
+    ASSERT_TRUE(group.ok()) << group.status().to_string();
+    ASSERT_TRUE((*w)->add_group(*group).ok());
+  }
+  for (const auto& [k, v] : f->metadata()) ASSERT_TRUE((*w)->set_metadata(k, v).ok());
+  ASSERT_TRUE((*w)->finish().ok());
+  EXPECT_EQ(read_bytes(path), read_bytes(copy));
+}
+
+// ---- Damaged and hostile files.
+
+std::string small_file(const WriterOptions& w = {}) {
+  FieldParams p;
+  p.writer = w;
+  const auto path = temp_path("small.slf");
+  write_field(path.string(), p);
+  return path.string();
+}
+
+Status open_bytes(const std::vector<uint8_t>& bytes, OpenOptions o = {}) {
+  const auto path = temp_path("crafted.slf");
+  write_bytes(path, bytes);
+  auto f = Field::Open(path.string(), o);
+  if (!f.ok()) return f.status();
+  return (*f)->verify_all();
+}
+
+TEST(Reader, TruncatedAtEveryChunkBoundaryFailsAsTruncated) {
+  const auto bytes = read_bytes(small_file());
+  const LooseFile loose = testing::take_apart(bytes);
+  std::vector<uint64_t> cuts = {0, 4, 8, 63, 64, loose.header.table_offset, bytes.size() - 1};
+  for (const auto& c : loose.chunks) {
+    cuts.push_back(c.entry.offset);
+    cuts.push_back(c.entry.offset + c.entry.stored_length);
+    cuts.push_back(align_up(c.entry.offset + c.entry.stored_length, 8));
+  }
+  for (uint64_t cut : cuts) {
+    for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+      OpenOptions o;
+      o.mode = mode;
+      const Status s = open_bytes(std::vector<uint8_t>(bytes.begin(), bytes.begin() + long(cut)), o);
+      if (cut < 8) {
+        EXPECT_EQ(s.code(), ErrorCode::kFormatError) << cut << ": " << s.to_string();
+        EXPECT_NE(s.message().find("signature"), std::string::npos);
+      } else {
+        EXPECT_EQ(s.code(), ErrorCode::kTruncated) << cut << ": " << s.to_string();
+      }
+    }
+  }
+}
+
+TEST(Reader, WrongSignatureNewerMajorAndCrcDamage) {
+  const auto bytes = read_bytes(small_file());
+  auto sig = bytes;
+  sig[1] = 'X';
+  Status s = open_bytes(sig);
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("not an .slf file"), std::string::npos) << s.to_string();
+
+  LooseFile newer = testing::take_apart(bytes);
+  newer.header.version_major = 2;
+  s = open_bytes(testing::assemble(newer));
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
+  EXPECT_NE(s.message().find("newer major version"), std::string::npos) << s.to_string();
+
+  LooseFile feature = testing::take_apart(bytes);
+  feature.header.required_features = 1;
+  s = open_bytes(testing::assemble(feature));
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
+  EXPECT_NE(s.message().find("required feature"), std::string::npos) << s.to_string();
+
+  // A flipped byte inside the unit data: caught by the CRC at first use.
+  auto flipped = bytes;
+  flipped[64 + 300] ^= 0x40;
+  s = open_bytes(flipped);
+  EXPECT_EQ(s.code(), ErrorCode::kChecksumMismatch) << s.to_string();
+  EXPECT_NE(s.message().find("'UDAT'"), std::string::npos) << s.to_string();
+  // With CRCs off, the unit's structure check still stands between the damage and a lookup.
+  LooseFile tags = testing::take_apart(bytes);
+  tags.chunks[0].stored[5] = 250;  // a tag out of sequence
+  s = open_bytes(testing::assemble(tags));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError) << s.to_string();
+  EXPECT_NE(s.message().find("unit 0"), std::string::npos) << s.to_string();
+}
+
+testing::LooseChunk loose_chunk(ChunkType type, std::vector<uint8_t> bytes) {
+  testing::LooseChunk c;
+  c.entry.type = type;
+  c.stored = std::move(bytes);
+  return c;
+}
+
+TEST(Reader, UnknownCriticalChunkFailsUnknownAncillaryIsSkipped) {
+  const auto bytes = read_bytes(small_file());
+  LooseFile critical = testing::take_apart(bytes);
+  critical.chunks.insert(critical.chunks.begin() + 2, loose_chunk({'Z', 'Z', 'Z', 'Z'}, {1, 2, 3}));
+  Status s = open_bytes(testing::assemble(critical));
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
+  EXPECT_NE(s.message().find("unsupported critical chunk 'ZZZZ'"), std::string::npos) << s.to_string();
+
+  LooseFile ancillary = testing::take_apart(bytes);
+  ancillary.chunks.insert(ancillary.chunks.begin() + 1, loose_chunk({'z', 'Z', 'Z', 'Z'}, {1, 2, 3, 4, 5}));
+  const auto path = temp_path("ancillary.slf");
+  write_bytes(path, testing::assemble(ancillary));
+  auto with = open_ok(path.string());
+  auto without = open_ok(small_file());
+  ASSERT_TRUE(with && without);
+  EXPECT_EQ(all_reads(*with), all_reads(*without));
+  EXPECT_EQ(with->file_info().chunks.size(), without->file_info().chunks.size() + 1);
+}
+
+TEST(Reader, DeclaredSizesOfTwoToTheFortyAllocateNothing) {
+  const auto bytes = read_bytes(small_file(WriterOptions::all_zstd(3)));
+  const uint64_t huge = uint64_t(1) << 40;
+  // (FDSC is never compressed: its raw_length is its stored length, bounded by the file.)
+  for (const ChunkType& type : {kPositionalMesh, kUnitData, kColourTables, kMetadata, kUnitIndex}) {
+    LooseFile f = testing::take_apart(bytes);
+    testing::find_chunk(f, type)->entry.raw_length = huge;
+    for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+      OpenOptions o;
+      o.mode = mode;
+      const auto crafted = testing::assemble(f);
+      const auto path = temp_path("huge.slf");
+      write_bytes(path, crafted);
+      g_largest_allocation = 0;
+      auto field = Field::Open(path.string(), o);
+      Status s = field.ok() ? (*field)->verify_all() : field.status();
+      EXPECT_FALSE(s.ok()) << type_name(type);
+      EXPECT_TRUE(s.code() == ErrorCode::kLimitExceeded || s.code() == ErrorCode::kFormatError)
+          << type_name(type) << ": " << s.to_string();
+      EXPECT_LT(g_largest_allocation.load(), size_t(1) << 24) << type_name(type);
+    }
+  }
+  // Stored (uncompressed) sizes are bounded by the file itself; the memory limit still binds.
+  OpenOptions tight;
+  tight.mode = OpenMode::kPread;
+  tight.limits.max_memory_bytes = 1000;
+  const auto plain = small_file();
+  auto f = Field::Open(plain, tight);
+  Status s = f.ok() ? (*f)->verify_all() : f.status();
+  EXPECT_EQ(s.code(), ErrorCode::kLimitExceeded) << s.to_string();
+  OpenOptions few;
+  few.limits.max_vertices = 5;
+  EXPECT_EQ(Field::Open(plain, few).status().code(), ErrorCode::kLimitExceeded);
+}
+
+TEST(Reader, LyingZstdFrameIsRejected) {
+  const auto bytes = read_bytes(small_file(WriterOptions::all_zstd(3)));
+  LooseFile f = testing::take_apart(bytes);
+  auto* udat = testing::find_chunk(f, kUnitData);
+  udat->entry.raw_length += 1;  // frame content (unknown for the streamed UDAT) vs the table
+  Status s = open_bytes(testing::assemble(f));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError) << s.to_string();
+  LooseFile g = testing::take_apart(bytes);
+  auto* pmsh = testing::find_chunk(g, kPositionalMesh);
+  pmsh->entry.raw_length -= 1;  // its frame declares its content size
+  s = open_bytes(testing::assemble(g));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError) << s.to_string();
+  EXPECT_NE(s.message().find("declares"), std::string::npos) << s.to_string();
+}
+
+TEST(Reader, EagerOpenChecksEverything) {
+  const auto bytes = read_bytes(small_file());
+  auto flipped = bytes;
+  flipped[64 + 10] ^= 1;
+  const auto path = temp_path("eager.slf");
+  write_bytes(path, flipped);
+  OpenOptions lazy;
+  EXPECT_TRUE(Field::Open(path.string(), lazy).ok());
+  OpenOptions eager;
+  eager.eager = true;
+  EXPECT_EQ(Field::Open(path.string(), eager).status().code(), ErrorCode::kChecksumMismatch);
+}
+
+}  // namespace
+}  // namespace slf
