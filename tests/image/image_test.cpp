@@ -235,3 +235,39 @@ TEST(Png, SixteenBitSamplesAreBigEndianInTheFile) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Every format, many corrupted copies: each read fails cleanly or yields a consistent
+// image; none may crash (this test is most useful under the sanitizer build).
+TEST(Image, CorruptedFilesFailCleanly) {
+  TempDir dir;
+  const Image in = make_image(23, 11, 4, 16);
+  const std::vector<std::pair<std::string, int>> kinds = {{"png", 16}, {"tif", 16}, {"exr", 16}, {"rgb", 16}, {"tif", 32}};
+  for (const auto& [ext, bits] : kinds) {
+    const std::string path = dir.file("c." + ext);
+    ImageWriteOptions o;
+    o.bits = bits;
+    ASSERT_TRUE(write_image(path, in, o).ok());
+    const std::vector<uint8_t> good = read_bytes(path);
+    uint32_t state = 12345;
+    for (int trial = 0; trial < 150; ++trial) {
+      std::vector<uint8_t> b = good;
+      state = state * 1664525u + 1013904223u;
+      const size_t at = (state >> 8) % b.size();
+      if (trial % 3 == 0) b.resize(at);
+      else b[at] ^= uint8_t(1u << (state % 8)) | uint8_t(trial % 3 == 2 ? 0xff : 0);
+      write_bytes(path, b);
+      auto r = read_image(path);
+      if (r.ok()) {
+        ASSERT_EQ(r->data.size(), size_t(r->width) * r->height * r->channels) << ext << " trial " << trial;
+      } else {
+        EXPECT_NE(r.status().message().find("c." + ext), std::string::npos) << r.status().to_string();
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace slf
