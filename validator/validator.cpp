@@ -1,0 +1,966 @@
+// The checker: ordered passes over the raw bytes (header, chunk table, each chunk's contents,
+// cross-checks), each rule of spec/slf.md reported under its own code. Every size read from
+// the file is checked (format/core/checked.h) before it decides an offset or an allocation.
+#include "validator/validator.h"
+
+#include <zstd.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <new>
+#include <optional>
+#include <string_view>
+
+#include "format/core/bytes.h"
+#include "format/core/checked.h"
+#include "format/core/crc32c.h"
+#include "format/core/file_io.h"
+#include "format/geometry/positional_sphere.h"
+#include "format/mesh/mesh.h"
+#include "validator/issue_codes.h"
+#include "validator/validator_internal.h"
+
+namespace slf::validator {
+namespace {
+
+namespace c = code;
+using std::to_string;
+
+constexpr uint8_t kSignatureBytes[8] = {0x89, 'S', 'L', 'F', 0x0D, 0x0A, 0x1A, 0x0A};
+constexpr uint64_t kHeaderBytes = 64;
+constexpr uint64_t kEntryBytes = 40;
+constexpr uint64_t kMaxChunks = 65536;
+constexpr uint32_t kZstdMagic = 0xFD2FB528u;
+constexpr int kZstdWindowLogMax = 27;  // 128 MiB decoder window at most
+
+std::string hex32(uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%08X", v);
+  return buf;
+}
+
+std::string type_string(const uint8_t* t) {
+  std::string s;
+  for (int i = 0; i < 4; ++i) {
+    const uint8_t ch = t[i];
+    if (ch >= 0x20 && ch < 0x7F) {
+      s += char(ch);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", ch);
+      s += buf;
+    }
+  }
+  return s;
+}
+
+bool is_letter(uint8_t ch) { return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z'); }
+
+enum class Kind { kUdat, kUidx, kCtab, kPmsh, kFdsc, kMeta, kUnknown };
+
+Kind kind_of(const uint8_t* t) {
+  static constexpr std::pair<const char*, Kind> kKnown[] = {
+      {"UDAT", Kind::kUdat}, {"UIDX", Kind::kUidx}, {"CTAB", Kind::kCtab},
+      {"PMSH", Kind::kPmsh}, {"FDSC", Kind::kFdsc}, {"meta", Kind::kMeta}};
+  for (const auto& [name, kind] : kKnown)
+    if (std::memcmp(t, name, 4) == 0) return kind;
+  return Kind::kUnknown;
+}
+
+struct Entry {
+  uint64_t entry_offset = 0;  // of the table entry
+  std::array<uint8_t, 4> type{};
+  Kind kind = Kind::kUnknown;
+  uint8_t coding = 0;
+  uint32_t crc = 0;
+  uint64_t offset = 0;
+  uint64_t stored = 0;
+  uint64_t raw = 0;
+  bool in_bounds = false;  // stored bytes lie between the header and the table
+  std::string name() const { return type_string(type.data()); }
+};
+
+// The FDSC fields, as read (not trusted).
+struct Description {
+  bool present = false;
+  bool usable = false;  // enough is valid to check units, tables and the mesh
+  uint8_t kind = 0, base = 0, level = 0, dir_level = 0, vq = 0, channels = 0;
+  uint8_t group_size = 0;
+  uint64_t vertices = 0, units = 0;
+  uint64_t coefficient_total = 0, nonnull_total = 0;
+  double alpha = 0, beta = 0, ratio = 0;
+  bool stated_finite = false;
+  bool generated_valid = false;  // kind 0 with a valid base and level
+};
+
+struct IndexSummary {
+  bool usable = false;  // UIDX had the right length; every record read
+  uint64_t coefficient_total = 0;
+  uint64_t nonnull_total = 0;
+  uint64_t payload_total = 0;  // sum of payload lengths (as declared by the records)
+};
+
+class Checker {
+ public:
+  Checker(std::span<const uint8_t> bytes, const Limits& limits, Report& report)
+      : file_(bytes.data()), actual_size_(bytes.size()), limits_(limits), report_(report) {}
+
+  void run() {
+    if (!check_header()) return;
+    if (!check_table()) return;
+    check_contents();
+  }
+
+ private:
+  // ---- reporting
+  void add(int code, uint64_t offset, std::string message) {
+    size_t& n = per_code_[code];
+    if (n >= limits_.max_issues_per_code) {
+      ++report_.suppressed;
+      return;
+    }
+    ++n;
+    const IssueKind* kind = find_issue_kind(code);
+    report_.issues.push_back(
+        {code, kind ? kind->severity : Severity::kError, offset, std::move(message)});
+  }
+  bool has_fatal() const {
+    return std::any_of(report_.issues.begin(), report_.issues.end(),
+                       [](const Issue& i) { return i.severity == Severity::kFatal; });
+  }
+  // File offset of byte `rel` of a chunk's content (the chunk start when it is compressed).
+  static uint64_t at(const Entry& e, uint64_t rel) { return e.coding == 0 ? e.offset + rel : e.offset; }
+  static std::string where(const Entry& e, uint64_t rel) {
+    return e.name() + (e.coding == 0 ? " byte " : " decoded byte ") + to_string(rel);
+  }
+
+  // ---- pass 1: signature and header
+  bool check_header() {
+    if (actual_size_ < 8 || std::memcmp(file_, kSignatureBytes, 8) != 0) {
+      add(c::kSignature, 0,
+          actual_size_ < 8 ? "file of " + to_string(actual_size_) + " bytes: not an .slf file"
+                           : "signature is not 89 53 4C 46 0D 0A 1A 0A: not an .slf file"
+                             " (a text-mode transfer changes it)");
+      return false;
+    }
+    if (actual_size_ < kHeaderBytes) {
+      add(c::kHeaderTruncated, actual_size_,
+          "file of " + to_string(actual_size_) + " bytes ends inside the 64-byte header");
+      return false;
+    }
+    const uint32_t stored_crc = load_u32le(file_ + 60);
+    const uint32_t crc = crc32c(file_, 60);
+    if (crc != stored_crc) {
+      add(c::kHeaderCrc, 60, "header_crc is " + hex32(stored_crc) + ", header bytes 0..59 give " + hex32(crc));
+      return false;
+    }
+    const uint16_t major = load_u16le(file_ + 8);
+    version_minor_ = load_u16le(file_ + 10);
+    if (major != 1)
+      add(c::kVersionMajor, 8,
+          "version_major is " + to_string(major) + (major == 0 ? " (invalid)" : " (unsupported: newer major version)"));
+    if (version_minor_ > 0)
+      add(c::kVersionMinorNewer, 10,
+          "version_minor is " + to_string(version_minor_) + ": fields and chunks newer than 1.0 are not checked");
+    const uint32_t header_size = load_u32le(file_ + 12);
+    if (header_size != kHeaderBytes) add(c::kHeaderSize, 12, "header_size is " + to_string(header_size) + ", expected 64");
+    const uint64_t required = load_u64le(file_ + 16);
+    if (required != 0)
+      add(c::kRequiredFeatures, 16, "required_features is " + to_string(required) + ": no bit is defined in 1.0");
+    const uint64_t compatible = load_u64le(file_ + 24);
+    if (compatible != 0)
+      add(c::kCompatibleFeatures, 24, "compatible_features is " + to_string(compatible) + " (writers write 0)");
+    const uint32_t reserved = load_u32le(file_ + 56);
+    if (reserved != 0) add(c::kHeaderReserved, 56, "header reserved field (offset 56) is " + to_string(reserved));
+    if (has_fatal()) return false;
+
+    const uint64_t file_size = load_u64le(file_ + 32);
+    if (file_size > actual_size_) {
+      add(c::kFileTruncated, actual_size_,
+          "truncated: file_size says " + to_string(file_size) + " bytes, the file has " + to_string(actual_size_));
+      return false;
+    }
+    if (file_size < actual_size_)
+      add(c::kTrailingBytes, file_size,
+          to_string(actual_size_ - file_size) + " bytes after file_size (" + to_string(file_size) + ")");
+    end_ = file_size;
+
+    table_offset_ = load_u64le(file_ + 40);
+    chunk_count_ = load_u32le(file_ + 48);
+    if (chunk_count_ == 0 || chunk_count_ > kMaxChunks) {
+      add(c::kChunkCount, 48, "chunk_count is " + to_string(chunk_count_) + ", expected 1..65536");
+      return false;
+    }
+    if (table_offset_ < kHeaderBytes || table_offset_ % 8 != 0) {
+      add(c::kTableOffset, 40, "table_offset is " + to_string(table_offset_) + ": must be >= 64 and a multiple of 8");
+      return false;
+    }
+    const auto table_end = checked_add(table_offset_, kEntryBytes * chunk_count_);
+    if (!table_end || *table_end != end_) {
+      add(c::kTableEnd, 40,
+          "table_offset " + to_string(table_offset_) + " + 40 * chunk_count " + to_string(chunk_count_) +
+              (table_end ? " = " + to_string(*table_end) : " overflows") + ", file_size is " + to_string(end_));
+      return false;
+    }
+    const uint32_t table_crc = load_u32le(file_ + 52);
+    const uint32_t computed = crc32c(file_ + table_offset_, size_t(kEntryBytes * chunk_count_));
+    if (table_crc != computed) {
+      add(c::kTableCrc, 52, "table_crc is " + hex32(table_crc) + ", the chunk table gives " + hex32(computed));
+      return false;
+    }
+    return true;
+  }
+
+  // ---- pass 2: chunk table
+  bool check_table() {
+    entries_.resize(chunk_count_);
+    uint64_t expected = kHeaderBytes;  // where the next chunk must start
+    bool layout_known = true;
+    std::map<std::array<uint8_t, 4>, int> seen;
+    for (uint32_t i = 0; i < chunk_count_; ++i) {
+      Entry& e = entries_[i];
+      const uint8_t* p = file_ + table_offset_ + kEntryBytes * i;
+      e.entry_offset = table_offset_ + kEntryBytes * i;
+      std::memcpy(e.type.data(), p, 4);
+      e.kind = kind_of(p);
+      e.coding = p[4];
+      e.crc = load_u32le(p + 8);
+      e.offset = load_u64le(p + 16);
+      e.stored = load_u64le(p + 24);
+      e.raw = load_u64le(p + 32);
+      const std::string label = "chunk " + to_string(i) + " '" + e.name() + "'";
+
+      if (!(is_letter(p[0]) && is_letter(p[1]) && is_letter(p[2]) && is_letter(p[3])))
+        add(c::kChunkTypeLetters, e.entry_offset, label + ": type is not four ASCII letters");
+      if (e.coding > 1) add(c::kChunkCoding, e.entry_offset + 4, label + ": coding is " + to_string(e.coding));
+      if (p[5] | p[6] | p[7]) add(c::kChunkEntryReserved, e.entry_offset + 5, label + ": reserved bytes 5..7 are not 0");
+      if (load_u32le(p + 12)) add(c::kChunkEntryReserved, e.entry_offset + 12, label + ": reserved field at 12 is not 0");
+      if (e.coding == 0 && e.raw != e.stored)
+        add(c::kRawLengthUncoded, e.entry_offset + 32,
+            label + ": coding none but raw_length " + to_string(e.raw) + " != stored_length " + to_string(e.stored));
+      if (e.coding == 1 && e.raw == 0) add(c::kZstdEmpty, e.entry_offset + 32, label + ": zstd coding with raw_length 0");
+
+      // Layout (section 2): each chunk at align8(end of the previous one), nothing in between.
+      if (e.offset % 8 != 0) {
+        add(c::kChunkMisaligned, e.entry_offset + 16, label + ": offset " + to_string(e.offset) + " is not a multiple of 8");
+      }
+      if (!range_within(e.offset, e.stored, table_offset_)) {
+        add(c::kChunkOutOfBounds, e.entry_offset + 24,
+            label + ": bytes [" + to_string(e.offset) + ", +" + to_string(e.stored) +
+                ") run past the chunk table at " + to_string(table_offset_));
+        layout_known = false;
+        continue;
+      }
+      e.in_bounds = e.offset % 8 == 0 && e.offset >= kHeaderBytes;
+      if (e.offset < kHeaderBytes || (layout_known && e.offset < expected))
+        add(c::kChunkOverlap, e.entry_offset + 16,
+            label + ": offset " + to_string(e.offset) + " is before the end of the previous data (" +
+                to_string(layout_known ? expected : kHeaderBytes) + ")");
+      else if (layout_known && e.offset > expected)
+        add(c::kChunkGap, e.entry_offset + 16,
+            label + ": offset " + to_string(e.offset) + ", expected " + to_string(expected) +
+                " (align8 of the previous end: no gaps)");
+      const uint64_t end = e.offset + e.stored;
+      expected = align_up(end, 8);
+      // Padding up to the next 8-byte boundary (which is inside the table region bound).
+      for (uint64_t b = end; b < expected && b < table_offset_; ++b)
+        if (file_[b] != 0) {
+          add(c::kChunkPadding, b, label + ": padding byte at " + to_string(b) + " is " + to_string(file_[b]));
+          break;
+        }
+      if (e.in_bounds) {
+        const uint32_t crc = crc32c(file_ + e.offset, size_t(e.stored));
+        if (crc != e.crc)
+          add(c::kChunkCrc, e.entry_offset + 8,
+              label + ": crc is " + hex32(e.crc) + ", its " + to_string(e.stored) + " stored bytes give " + hex32(crc));
+      }
+
+      const bool critical = (p[0] & 0x20) == 0;
+      if (e.kind == Kind::kUnknown) {
+        if (critical)
+          add(c::kUnknownCritical, e.entry_offset, label + ": unsupported critical chunk");
+        else
+          add(c::kUnknownAncillary, e.entry_offset, label + ": unknown ancillary chunk, skipped");
+      }
+      if (critical || e.kind == Kind::kMeta) {
+        if (++seen[e.type] > 1) add(c::kDuplicateChunk, e.entry_offset, label + ": type appears more than once");
+      }
+    }
+    if (layout_known && table_offset_ != expected)
+      add(c::kChunkGap, 40,
+          "chunk table at " + to_string(table_offset_) + ", expected " + to_string(expected) +
+              " (align8 of the last chunk's end)");
+    return !has_fatal();
+  }
+
+  const Entry* find(Kind kind) const {
+    for (const Entry& e : entries_)
+      if (e.kind == kind) return &e;  // a duplicate is reported; the first is checked
+    return nullptr;
+  }
+
+  // The chunk's content: in place when stored as is, decoded (within the limits) for zstd.
+  std::optional<std::span<const uint8_t>> content(const Entry& e) {
+    if (!e.in_bounds || e.coding > 1) return std::nullopt;
+    const uint8_t* src = file_ + e.offset;
+    if (e.coding == 0) {
+      if (e.raw != e.stored) return std::nullopt;
+      return std::span<const uint8_t>(src, size_t(e.stored));
+    }
+    if (e.raw == 0) return std::nullopt;
+    if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
+      add(c::kChunkLimit, e.entry_offset + 32,
+          "chunk '" + e.name() + "': raw_length " + to_string(e.raw) + " exceeds the limits (" +
+              to_string(limits_.max_chunk_bytes) + " per chunk, " + to_string(limits_.max_decoded_bytes) +
+              " in all): contents not checked");
+      return std::nullopt;
+    }
+    if (e.stored < 4 || load_u32le(src) != kZstdMagic) {
+      const bool skippable = e.stored >= 4 && (load_u32le(src) & 0xFFFFFFF0u) == 0x184D2A50u;
+      add(c::kZstdNotAFrame, e.offset,
+          "chunk '" + e.name() + "': stored bytes " +
+              (skippable ? std::string("start with a skippable frame") : std::string("do not start with a zstd frame")));
+      return std::nullopt;
+    }
+    const unsigned long long declared = ZSTD_getFrameContentSize(src, size_t(e.stored));
+    if (declared == ZSTD_CONTENTSIZE_ERROR) {
+      add(c::kZstdCorrupt, e.offset, "chunk '" + e.name() + "': zstd frame header is invalid");
+      return std::nullopt;
+    }
+    if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != e.raw) {
+      add(c::kZstdContentSize, e.offset,
+          "chunk '" + e.name() + "': zstd frame declares " + to_string(declared) + " bytes, raw_length is " +
+              to_string(e.raw));
+      return std::nullopt;
+    }
+    std::unique_ptr<uint8_t[]> buf(new (std::nothrow) uint8_t[size_t(e.raw)]);
+    if (!buf) {
+      add(c::kChunkLimit, e.entry_offset + 32, "chunk '" + e.name() + "': cannot allocate " + to_string(e.raw) + " bytes");
+      return std::nullopt;
+    }
+    decoded_ += e.raw;
+    const DecodeResult r = decode_zstd_exact(src, size_t(e.stored), buf.get(), e.raw, kZstdWindowLogMax);
+    switch (r.outcome) {
+      case DecodeOutcome::kOk: break;
+      case DecodeOutcome::kCorrupt:
+        add(c::kZstdCorrupt, e.offset, "chunk '" + e.name() + "': zstd frame does not decode: " + r.detail);
+        return std::nullopt;
+      case DecodeOutcome::kTooLong:
+        add(c::kZstdLength, e.offset, "chunk '" + e.name() + "': zstd frame decodes to more than raw_length " + to_string(e.raw));
+        return std::nullopt;
+      case DecodeOutcome::kTooShort:
+        add(c::kZstdLength, e.offset,
+            "chunk '" + e.name() + "': zstd frame decodes to " + to_string(r.produced) + " bytes, raw_length is " +
+                to_string(e.raw));
+        return std::nullopt;
+      case DecodeOutcome::kTrailing:
+        add(c::kZstdTrailing, e.offset + r.consumed,
+            "chunk '" + e.name() + "': " + to_string(e.stored - r.consumed) + " bytes after the zstd frame");
+        return std::nullopt;
+    }
+    decoded_buffers_.push_back(std::move(buf));
+    return std::span<const uint8_t>(decoded_buffers_.back().get(), size_t(e.raw));
+  }
+
+  // ---- pass 3: each chunk's contents
+  void check_contents() {
+    const Entry* fdsc = find(Kind::kFdsc);
+    const Entry* uidx = find(Kind::kUidx);
+    const Entry* udat = find(Kind::kUdat);
+    const Entry* ctab = find(Kind::kCtab);
+    const Entry* pmsh = find(Kind::kPmsh);
+    const Entry* meta = find(Kind::kMeta);
+    const auto missing = [&](const char* name) {
+      add(c::kMissingChunk, 48, std::string("required chunk '") + name + "' is absent");
+    };
+    if (!fdsc) missing("FDSC");
+    if (!uidx) missing("UIDX");
+    if (!udat) missing("UDAT");
+    if (!pmsh) missing("PMSH");
+
+    Description d;
+    if (fdsc) check_description(*fdsc, d);
+    if (d.present && d.vq <= 1) {
+      if (d.vq == 1 && !ctab) missing("CTAB");
+      if (d.vq == 0 && ctab) add(c::kUnexpectedColourTables, ctab->entry_offset, "chunk 'CTAB' present although vq = 0");
+    }
+    if (meta) check_metadata(*meta);
+    if (pmsh && d.present) check_mesh(*pmsh, d);
+    if (!d.usable) return;
+
+    std::vector<int> table_entries;  // per group; 0 = unusable table
+    uint64_t colour_bytes = 0;
+    bool tables_ok = !d.vq;
+    if (d.vq && ctab) tables_ok = check_colour_tables(*ctab, d, table_entries, colour_bytes);
+    IndexSummary index;
+    std::optional<std::span<const uint8_t>> index_bytes;
+    if (uidx) index_bytes = content(*uidx);
+    if (index_bytes) index = check_index(*uidx, *index_bytes, d, udat);
+    if (index.usable && udat) {
+      if (auto data = content(*udat)) check_units(*udat, *data, *index_bytes, d, table_entries);
+    }
+    if (index.usable && fdsc) cross_check(*fdsc, d, index, udat, tables_ok, colour_bytes);
+  }
+
+  void check_description(const Entry& e, Description& d) {
+    auto bytes = content(e);
+    if (!bytes) return;
+    const uint64_t n = bytes->size();
+    if (n < 256 || (version_minor_ == 0 && n != 256)) {
+      add(c::kFdscLength, e.entry_offset + 32,
+          "FDSC raw_length is " + to_string(n) + ", expected 256" + (version_minor_ ? " or more" : ""));
+      if (n < 256) return;
+    }
+    const uint8_t* b = bytes->data();
+    d.present = true;
+    d.kind = b[0];
+    d.base = b[1];
+    d.level = b[2];
+    d.dir_level = b[3];
+    d.group_size = b[6];
+    d.vq = b[7];
+    d.channels = b[8];
+    bool ok = true;
+    const auto field = [&](int code, uint64_t rel, bool good, const std::string& msg) {
+      if (!good) {
+        add(code, at(e, rel), where(e, rel) + ": " + msg);
+        ok = false;
+      }
+    };
+    field(c::kPositionalKind, 0, d.kind <= 1, "positional_kind is " + to_string(d.kind) + ", expected 0 or 1");
+    field(c::kPositionalBase, 1, d.kind == 0 ? d.base <= 2 : d.base == 0,
+          "positional_base is " + to_string(d.base) + (d.kind == 0 ? ", expected 0..2" : ", expected 0 for an explicit mesh"));
+    field(c::kPositionalLevel, 2, d.kind == 0 ? d.level <= kMaxPositionalLevel : d.level == 0,
+          "positional_level is " + to_string(d.level) + (d.kind == 0 ? ", expected 0..10" : ", expected 0 for an explicit mesh"));
+    d.generated_valid = d.kind == 0 && d.base <= 2 && d.level <= kMaxPositionalLevel;
+    field(c::kDirectionalLevel, 3, d.dir_level <= 8, "directional_level is " + to_string(d.dir_level) + ", expected 0..8");
+    field(c::kDirectionalMap, 4, b[4] <= 1, "directional_map is " + to_string(b[4]) + ", expected 0 or 1");
+    field(c::kUnitPlacement, 5, b[5] == 0, "unit_placement is " + to_string(b[5]) + ", expected 0");
+    field(c::kGroupSize, 6, d.group_size >= 1 && d.group_size <= 8, "group_size is " + to_string(d.group_size) + ", expected 1..8");
+    field(c::kVqFlag, 7, d.vq <= 1, "vq is " + to_string(d.vq) + ", expected 0 or 1");
+    field(c::kChannels, 8, d.channels == 3 || d.channels == 4, "channels is " + to_string(d.channels) + ", expected 3 or 4");
+    field(c::kColourSpace, 9, b[9] <= 1, "colour_space is " + to_string(b[9]) + ", expected 0 or 1");
+    if (d.channels == 3 || d.channels == 4)
+      field(c::kAlphaMode, 10, d.channels == 3 ? b[10] == 0 : (b[10] == 1 || b[10] == 2),
+            "alpha_mode is " + to_string(b[10]) + (d.channels == 3 ? ", expected 0 for RGB" : ", expected 1 or 2 for RGBA"));
+    for (uint64_t rel : {11, 12, 13, 14, 15})
+      if (b[rel]) { field(c::kFdscReserved, rel, false, "reserved byte is " + to_string(b[rel])); break; }
+    for (uint64_t rel = 232; rel < 256; ++rel)
+      if (b[rel]) { field(c::kFdscReserved, rel, false, "reserved byte is " + to_string(b[rel])); break; }
+
+    d.vertices = load_u64le(b + 16);
+    d.units = load_u64le(b + 24);
+    bool counts_ok = true;
+    if (d.vertices == 0) {
+      field(c::kVertexCount, 16, false, "vertex_count is 0");
+      counts_ok = false;
+    } else if (d.generated_valid) {
+      const uint64_t expected = uint64_t(positional_vertex_count(PositionalBase(d.base), d.level));
+      if (d.vertices != expected) {
+        field(c::kVertexCount, 16, false,
+              "vertex_count is " + to_string(d.vertices) + ", the generated sphere has " + to_string(expected));
+        counts_ok = false;
+      }
+    }
+    if (counts_ok && d.dir_level <= 8) {
+      std::optional<uint64_t> expected_units;
+      if (d.dir_level <= 5) {
+        const uint64_t k = uint64_t(1) << (11 - 2 * d.dir_level);
+        expected_units = d.vertices / k + (d.vertices % k != 0);
+      } else {
+        expected_units = checked_mul(d.vertices, (uint64_t(1) << (2 * (d.dir_level - 5))) / 2);
+      }
+      if (!expected_units || d.units != *expected_units) {
+        field(c::kUnitCount, 24, false,
+              "unit_count is " + to_string(d.units) + ", placement 0 gives " +
+                  (expected_units ? to_string(*expected_units) : std::string("more than 2^64")));
+        counts_ok = false;
+      }
+    } else {
+      counts_ok = false;
+    }
+    if (counts_ok && (d.vertices > limits_.max_vertices || d.units > limits_.max_units)) {
+      add(c::kFieldLimit, at(e, 16),
+          where(e, 16) + ": vertex_count " + to_string(d.vertices) + " / unit_count " + to_string(d.units) +
+              " exceed the limits (" + to_string(limits_.max_vertices) + " / " + to_string(limits_.max_units) +
+              "): units not checked");
+      counts_ok = false;
+    }
+
+    const auto finite_at = [&](uint64_t rel) { return std::isfinite(load_f64le(b + rel)); };
+    field(c::kCentre, 32, finite_at(32) && finite_at(40) && finite_at(48), "centre is not finite");
+    const double radius = load_f64le(b + 56);
+    field(c::kRadius, 56, std::isfinite(radius) && radius > 0, "radius is " + std::to_string(radius) + ", expected finite > 0");
+    double m[16];
+    bool finite = true;
+    for (int i = 0; i < 16; ++i) {
+      m[i] = load_f64le(b + 64 + 8 * i);
+      finite = finite && std::isfinite(m[i]);
+    }
+    if (!finite) {
+      field(c::kWorldTransform, 64, false, "world_transform has a non-finite element");
+    } else if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) {
+      field(c::kWorldTransform, 160, false, "world_transform's last row is not 0 0 0 1 (not affine)");
+    } else {
+      const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                         m[2] * (m[4] * m[9] - m[5] * m[8]);
+      field(c::kWorldTransform, 64, std::isfinite(det) && std::fabs(det) > 1e-300,
+            "world_transform's 3 x 3 block is singular");
+    }
+    d.alpha = load_f64le(b + 192);
+    d.beta = load_f64le(b + 200);
+    d.ratio = load_f64le(b + 208);
+    d.stated_finite = std::isfinite(d.alpha) && std::isfinite(d.beta) && std::isfinite(d.ratio);
+    if (!d.stated_finite) {
+      const uint64_t rel = !std::isfinite(d.alpha) ? 192 : !std::isfinite(d.beta) ? 200 : 208;
+      add(c::kStatedNotFinite, at(e, rel), where(e, rel) + ": a stated figure is not finite");
+    }
+    d.coefficient_total = load_u64le(b + 216);
+    d.nonnull_total = load_u64le(b + 224);
+    d.usable = counts_ok && d.dir_level <= 8 && d.group_size >= 1 && d.group_size <= 8 && d.vq <= 1 &&
+               (d.channels == 3 || d.channels == 4);
+    (void)ok;
+  }
+
+  uint64_t group_count(const Description& d) const { return d.units / d.group_size + (d.units % d.group_size != 0); }
+
+  bool check_colour_tables(const Entry& e, const Description& d, std::vector<int>& entries, uint64_t& colour_bytes) {
+    auto bytes = content(e);
+    if (!bytes) return false;
+    const uint64_t stride = 4 + 256 * uint64_t(d.channels);
+    const uint64_t groups = group_count(d);
+    const auto expected = checked_mul(groups, stride);
+    if (!expected || bytes->size() != *expected) {
+      add(c::kCtabLength, e.entry_offset + 32,
+          "CTAB raw_length is " + to_string(bytes->size()) + ", " + to_string(groups) + " groups need " +
+              (expected ? to_string(*expected) : std::string("more than 2^64")));
+      return false;
+    }
+    bool ok = true;
+    entries.assign(size_t(groups), 0);
+    for (uint64_t j = 0; j < groups; ++j) {
+      const uint64_t base = j * stride;
+      const uint8_t* t = bytes->data() + base;
+      const uint16_t n = load_u16le(t);
+      const std::string label = "colour table " + to_string(j) + " (" + where(e, base) + ")";
+      if (n < 1 || n > 256) {
+        add(c::kTableEntries, at(e, base), label + ": entries is " + to_string(n) + ", expected 1..256");
+        ok = false;
+        continue;
+      }
+      if (load_u16le(t + 2)) add(c::kTableReserved, at(e, base + 2), label + ": reserved field is not 0");
+      const uint64_t used = uint64_t(n) * d.channels;
+      for (uint64_t k = 4 + used; k < stride; ++k)
+        if (t[k]) {
+          add(c::kUnusedEntry, at(e, base + k),
+              label + ": unused entry " + to_string((k - 4) / d.channels) + " is not 0");
+          break;
+        }
+      entries[size_t(j)] = n;
+      colour_bytes += used;
+    }
+    return ok;
+  }
+
+  IndexSummary check_index(const Entry& e, std::span<const uint8_t> bytes, const Description& d, const Entry* udat) {
+    IndexSummary s;
+    const auto expected = checked_mul(d.units, 16);
+    if (!expected || bytes.size() != *expected) {
+      add(c::kUidxLength, e.entry_offset + 32,
+          "UIDX raw_length is " + to_string(bytes.size()) + ", " + to_string(d.units) + " units need " +
+              (expected ? to_string(*expected) : std::string("more than 2^64")));
+      return s;
+    }
+    const uint64_t b = d.vq ? 1 : d.channels;
+    uint64_t running = 0;
+    for (uint64_t u = 0; u < d.units; ++u) {
+      const uint8_t* r = bytes.data() + 16 * u;
+      const uint64_t off = load_u64le(r);
+      const uint32_t nc = load_u32le(r + 8);
+      const uint16_t ns = load_u16le(r + 12);
+      const std::string label = "unit record " + to_string(u);
+      if (load_u16le(r + 14)) add(c::kUnitRecordReserved, at(e, 16 * u + 14), label + ": reserved field is not 0");
+      if (nc > 16384)
+        add(c::kCoefficientCount, at(e, 16 * u + 8), label + ": coefficient_count is " + to_string(nc) + ", at most 16384");
+      if (ns > 256)
+        add(c::kNonnullCount, at(e, 16 * u + 12), label + ": nonnull_subblocks is " + to_string(ns) + ", at most 256");
+      if (off != running)
+        add(c::kDataOffset, at(e, 16 * u),
+            label + ": data_offset is " + to_string(off) + ", the previous units end at " + to_string(running));
+      running += 256 + 10 * uint64_t(ns) + uint64_t(nc) * b;  // < 2^26 * 2^20: no overflow
+      s.coefficient_total += nc;
+      s.nonnull_total += ns;
+    }
+    s.payload_total = running;
+    if (udat && udat->raw != running)
+      add(c::kUdatLength, udat->entry_offset + 32,
+          "UDAT raw_length is " + to_string(udat->raw) + ", the unit records add up to " + to_string(running));
+    s.usable = true;
+    return s;
+  }
+
+  void check_units(const Entry& e, std::span<const uint8_t> data, std::span<const uint8_t> index,
+                   const Description& d, const std::vector<int>& table_entries) {
+    const uint64_t b = d.vq ? 1 : d.channels;
+    uint64_t expected_offset = 0;
+    for (uint64_t u = 0; u < d.units; ++u) {
+      const uint8_t* r = index.data() + 16 * u;
+      const uint64_t off = load_u64le(r);
+      const uint32_t nc = load_u32le(r + 8);
+      const uint16_t ns = load_u16le(r + 12);
+      const uint64_t length = 256 + 10 * uint64_t(ns) + uint64_t(nc) * b;
+      const bool placed = off == expected_offset;
+      expected_offset += length;
+      // A unit whose record is wrong was reported by the index pass: its bytes are unknown.
+      if (nc > 16384 || ns > 256 || !placed || !range_within(off, length, data.size())) continue;
+      const uint8_t* unit = data.data() + off;
+      const std::string label = "unit " + to_string(u);
+      const auto rel = [&](uint64_t k) { return at(e, off + k); };
+
+      const bool all = ns == 256;
+      int seen = 0;
+      for (int sb = 0; sb < 256; ++sb) {
+        const int tag = unit[sb];
+        if (all) {
+          if (tag != ((sb + 1) & 0xFF)) {
+            add(c::kTagOrder, rel(sb),
+                label + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected " +
+                    to_string((sb + 1) & 0xFF) + " (all 256 subblocks non-null)");
+            break;
+          }
+          continue;
+        }
+        if (tag == 0) continue;
+        if (tag != seen + 1) {
+          add(c::kTagOrder, rel(sb),
+              label + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected 0 or " + to_string(seen + 1));
+          seen = -1;
+          break;
+        }
+        ++seen;
+      }
+      if (!all && seen >= 0 && seen != ns)
+        add(c::kTagCount, rel(0), label + ": " + to_string(seen) + " non-zero tags, nonnull_subblocks is " + to_string(ns));
+
+      uint32_t running = 0;
+      bool flags_ok = true;
+      for (int slot = 0; slot < ns; ++slot) {
+        const uint64_t flags = load_u64le(unit + 256 + 8 * slot);
+        if (flags == 0) {
+          add(c::kEmptyFlagBlock, rel(256 + 8 * slot), label + " flag block " + to_string(slot) + " has no bit set");
+          flags_ok = false;
+        }
+        const uint16_t o = load_u16le(unit + 256 + 8 * uint64_t(ns) + 2 * slot);
+        if (o != running) {
+          add(c::kSubblockOffset, rel(256 + 8 * uint64_t(ns) + 2 * slot),
+              label + " offset " + to_string(slot) + " is " + to_string(o) + ", the running popcount is " + to_string(running));
+        }
+        running += uint32_t(std::popcount(flags));
+      }
+      if (flags_ok && running != nc)
+        add(c::kStreamLength, rel(256),
+            label + ": the flag blocks mark " + to_string(running) + " coefficients, coefficient_count is " + to_string(nc));
+
+      if (d.vq && !table_entries.empty()) {
+        const int entries = table_entries[size_t(u / d.group_size)];
+        if (entries == 0) continue;
+        const uint8_t* stream = unit + 256 + 10 * uint64_t(ns);
+        for (uint32_t i = 0; i < nc; ++i)
+          if (stream[i] >= entries) {
+            add(c::kColourIndex, rel(256 + 10 * uint64_t(ns) + i),
+                label + " stream entry " + to_string(i) + " is colour index " + to_string(stream[i]) + ", table " +
+                    to_string(u / d.group_size) + " has " + to_string(entries) + " entries");
+            break;
+          }
+      }
+    }
+  }
+
+  void check_mesh(const Entry& e, const Description& d) {
+    auto bytes = content(e);
+    if (!bytes) return;
+    if (bytes->size() < 24) {
+      add(c::kMeshTruncated, e.entry_offset + 32, "PMSH raw_length is " + to_string(bytes->size()) + ", below 24");
+      return;
+    }
+    const uint8_t* b = bytes->data();
+    const uint8_t encoding = b[0];
+    const uint64_t v = load_u64le(b + 8);
+    const uint64_t t = load_u64le(b + 16);
+    bool ok = true;
+    if (encoding > 1) {
+      add(c::kMeshEncoding, at(e, 0), where(e, 0) + ": encoding is " + to_string(encoding) + ", expected 0 or 1");
+      ok = false;
+    }
+    for (int k = 1; k < 8; ++k)
+      if (b[k]) {
+        add(c::kMeshReserved, at(e, uint64_t(k)), where(e, uint64_t(k)) + ": reserved byte is not 0");
+        break;
+      }
+    if (v != d.vertices) {
+      add(c::kMeshVertexCount, at(e, 8),
+          where(e, 8) + ": vertex_count is " + to_string(v) + ", FDSC says " + to_string(d.vertices));
+      ok = false;
+    }
+    if (t < 4) {
+      add(c::kMeshTriangleCount, at(e, 16), where(e, 16) + ": triangle_count is " + to_string(t) + ", at least 4");
+      ok = false;
+    }
+    if (!ok) return;
+    if (v > limits_.max_vertices || t > limits_.max_triangles) {
+      add(c::kMeshLimit, at(e, 8),
+          where(e, 8) + ": " + to_string(v) + " vertices, " + to_string(t) + " triangles exceed the limits (" +
+              to_string(limits_.max_vertices) + ", " + to_string(limits_.max_triangles) + "): not checked");
+      return;
+    }
+    std::vector<std::array<float, 3>> vertices;
+    std::vector<std::array<uint32_t, 3>> triangles;
+    if (encoding == 0) {
+      const uint64_t expected = 24 + 12 * v + 12 * t;  // bounded by the limits above
+      if (bytes->size() != expected) {
+        add(c::kMeshRawLength, e.entry_offset + 32,
+            "PMSH raw_length is " + to_string(bytes->size()) + ", a raw mesh of " + to_string(v) + " vertices and " +
+                to_string(t) + " triangles needs " + to_string(expected));
+        return;
+      }
+      vertices.resize(size_t(v));
+      triangles.resize(size_t(t));
+      for (uint64_t i = 0; i < v; ++i)
+        for (int k = 0; k < 3; ++k) vertices[i][k] = load_f32le(b + 24 + 12 * i + 4 * k);
+      for (uint64_t i = 0; i < t; ++i)
+        for (int k = 0; k < 3; ++k) triangles[i][k] = load_u32le(b + 24 + 12 * v + 12 * i + 4 * k);
+    } else {
+      MeshLimits ml;
+      ml.max_vertices = limits_.max_vertices;
+      ml.max_triangles = limits_.max_triangles;
+      StatusOr<Mesh> mesh = decode_draco(b + 24, bytes->size() - 24, ml);
+      if (!mesh.ok()) {
+        add(c::kDracoDecode, at(e, 24), where(e, 24) + ": Draco mesh does not decode: " + mesh.status().message());
+        return;
+      }
+      if (mesh->positions.size() != v || mesh->triangles.size() != t) {
+        add(c::kDracoCounts, at(e, 24),
+            where(e, 24) + ": Draco mesh has " + to_string(mesh->positions.size()) + " vertices and " +
+                to_string(mesh->triangles.size()) + " triangles, the header says " + to_string(v) + " and " + to_string(t));
+        return;
+      }
+      vertices.resize(size_t(v));
+      for (uint64_t i = 0; i < v; ++i) vertices[i] = {mesh->positions[i].x, mesh->positions[i].y, mesh->positions[i].z};
+      triangles = std::move(mesh->triangles);
+    }
+    check_mesh_geometry(e, d, encoding == 0, vertices, triangles);
+  }
+
+  void check_mesh_geometry(const Entry& e, const Description& d, bool raw, const std::vector<std::array<float, 3>>& vs,
+                           const std::vector<std::array<uint32_t, 3>>& ts) {
+    const uint64_t v = vs.size();
+    const auto vertex_at = [&](uint64_t i) { return raw ? at(e, 24 + 12 * i) : at(e, 24); };
+    const auto triangle_at = [&](uint64_t i) { return raw ? at(e, 24 + 12 * v + 12 * i) : at(e, 24); };
+    bool vertices_ok = true;
+    for (uint64_t i = 0; i < v; ++i) {
+      const auto& p = vs[i];
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) ||
+          (p[0] == 0 && p[1] == 0 && p[2] == 0)) {
+        add(c::kMeshVertex, vertex_at(i), "PMSH vertex " + to_string(i) + " is not finite or is zero");
+        vertices_ok = false;
+      }
+    }
+    bool indices_ok = true;
+    for (uint64_t i = 0; i < ts.size(); ++i) {
+      const auto& tri = ts[i];
+      if (tri[0] >= v || tri[1] >= v || tri[2] >= v || tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
+        add(c::kMeshIndex, triangle_at(i),
+            "PMSH triangle " + to_string(i) + " (" + to_string(tri[0]) + ", " + to_string(tri[1]) + ", " +
+                to_string(tri[2]) + ") has an index >= " + to_string(v) + " or a repeated index");
+        indices_ok = false;
+      }
+    }
+    if (d.generated_valid && vertices_ok) {
+      StatusOr<TriangleMesh> generated = make_positional_sphere(PositionalBase(d.base), d.level);
+      if (generated.ok() && generated->vertices.size() == v) {
+        for (uint64_t i = 0; i < v; ++i) {
+          const glm::dvec3& g = generated->vertices[i];
+          if (vs[i][0] != float(g.x) || vs[i][1] != float(g.y) || vs[i][2] != float(g.z)) {
+            add(c::kMeshNotGenerated, vertex_at(i),
+                "PMSH vertex " + to_string(i) + " is not the generated sphere's vertex rounded to f32");
+            break;
+          }
+        }
+      }
+    }
+    if (!indices_ok) return;
+
+    // Closed and consistently wound: every directed edge once, and its reverse once.
+    std::vector<uint64_t> edges;
+    edges.reserve(3 * ts.size());
+    for (const auto& tri : ts)
+      for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(tri[k]) * v + tri[(k + 1) % 3]);
+    std::sort(edges.begin(), edges.end());
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const uint64_t a = edges[i] / v, b = edges[i] % v;
+      const bool repeated = i + 1 < edges.size() && edges[i + 1] == edges[i];
+      const bool reverse = std::binary_search(edges.begin(), edges.end(), b * v + a);
+      if (repeated || !reverse) {
+        add(c::kMeshNotClosed, at(e, 16),
+            "PMSH edge " + to_string(a) + " -> " + to_string(b) +
+                (repeated ? " is used by two triangles with the same winding" : " has no opposite edge (open mesh)"));
+        return;
+      }
+    }
+    if (!vertices_ok) return;
+    // Outward and star-shaped about the origin: each triangle seen from the origin winds
+    // positively, and the solid angles add up to one covering of the sphere.
+    double total = 0;
+    for (uint64_t i = 0; i < ts.size(); ++i) {
+      double p[3][3];
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j) p[k][j] = vs[ts[i][k]][j];
+      const double det = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
+                         p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
+                         p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+      if (!(det > 0)) {
+        add(c::kMeshOrientation, triangle_at(i),
+            "PMSH triangle " + to_string(i) + " is clockwise or flat seen from outside");
+        return;
+      }
+      double len[3], dot01 = 0, dot12 = 0, dot20 = 0;
+      for (int k = 0; k < 3; ++k) len[k] = std::sqrt(p[k][0] * p[k][0] + p[k][1] * p[k][1] + p[k][2] * p[k][2]);
+      for (int j = 0; j < 3; ++j) {
+        dot01 += p[0][j] * p[1][j];
+        dot12 += p[1][j] * p[2][j];
+        dot20 += p[2][j] * p[0][j];
+      }
+      const double denom = len[0] * len[1] * len[2] + dot01 * len[2] + dot12 * len[0] + dot20 * len[1];
+      total += 2 * std::atan2(det, denom);
+    }
+    const double coverings = total / (4 * M_PI);
+    if (!(std::fabs(coverings - 1) < 1e-6))
+      add(c::kMeshOrientation, at(e, 16),
+          "PMSH triangles cover the sphere " + std::to_string(coverings) + " times seen from the origin (not star-shaped)");
+  }
+
+  void check_metadata(const Entry& e) {
+    auto bytes = content(e);
+    if (!bytes) return;
+    const uint8_t* b = bytes->data();
+    const uint64_t n = bytes->size();
+    if (n < 8) {
+      add(c::kMetaOverrun, at(e, 0), "meta raw_length is " + to_string(n) + ", below its 8-byte header");
+      return;
+    }
+    const uint32_t count = load_u32le(b);
+    if (load_u32le(b + 4)) add(c::kMetaReserved, at(e, 4), where(e, 4) + ": reserved field is not 0");
+    if (count > limits_.max_metadata_entries) {
+      add(c::kMetaLimit, at(e, 0),
+          where(e, 0) + ": count " + to_string(count) + " exceeds the limit " + to_string(limits_.max_metadata_entries));
+      return;
+    }
+    uint64_t pos = 8;
+    std::string_view previous;
+    for (uint32_t i = 0; i < count; ++i) {
+      const std::string label = "metadata record " + to_string(i) + " (" + where(e, pos) + ")";
+      if (n - pos < 8) {
+        add(c::kMetaOverrun, at(e, pos), label + ": record header runs past the chunk");
+        return;
+      }
+      const uint64_t kl = load_u32le(b + pos), vl = load_u32le(b + pos + 4);
+      if (kl + vl > n - pos - 8) {
+        add(c::kMetaOverrun, at(e, pos), label + ": key of " + to_string(kl) + " and value of " + to_string(vl) +
+                                              " bytes run past the chunk");
+        return;
+      }
+      const std::string_view key(reinterpret_cast<const char*>(b + pos + 8), size_t(kl));
+      const std::string_view value(reinterpret_cast<const char*>(b + pos + 8 + kl), size_t(vl));
+      if (key.empty()) add(c::kMetaEmptyKey, at(e, pos), label + ": key is empty");
+      for (const auto& [what, text, rel] : {std::tuple{"key", key, pos + 8}, std::tuple{"value", value, pos + 8 + kl}}) {
+        if (text.find('\0') != std::string_view::npos)
+          add(c::kMetaNul, at(e, rel), label + ": " + what + " contains the byte 0");
+        else if (!valid_utf8(text))
+          add(c::kMetaUtf8, at(e, rel), label + ": " + what + " is not valid UTF-8");
+      }
+      if (i > 0 && !key.empty()) {
+        const int order = previous.compare(key);
+        if (order == 0)
+          add(c::kMetaDuplicate, at(e, pos), label + ": key '" + std::string(key) + "' appears twice");
+        else if (order > 0)
+          add(c::kMetaOrder, at(e, pos), label + ": key '" + std::string(key) + "' sorts before the previous key");
+      }
+      previous = key;
+      pos += 8 + kl + vl;
+    }
+    if (pos != n)
+      add(c::kMetaTrailing, at(e, pos), where(e, pos) + ": " + to_string(n - pos) + " bytes after the last record");
+  }
+
+  // ---- pass 4: cross-checks
+  void cross_check(const Entry& fdsc, const Description& d, const IndexSummary& s, const Entry* udat, bool tables_ok,
+                   uint64_t colour_bytes) {
+    if (s.coefficient_total != d.coefficient_total)
+      add(c::kCoefficientTotal, at(fdsc, 216),
+          where(fdsc, 216) + ": coefficient_total is " + to_string(d.coefficient_total) + ", the units have " +
+              to_string(s.coefficient_total));
+    if (s.nonnull_total != d.nonnull_total)
+      add(c::kNonnullTotal, at(fdsc, 224),
+          where(fdsc, 224) + ": nonnull_total is " + to_string(d.nonnull_total) + ", the units have " +
+              to_string(s.nonnull_total));
+    if (!d.stated_finite) return;
+    const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+    const double alpha = double(s.coefficient_total) / double(16384 * d.units);
+    const double beta = double(s.nonnull_total) / double(256 * d.units);
+    if (!same(alpha, d.alpha))
+      add(c::kStatedAlpha, at(fdsc, 192),
+          where(fdsc, 192) + ": stated_alpha is " + format_double(d.alpha) + ", measured " + format_double(alpha));
+    if (!same(beta, d.beta))
+      add(c::kStatedBeta, at(fdsc, 200),
+          where(fdsc, 200) + ": stated_beta is " + format_double(d.beta) + ", measured " + format_double(beta));
+    if (udat && tables_ok && udat->raw == s.payload_total) {
+      const uint64_t samples = uint64_t(8) << (2 * d.dir_level);
+      const double ratio = double(d.vertices * samples * d.channels) / double(udat->raw + colour_bytes);
+      if (!same(ratio, d.ratio))
+        add(c::kStatedRatio, at(fdsc, 208),
+            where(fdsc, 208) + ": stated_ratio is " + format_double(d.ratio) + ", measured " + format_double(ratio));
+    }
+  }
+
+  static std::string format_double(double v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+  }
+
+  const uint8_t* file_;
+  uint64_t actual_size_;
+  const Limits& limits_;
+  Report& report_;
+  std::map<int, size_t> per_code_;
+  uint16_t version_minor_ = 0;
+  uint64_t end_ = 0;
+  uint64_t table_offset_ = 0;
+  uint32_t chunk_count_ = 0;
+  std::vector<Entry> entries_;
+  uint64_t decoded_ = 0;
+  std::vector<std::unique_ptr<uint8_t[]>> decoded_buffers_;
+};
+
+}  // namespace
+
+Report validate_bytes(std::span<const uint8_t> bytes, const Limits& limits, std::string path) {
+  Report report;
+  report.path = std::move(path);
+  Checker(bytes, limits, report).run();
+  return report;
+}
+
+StatusOr<Report> validate_file(const std::string& path, const Limits& limits) {
+  SLF_ASSIGN_OR_RETURN(auto file, RandomAccessFile::Open(path, RandomAccessFile::Mode::kMmap));
+  const uint8_t* data = file->mapped();
+  static const uint8_t kEmpty = 0;
+  return validate_bytes(std::span<const uint8_t>(data ? data : &kEmpty, size_t(file->size())), limits, path);
+}
+
+}  // namespace slf::validator

@@ -1,0 +1,70 @@
+// The independent .slf checker behind `slf validate`: its own byte-level read path over
+// spec/slf.md (it does not use the reader or the container parser it is meant to check),
+// reporting every violation with a stable numeric code (spec/validator.md).
+#pragma once
+
+#include <cstdint>
+#include <ostream>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "format/core/status.h"
+
+namespace slf::validator {
+
+enum class Severity : uint8_t {
+  kFatal = 0,    // checking cannot go on past this point
+  kError = 1,    // the file breaks a MUST rule; checking goes on
+  kWarning = 2,  // allowed, but worth knowing (the file stays valid)
+};
+const char* severity_name(Severity s);
+
+struct Issue {
+  int code = 0;
+  Severity severity = Severity::kError;
+  uint64_t offset = 0;  // byte offset in the file of the field at fault
+  std::string message;  // names the field
+};
+
+// One entry of the catalogue of codes (spec/validator.md lists the same table).
+struct IssueKind {
+  int code;
+  Severity severity;
+  const char* name;     // short identifier, e.g. "header_crc"
+  const char* summary;  // one line: what is wrong
+};
+std::span<const IssueKind> issue_catalogue();
+const IssueKind* find_issue_kind(int code);
+
+// What a hostile file may make the validator spend (spec/validator.md, "Limits").
+struct Limits {
+  uint64_t max_chunk_bytes = uint64_t(2) << 30;    // raw_length of one zstd chunk it decodes
+  uint64_t max_decoded_bytes = uint64_t(4) << 30;  // all decoded chunk bytes held at once
+  uint64_t max_vertices = uint64_t(1) << 26;
+  uint64_t max_units = uint64_t(1) << 26;
+  uint64_t max_triangles = uint64_t(1) << 27;
+  uint64_t max_metadata_entries = 4096;
+  size_t max_issues_per_code = 16;  // further occurrences are counted, not listed
+};
+
+struct Report {
+  std::string path;
+  std::vector<Issue> issues;
+  uint64_t suppressed = 0;  // occurrences beyond max_issues_per_code
+  // No fatal issue and no error.
+  bool valid() const;
+  bool has_code(int code) const;
+};
+
+// Checks a whole file held in memory.
+Report validate_bytes(std::span<const uint8_t> bytes, const Limits& limits = {},
+                      std::string path = "<memory>");
+// Maps the file and checks it; a Status only for input/output failures.
+StatusOr<Report> validate_file(const std::string& path, const Limits& limits = {});
+
+void write_text(std::ostream& out, const Report& report);
+// One JSON object per report: {"path", "valid", "issues": [{code, severity, offset, message}]}.
+std::string to_json(const std::vector<Report>& reports);
+
+}  // namespace slf::validator
