@@ -81,16 +81,31 @@ ImageFileType image_type_from_magic(const uint8_t* p, size_t n) {
   return ImageFileType::kAuto;
 }
 
-StatusOr<Image> read_image(const std::string& path, const ImageLimits& limits) {
-  SLF_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file(path, limits.max_file_bytes));
+namespace {
+
+StatusOr<Image> decode_bytes(const std::string& name, const std::vector<uint8_t>& bytes, const ImageLimits& limits) {
   switch (image_type_from_magic(bytes.data(), bytes.size())) {
-    case ImageFileType::kPng: return read_png(path, bytes, limits);
-    case ImageFileType::kTiff: return read_tiff(path, bytes, limits);
-    case ImageFileType::kExr: return read_exr(path, bytes, limits);
-    case ImageFileType::kSgi: return read_sgi(path, bytes, limits);
+    case ImageFileType::kPng: return read_png(name, bytes, limits);
+    case ImageFileType::kTiff: return read_tiff(name, bytes, limits);
+    case ImageFileType::kExr: return read_exr(name, bytes, limits);
+    case ImageFileType::kSgi: return read_sgi(name, bytes, limits);
     case ImageFileType::kAuto: break;
   }
-  return Unsupported(quoted(path) + ": not a PNG, TIFF, OpenEXR or SGI image (unknown magic bytes)");
+  return Unsupported(quoted(name) + ": not a PNG, TIFF, OpenEXR or SGI image (unknown magic bytes)");
+}
+
+}  // namespace
+
+StatusOr<Image> read_image(const std::string& path, const ImageLimits& limits) {
+  SLF_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file(path, limits.max_file_bytes));
+  return decode_bytes(path, bytes, limits);
+}
+
+StatusOr<Image> decode_image(const uint8_t* data, size_t size, const std::string& name, const ImageLimits& limits) {
+  if (size > limits.max_file_bytes)
+    return LimitExceeded(quoted(name) + ": " + std::to_string(size) + " bytes, over the limit of " +
+                         std::to_string(limits.max_file_bytes));
+  return decode_bytes(name, std::vector<uint8_t>(data, data + size), limits);
 }
 
 Status write_image(const std::string& path, const Image& image, const ImageWriteOptions& options) {

@@ -42,6 +42,9 @@ ImageFileType image_type_from_magic(const uint8_t* data, size_t size);
 // Reads any supported file (by magic bytes, not by extension). What each format accepts and
 // refuses: spec/files.md.
 StatusOr<Image> read_image(const std::string& path, const ImageLimits& limits = {});
+// The same from bytes in memory; `name` stands for the file in messages.
+StatusOr<Image> decode_image(const uint8_t* data, size_t size, const std::string& name,
+                             const ImageLimits& limits = {});
 
 struct ImageWriteOptions {
   int bits = 8;  // PNG/SGI: 8 or 16; TIFF: 8, 16 or 32 (float); EXR: 16 (half) or 32 (float)

@@ -252,14 +252,13 @@ TEST(Image, CorruptedFilesFailCleanly) {
     ASSERT_TRUE(write_image(path, in, o).ok());
     const std::vector<uint8_t> good = read_bytes(path);
     uint32_t state = 12345;
-    for (int trial = 0; trial < 150; ++trial) {
+    for (int trial = 0; trial < 400; ++trial) {
       std::vector<uint8_t> b = good;
       state = state * 1664525u + 1013904223u;
       const size_t at = (state >> 8) % b.size();
       if (trial % 3 == 0) b.resize(at);
       else b[at] ^= uint8_t(1u << (state % 8)) | uint8_t(trial % 3 == 2 ? 0xff : 0);
-      write_bytes(path, b);
-      auto r = read_image(path);
+      auto r = decode_image(b.data(), b.size(), "c." + ext);
       if (r.ok()) {
         ASSERT_EQ(r->data.size(), size_t(r->width) * r->height * r->channels) << ext << " trial " << trial;
       } else {
