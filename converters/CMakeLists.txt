@@ -6,6 +6,7 @@ add_library(slf_converters STATIC
   slab_geometry.cpp
   slab_source.cpp
   lif.cpp
+  inputs.cpp
   field_builder.cpp
 )
 target_link_libraries(slf_converters PUBLIC slf_core slf_image slf_codec slf_geometry slf_container glm::glm PRIVATE nlohmann_json::nlohmann_json)

@@ -263,7 +263,9 @@ bool SlabGeometry::intersect(const Ray& ray, SlabHit* hit, double tolerance) con
   if (st_.at_infinity()) {
     ps = d;
   } else {
-    if (!plane_parameter(st_, o, d, &ls)) return false;
+    // The st quad must lie ahead of the origin: a viewer past the st plane (the object's
+    // plane) no longer sees what the slab's cameras saw.
+    if (!plane_parameter(st_, o, d, &ls) || ls < 0) return false;
     ps = o + d * ls;
   }
   if (!uv_.at_infinity() && !st_.at_infinity() && !(ls > lu)) return false;

@@ -77,10 +77,12 @@ class SlabGeometry {
   // The viewing ray of sample (iu, iv, is, it) (t index 0 = bottom of the st quad).
   Ray sample_ray(int iu, int iv, int is, int it, int nu, int nv, int ns, int nt) const;
 
-  // The slab coordinates of a viewing ray if the slab sees it: the ray must cross the uv
-  // quad and then the st quad in that order (a ray the other way round is the opposite
-  // ray, not seen). `tolerance` widens [0, 1] so that rays through corners count.
-  // Never produces NaN; rays parallel to a plane are not seen.
+  // The slab coordinates of a viewing ray if the slab sees it: the ray's line must cross the
+  // uv quad and then the st quad in that order (a ray the other way round is the opposite
+  // ray, not seen), and a finite st quad must lie ahead of the ray's origin (a viewer past
+  // the object's plane does not see what the slab's cameras saw). `tolerance` widens
+  // [0, 1] so that rays through corners count. Never produces NaN; rays parallel to a
+  // plane are not seen.
   bool intersect(const Ray& ray, SlabHit* hit, double tolerance = 1e-9) const;
 
  private:

@@ -44,9 +44,11 @@ TEST(SlabGeometry, SampleRaysIntersectBackToTheirCoordinates) {
     EXPECT_NEAR(h.s, s, 1e-12);
     EXPECT_NEAR(h.t, t, 1e-12);
     // Any point on the line gives the same coordinates.
-    Ray moved{r.origin + r.direction * (uni(rng) * 40 - 20), r.direction * 3.0};
+    Ray moved{r.origin + r.direction * (uni(rng) * 20 - 20), r.direction * 3.0};
     ASSERT_TRUE(g->intersect(moved, &h));
     EXPECT_NEAR(h.s, s, 1e-9);
+    // Past the st plane the slab no longer answers.
+    EXPECT_FALSE(g->intersect(Ray{r.origin + r.direction * 30.0, r.direction}, &h));
     // The opposite ray is not one the slab recorded.
     Ray back{r.origin, -r.direction};
     EXPECT_FALSE(g->intersect(back, &h));
