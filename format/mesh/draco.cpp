@@ -350,11 +350,13 @@ StatusOr<std::vector<uint8_t>> encode_draco(const Mesh& mesh, const DracoOptions
   dm.set_num_points(uint32_t(n));
   dm.SetNumFaces(mesh.triangles.size());
   std::vector<bool> referenced(n, false);
+  bool any_degenerate = false;
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     const auto& t = mesh.triangles[f];
     dm.SetFace(draco::FaceIndex(uint32_t(f)),
                {draco::PointIndex(t[0]), draco::PointIndex(t[1]), draco::PointIndex(t[2])});
     for (uint32_t v : t) referenced[v] = true;
+    any_degenerate = any_degenerate || t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
   }
   add_attribute(&dm, draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32, false, mesh.positions.data(), n);
   if (!mesh.normals.empty())
@@ -376,10 +378,12 @@ StatusOr<std::vector<uint8_t>> encode_draco(const Mesh& mesh, const DracoOptions
   encoder.SetSpeedOptions(options.speed, options.speed);
   if (options.position_bits > 0)
     encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, options.position_bits);
-  // Edgebreaker drops vertices no face uses and needs faces; sequential keeps every point.
+  // Edgebreaker drops vertices no face uses and faces with a repeated index; sequential
+  // encoding keeps every point and face, so it is used when either occurs.
   bool all_referenced = !mesh.triangles.empty();
   for (size_t i = 0; i < n && all_referenced; ++i) all_referenced = referenced[i];
-  encoder.SetEncodingMethod(all_referenced ? draco::MESH_EDGEBREAKER_ENCODING : draco::MESH_SEQUENTIAL_ENCODING);
+  const bool edgebreaker = all_referenced && !any_degenerate;
+  encoder.SetEncodingMethod(edgebreaker ? draco::MESH_EDGEBREAKER_ENCODING : draco::MESH_SEQUENTIAL_ENCODING);
 
   draco::EncoderBuffer out;
   // Draco cannot decode a mesh without faces, but decodes a point cloud into one.

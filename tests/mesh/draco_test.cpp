@@ -216,3 +216,29 @@ TEST(Draco, FileRoundTripThroughReadMesh) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+TEST(Draco, DegenerateAndRepeatedTriangles) {
+  Mesh in = grid_mesh(4, false);
+  in.triangles.push_back(in.triangles[0]);  // the same face twice
+  in.triangles.push_back({0, 0, 5});        // a degenerate face
+  auto bytes = encode_draco(in);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().to_string();
+  auto out = decode_draco(bytes->data(), bytes->size());
+  ASSERT_TRUE(out.ok()) << out.status().to_string();
+  Mesh canonical = in;
+  canonicalize_triangles(&canonical);
+  EXPECT_EQ(out->triangles, canonical.triangles);
+  expect_same_bits(in.positions, out->positions);
+  // This mesh takes the sequential path: its declared counts are checked too.
+  MeshLimits limits;
+  limits.max_triangles = in.triangles.size() - 1;
+  auto r = decode_draco(bytes->data(), bytes->size(), limits);
+  EXPECT_EQ(r.status().code(), ErrorCode::kLimitExceeded) << r.status().to_string();
+  EXPECT_NE(r.status().message().find("connectivity at offset"), std::string::npos) << r.status().to_string();
+}
+
+}  // namespace
+}  // namespace slf
