@@ -273,8 +273,10 @@ namespace {
 // one edge of the face: unfolding across the edge x_e = 0 is the reflection
 // (x_e, others) -> (-x_e, others + x_e) into the neighbouring face (the one with that axis's
 // sign flipped). Used at sample centres only, never on a boundary.
+// Base-index bit that flips with the sign of the axis behind face coordinate a, b, c (z, x, y).
+constexpr int kAxisBit[3] = {4, 1, 2};
+
 Cell cell_at(int base, std::array<double, 3> p, int level) {
-  static constexpr int kAxisBit[3] = {4, 1, 2};  // a: z, b: x, c: y
   for (int e = 0; e < 3; ++e) {
     if (p[e] >= 0) continue;
     base ^= kAxisBit[e];
@@ -365,7 +367,6 @@ CellStencil DirectionalSphere::stencil(const glm::dvec3& direction) const {
     const Cell ct = at(g[0], g[1], g[2]);
     const Cell c1 = at(g1[0], g1[1], g1[2]);
     const Cell c2 = at(g2[0], g2[1], g2[2]);
-    static constexpr int kAxisBit[3] = {4, 1, 2};
     const int opposite = fp.base ^ kAxisBit[pa] ^ kAxisBit[qa];
     std::array<double, 3> go{};
     go[axis] = v[axis] - t2; go[pa] = t1; go[qa] = t1;
@@ -383,10 +384,9 @@ CellStencil DirectionalSphere::stencil(const glm::dvec3& direction) const {
   // edge both faces must pick the same three: the face on the positive side of the edge's
   // plane picks its upright cells, which the other face sees as inverted (s = -1).
   double s = 1;
-  static constexpr int kAxisBit[3] = {4, 1, 2};
-  static constexpr int kPositiveBit[3] = {0, 1, 0};  // canonical face's bit for z, x, y
+  static constexpr int kPositiveSideBits = 1;  // x >= 0 sets bit 0; y >= 0, z >= 0 clear theirs
   for (int e = 0; e < 3; ++e)
-    if (v[e] == 0 && (fp.base & kAxisBit[e]) != (kPositiveBit[e] ? kAxisBit[e] : 0)) s = -1;
+    if (v[e] == 0 && (fp.base & kAxisBit[e]) != (kPositiveSideBits & kAxisBit[e])) s = -1;
   // u_e = (1/3, 1/3, 1/3) - unit_e; the triangle's vertices are v + s u_e and the point's
   // barycentric coordinates in it are mu_e = 1/3 - s dv_e.
   std::array<double, 3> mu;

@@ -21,7 +21,9 @@ enum class PositionalBase : uint8_t {
 constexpr int kMaxPositionalLevel = 10;
 
 struct TriangleMesh {
-  std::vector<glm::dvec3> vertices;                // unit sphere, in storage (coherent) order
+  // Unit sphere, in storage order: along a 3-D Hilbert curve (spec/geometry.md section 2),
+  // so that consecutive vertices are neighbours.
+  std::vector<glm::dvec3> vertices;
   std::vector<std::array<uint32_t, 3>> triangles;  // counter-clockwise seen from outside
 };
 
