@@ -1,0 +1,192 @@
+// The reader against the codec's in-memory lookup, in the same run: open time (lazy and eager,
+// mmap and pread) and per-lookup time for the hot path (all vertices at one direction, with
+// cursors, along a turntable of directions). Counters: `vs_codec` = reader time per lookup over
+// the codec's on the same coded units in memory; `vs_read_file` = open + first lookup over
+// reading the whole file into memory.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "format/codec/unit_codec.h"
+#include "format/codec/unit_layout.h"
+#include "format/container/field_writer.h"
+#include "format/core/file_io.h"
+#include "slf/field.h"
+
+namespace {
+
+using namespace slf;
+
+constexpr int kFrames = 36;  // turntable: 10 degree steps
+
+struct Fixture {
+  std::string path;
+  FieldDescription desc;
+  std::vector<EncodedGroup> groups;
+  std::unique_ptr<UnitLayout> layout;
+  double codec_ns_per_lookup = 0;  // the lookup baseline, measured once
+  double read_file_ns = 0;          // the open baseline: reading the whole file into memory
+};
+
+glm::dvec3 turntable(int frame) {
+  const double a = 2 * M_PI * frame / kFrames;
+  return {std::sin(a), -0.35, -std::cos(a)};  // viewing rays into the sphere
+}
+
+// The codec alone: the same lookups straight from the in-memory coded units.
+double codec_frame(const Fixture& f, const std::vector<std::vector<uint8_t>>& offsets,
+                   std::vector<PathCursor>& cursors, const DirectionalSphere& ds, int frame, uint64_t* sink) {
+  const Cell cell = ds.locate_unchecked(turntable(frame));
+  const auto start = std::chrono::steady_clock::now();
+  for (uint64_t v = 0; v < f.desc.vertex_count; ++v) {
+    const auto loc = f.layout->locate(int64_t(v), cell.row, cell.col);
+    const EncodedGroup& g = f.groups[size_t(loc.unit / f.desc.group_size)];
+    const size_t in_group = size_t(loc.unit % f.desc.group_size);
+    const UnitView view = make_view(g.units[in_group], offsets[size_t(loc.unit)], g.table ? &*g.table : nullptr,
+                                    f.desc.channels);
+    uint8_t px[4];
+    decode_pixel_incremental(view, loc.row, loc.col, cursors[v], px);
+    *sink += px[0];
+  }
+  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+}
+
+const Fixture& fixture() {
+  static const Fixture f = [] {
+    Fixture x;
+    x.path = (std::filesystem::temp_directory_path() / ("slf-bench-reader-" + std::to_string(::getpid()) + ".slf")).string();
+    x.desc.positional_level = 4;  // 1026 vertices, 129 units of level-4 spheres
+    x.desc.directional_level = 4;
+    x.desc.group_size = 8;
+    x.desc.vertex_count = uint64_t(positional_vertex_count(x.desc.positional_base, x.desc.positional_level));
+    x.layout = std::make_unique<UnitLayout>(*UnitLayout::Create(x.desc.directional_level, int64_t(x.desc.vertex_count)));
+    const int w = x.layout->sphere_width(), h = x.layout->sphere_height();
+    std::vector<uint8_t> sphere(size_t(w * h * 3));
+    auto fill = [&](int64_t v) -> const uint8_t* {
+      for (int r = 0; r < h; ++r)
+        for (int c = 0; c < w; ++c)
+          for (int k = 0; k < 3; ++k)
+            sphere[size_t((r * w + c) * 3 + k)] =
+                uint8_t(128 + 100 * std::sin(0.2 * r + 0.01 * double(v) + k) * std::cos(0.15 * c - 0.02 * double(v)));
+      return sphere.data();
+    };
+    auto writer = FieldWriter::Create(x.path, x.desc, {});
+    EncodeOptions eo;
+    eo.kmeans_iterations = 4;
+    for (int64_t u = 0; u < x.layout->unit_count(); u += x.desc.group_size) {
+      std::vector<UnitImage> units;
+      for (int64_t k = u; k < std::min<int64_t>(x.layout->unit_count(), u + x.desc.group_size); ++k)
+        units.push_back(*x.layout->gather_unit(k, 3, fill));
+      x.groups.push_back(*encode_group(units, eo));
+      if (!(*writer)->add_group(x.groups.back()).ok()) std::abort();
+    }
+    if (!(*writer)->finish().ok()) std::abort();
+
+    std::vector<std::vector<uint8_t>> offsets;
+    for (const auto& g : x.groups)
+      for (const auto& u : g.units) offsets.push_back(serialise_offsets(u));
+    std::vector<PathCursor> cursors(x.desc.vertex_count);
+    const auto ds = *DirectionalSphere::Create(x.desc.directional_level, x.desc.directional_map);
+    uint64_t sink = 0;
+    for (int f = 0; f < kFrames; ++f) codec_frame(x, offsets, cursors, ds, f, &sink);  // warm
+    double best = 1e300;
+    for (int rep = 0; rep < 5; ++rep) {
+      double total = 0;
+      for (int f = 0; f < kFrames; ++f) total += codec_frame(x, offsets, cursors, ds, f, &sink);
+      best = std::min(best, total);
+    }
+    benchmark::DoNotOptimize(sink);
+    x.codec_ns_per_lookup = best / (double(kFrames) * double(x.desc.vertex_count));
+    best = 1e300;
+    for (int rep = 0; rep < 20; ++rep) {
+      const auto start = std::chrono::steady_clock::now();
+      auto bytes = read_file(x.path, uint64_t(1) << 30);
+      benchmark::DoNotOptimize(bytes);
+      best = std::min(best, std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count());
+    }
+    x.read_file_ns = best;
+    return x;
+  }();
+  return f;
+}
+
+void BM_CodecInMemoryLookup(benchmark::State& state) {
+  const Fixture& f = fixture();
+  std::vector<std::vector<uint8_t>> offsets;
+  for (const auto& g : f.groups)
+    for (const auto& u : g.units) offsets.push_back(serialise_offsets(u));
+  std::vector<PathCursor> cursors(f.desc.vertex_count);
+  const auto ds = *DirectionalSphere::Create(f.desc.directional_level, f.desc.directional_map);
+  uint64_t sink = 0;
+  int frame = 0;
+  for (auto _ : state) codec_frame(f, offsets, cursors, ds, frame++ % kFrames, &sink);
+  benchmark::DoNotOptimize(sink);
+  state.counters["ns_per_lookup"] = benchmark::Counter(double(state.iterations()) * double(f.desc.vertex_count),
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_CodecInMemoryLookup)->Unit(benchmark::kMicrosecond);
+
+void BM_ReaderLookup(benchmark::State& state) {
+  const Fixture& f = fixture();
+  OpenOptions o;
+  o.mode = state.range(0) == 0 ? OpenMode::kMmap : OpenMode::kPread;
+  const Filter filter = state.range(1) == 0 ? Filter::kNearest : Filter::kInterpolated;
+  auto field = Field::Open(f.path, o);
+  if (!field.ok()) {
+    state.SkipWithError(field.status().to_string().c_str());
+    return;
+  }
+  LookupCursor cursor(**field);
+  std::vector<Rgba> out(f.desc.vertex_count);
+  for (int fr = 0; fr < kFrames; ++fr)  // warm: chunks loaded, units checked
+    if (!(*field)->lookup_vertices(turntable(fr), 0, out, filter, &cursor).ok()) std::abort();
+  int frame = 0;
+  double ns = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!(*field)->lookup_vertices(turntable(frame++ % kFrames), 0, out, filter, &cursor).ok()) std::abort();
+    benchmark::DoNotOptimize(out.data());
+    ns += std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+  }
+  const double lookups = double(state.iterations()) * double(f.desc.vertex_count);
+  state.counters["vs_codec"] = ns / lookups / f.codec_ns_per_lookup;
+  state.counters["ns_per_lookup"] = benchmark::Counter(lookups, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["hit_rate"] = cursor.stats.hit_rate();
+  state.SetLabel(std::string(o.mode == OpenMode::kMmap ? "mmap" : "pread") +
+                 (filter == Filter::kNearest ? " nearest" : " interpolated"));
+  state.counters["codec_ns_per_lookup"] = f.codec_ns_per_lookup;
+}
+BENCHMARK(BM_ReaderLookup)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+void BM_Open(benchmark::State& state) {
+  const Fixture& f = fixture();
+  OpenOptions o;
+  o.mode = state.range(0) == 0 ? OpenMode::kMmap : OpenMode::kPread;
+  o.eager = state.range(1) != 0;
+  double ns = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    auto field = Field::Open(f.path, o);
+    if (!field.ok()) {
+      state.SkipWithError(field.status().to_string().c_str());
+      return;
+    }
+    Rgba c{};
+    if (!(*field)->lookup_vertices({0, 0, -1}, 0, std::span<Rgba>(&c, 1)).ok()) std::abort();
+    benchmark::DoNotOptimize(c);
+    ns += std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+  }
+  state.counters["vs_read_file"] = ns / double(state.iterations()) / f.read_file_ns;
+  state.SetLabel(std::string(o.mode == OpenMode::kMmap ? "mmap" : "pread") + (o.eager ? " eager" : " lazy") +
+                 " (open + first lookup)");
+  state.counters["file_bytes"] = double(std::filesystem::file_size(f.path));
+}
+BENCHMARK(BM_Open)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
