@@ -96,6 +96,21 @@ std::vector<Probe> random_probes(size_t n) {
   return p;
 }
 
+// Seconds per lookup when the same texels are read from the raw, uncompressed units.
+double raw_read_seconds(const Coded& c, const std::vector<Probe>& probes, int reps) {
+  unsigned sink = 0;
+  uint8_t px[4];
+  const double t = seconds_of([&] {
+    for (const Probe& q : probes) {
+      std::memcpy(px, &c.raw[q.unit].pixels[(size_t(q.row) * kUnitSize + q.col) * 3], 3);
+      sink += px[0];
+      benchmark::ClobberMemory();
+    }
+  }, reps);
+  benchmark::DoNotOptimize(sink);
+  return t / double(probes.size());
+}
+
 void BM_RandomAccess(benchmark::State& state) {
   const Coded& c = coded();
   const RankMethod rank = state.range(0) ? RankMethod::kTable16 : RankMethod::kPopcount;
@@ -114,13 +129,7 @@ void BM_RandomAccess(benchmark::State& state) {
   }
   state.SetItemsProcessed(int64_t(state.iterations() * probes.size()));
   const double t_this = seconds_of(lookups, 20) / double(probes.size());
-  const double t_raw = seconds_of([&] {
-    for (const Probe& q : probes) {
-      std::memcpy(px, &c.raw[q.unit].pixels[(size_t(q.row) * kUnitSize + q.col) * 3], 3);
-      sink += px[0];
-      benchmark::ClobberMemory();
-    }
-  }, 20) / double(probes.size());
+  const double t_raw = raw_read_seconds(c, probes, 20);
   std::vector<uint8_t> whole(size_t(kUnitPixels) * 3);
   const double t_unit = seconds_of([&] { decode_unit(c.views[sink % 8], whole.data()); benchmark::ClobberMemory(); }, 50);
   benchmark::DoNotOptimize(sink);
@@ -173,13 +182,7 @@ void BM_Turntable(benchmark::State& state) {
   state.SetItemsProcessed(int64_t(state.iterations() * probes.size()));
   const double t_this = seconds_of([&] { walk(incremental, nullptr); }, 10) / double(probes.size());
   const double t_cold = seconds_of([&] { walk(false, nullptr); }, 10) / double(probes.size());
-  const double t_raw = seconds_of([&] {
-    for (const Probe& q : probes) {
-      std::memcpy(px, &c.raw[q.unit].pixels[(size_t(q.row) * kUnitSize + q.col) * 3], 3);
-      sink += px[0];
-      benchmark::ClobberMemory();
-    }
-  }, 10) / double(probes.size());
+  const double t_raw = raw_read_seconds(c, probes, 10);
   benchmark::DoNotOptimize(sink);
   state.counters["ns_per_lookup"] = t_this * 1e9;
   state.counters["x_vs_cold"] = t_cold / t_this;

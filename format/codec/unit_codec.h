@@ -92,13 +92,15 @@ UnitView make_view(const EncodedUnit& unit, const std::vector<uint8_t>& offsets_
                    const ColourTable* table, int channels);
 
 // Checks every structural invariant of a view (tags 1..n in order, offsets equal the running
-// popcount, stream length, indices inside the table). Readers call it once per unit.
+// popcount, stream length, indices inside the table). Readers call it once per unit; the
+// decode functions below assume a view that passed it and then never read out of bounds.
 Status check_unit(const UnitView& unit);
 
 enum class RankMethod : uint8_t { kPopcount, kTable16 };
 
-// Reconstructed colour of pixel (row, col) of the unit (10 coefficients, 3 levels).
-// out receives `channels` bytes.
+// Reconstructed colour of pixel (row, col) of the unit (10 coefficients, 3 levels), each
+// channel clamped to [0, 255] at the end. out receives `channels` bytes. row and col are
+// taken modulo 128.
 void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out,
                   RankMethod rank = RankMethod::kPopcount);
 
