@@ -193,12 +193,6 @@ int add_attribute(draco::Mesh* mesh, draco::GeometryAttribute::Type type, int co
   return id;
 }
 
-uint8_t unit_to_u8(float v) {
-  if (!(v > 0.f)) return 0;
-  if (v >= 1.f) return 255;
-  return uint8_t(std::lround(v * 255.f));
-}
-
 }  // namespace
 
 StatusOr<Mesh> decode_draco_named(const std::string& name, const uint8_t* data, size_t size,

@@ -1,6 +1,7 @@
 // Shared by the per-format mesh readers and writers of slf_mesh; not a public header.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,13 @@
 namespace slf::mesh_detail {
 
 inline std::string quoted(const std::string& path) { return "'" + path + "'"; }
+
+// A colour component in [0, 1] -> round(v * 255), clamped; NaN -> 0.
+inline uint8_t unit_to_u8(double v) {
+  if (!(v > 0.0)) return 0;
+  if (v >= 1.0) return 255;
+  return uint8_t(std::lround(v * 255.0));
+}
 
 // Per-vertex tables are empty or one per vertex, every index is in range, counts within
 // `limits`: what every writer requires and every reader guarantees.

@@ -102,7 +102,7 @@ StatusOr<Mesh> read_obj(const std::string& path, const std::vector<uint8_t>& byt
         float rgb[3];
         for (int k = 0; k < 3; ++k) {
           if (!parse_float(w[size_t(4 + k)], &rgb[k])) return error("v: colour components must be numbers");
-          c[size_t(k)] = uint8_t(std::lround(std::clamp(rgb[k], 0.f, 1.f) * 255.f));
+          c[size_t(k)] = unit_to_u8(rgb[k]);
         }
         any_colour = true;
       }

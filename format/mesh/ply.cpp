@@ -258,12 +258,6 @@ Slot vertex_slot(const std::string& n) {
   return Slot::kNone;
 }
 
-uint8_t unit_to_u8(double v) {
-  if (!(v > 0.0)) return 0;
-  if (v >= 1.0) return 255;
-  return uint8_t(std::lround(v * 255.0));
-}
-
 // The smallest number of bytes (binary) or characters (ASCII, "0 " per value) one record
 // of the element can take: bounds the count a file of this size can honestly hold.
 uint64_t min_record_size(const PlyElement& e, bool ascii) {

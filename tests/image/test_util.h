@@ -1,4 +1,4 @@
-// Temporary folders and byte files for the image tests.
+// Temporary folders and byte files for the image and mesh tests.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -19,7 +19,7 @@ class TempDir {
   TempDir() {
     static std::atomic<int> counter{0};
     path_ = std::filesystem::temp_directory_path() /
-            ("slf-image-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+            ("slf-fileio-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {

@@ -6,7 +6,7 @@
 #include <glm/geometric.hpp>
 
 #include "format/mesh/mesh.h"
-#include "tests/mesh/test_util.h"
+#include "tests/image/test_util.h"
 
 namespace slf {
 namespace {

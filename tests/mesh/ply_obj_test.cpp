@@ -4,7 +4,7 @@
 #include <string>
 
 #include "format/mesh/mesh.h"
-#include "tests/mesh/test_util.h"
+#include "tests/image/test_util.h"
 
 namespace slf {
 namespace {
