@@ -1,1 +1,18 @@
-# filled in by the viewer implementation
+# slf_viewer: object-space OpenGL rendering of spherical light fields (spec/viewer.md).
+# OSMesa only: libGL (glvnd) must never be linked into the same binary.
+add_library(slf_viewer STATIC
+  osmesa_backend.cpp
+  field_renderer.cpp
+  function_colour_source.cpp
+  shaded_mesh.cpp
+  hybrid_view.cpp
+  loaded_field.cpp
+  output_image.cpp
+  reader_colour_source.cpp)
+target_link_libraries(slf_viewer PUBLIC slf_core glm::glm PRIVATE PkgConfig::OSMESA)
+foreach(lib slf_geometry slf_mesh slf_image)
+  if(TARGET ${lib})
+    target_link_libraries(slf_viewer PUBLIC ${lib})
+  endif()
+endforeach()
+slf_target_defaults(slf_viewer)

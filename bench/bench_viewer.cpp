@@ -1,0 +1,149 @@
+// Viewer frame rate, the paper's table: a 65,538-vertex field (octahedron level 7, directional
+// level 4) at 512 x 512, colour lookup (CPU) and drawing (GL) timed apart. Baseline in the
+// same run: the same positional mesh drawn with fixed vertex colours (no lookup), so
+// `x_fixed_colour` is the cost of the light field itself.
+//
+// The field is the in-memory demo field (an analytic sphere sampled at the directional
+// samples): its lookup cost is that of evaluating the stencil's samples, not of decoding a
+// compressed .slf; BM_ReaderFrame (when built with the reader) measures that.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "scene/camera.h"
+#include "viewer/hybrid_view.h"
+#include "viewer/loaded_field.h"
+
+namespace slf {
+namespace {
+
+constexpr int kSide = 512;
+
+struct Fixture {
+  std::unique_ptr<RenderBackend> backend;
+  LoadedField field;
+  std::unique_ptr<FieldRenderer> renderer;
+  std::vector<glm::vec3> positions;
+  std::vector<uint32_t> indices;
+  std::vector<uint8_t> fixed_rgba;
+};
+
+Fixture& fixture() {
+  static Fixture f = [] {
+    Fixture x;
+    auto backend = make_osmesa_backend();
+    if (!backend.ok()) {
+      std::fprintf(stderr, "%s\n", backend.status().to_string().c_str());
+      std::abort();
+    }
+    x.backend = std::move(backend).value();
+    auto field = make_demo_field(PositionalBase::kOctahedron, 7, 4);
+    if (!field.ok()) std::abort();
+    x.field = std::move(field).value();
+    auto renderer = FieldRenderer::Create(x.field.geometry, x.field.source.get());
+    if (!renderer.ok()) std::abort();
+    x.renderer = std::make_unique<FieldRenderer>(std::move(renderer).value());
+    for (const auto& u : x.field.geometry.unit_vertices) {
+      x.positions.push_back(glm::vec3(u));
+      const auto c = test_pattern_colour(u, -u);
+      x.fixed_rgba.insert(x.fixed_rgba.end(), c.begin(), c.end());
+    }
+    for (const auto& t : x.field.geometry.triangles) x.indices.insert(x.indices.end(), t.begin(), t.end());
+    return x;
+  }();
+  return f;
+}
+
+Camera bench_camera(Projection projection, int frame) {
+  Camera c;
+  c.projection = projection;
+  c.width = kSide;
+  c.height = kSide;
+  c.distance = 3.0;
+  c.ortho_height = 2.2;
+  c.fov_y_deg = 45;
+  c.elevation_deg = 15;
+  c.azimuth_deg = frame % 360;  // one degree per frame, as the paper's timing
+  return c;
+}
+
+// The same mesh and frame, fixed colours, GL back-face culling: drawing only.
+double fixed_colour_frame_seconds(Projection projection, int frame) {
+  Fixture& f = fixture();
+  const Camera cam = bench_camera(projection, frame);
+  const auto t0 = std::chrono::steady_clock::now();
+  FrameSetup setup;
+  setup.width = cam.width;
+  setup.height = cam.height;
+  setup.view = cam.view_matrix();
+  setup.projection = cam.projection_matrix(projection == Projection::kParallel ? 0.0 : 1.9, 4.1);
+  DrawOptions options;
+  options.cull_back_faces = true;
+  if (!f.backend->begin_frame(setup).ok() ||
+      !f.backend->draw_coloured_mesh({f.positions, f.indices, f.fixed_rgba}, options).ok() ||
+      !f.backend->finish().ok())
+    std::abort();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double fixed_colour_baseline(Projection projection) {
+  double sum = 0;
+  const int frames = 30;
+  for (int k = 0; k < frames; ++k) sum += fixed_colour_frame_seconds(projection, k);
+  return sum / frames;
+}
+
+void BM_FixedColourFrame(benchmark::State& state) {
+  const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
+  int frame = 0;
+  double draw = 0;
+  for (auto _ : state) draw += fixed_colour_frame_seconds(projection, frame++);
+  state.counters["draw_ms"] = benchmark::Counter(1e3 * draw / double(frame));
+  state.counters["fps"] = benchmark::Counter(double(frame) / draw);
+  state.SetLabel(projection == Projection::kParallel ? "parallel" : "perspective");
+}
+
+void BM_FieldFrame(benchmark::State& state) {
+  Fixture& f = fixture();
+  const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
+  const ColourFilter filter = state.range(1) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  const double baseline = fixed_colour_baseline(projection);
+  HybridView view(f.backend.get(), f.renderer.get(), {});
+  ViewOptions options;
+  options.filter = filter;
+  int frame = 0;
+  FrameTiming sum;
+  for (auto _ : state) {
+    auto t = view.render(bench_camera(projection, frame++), options);
+    if (!t.ok()) {
+      state.SkipWithError(t.status().to_string().c_str());
+      return;
+    }
+    sum.cull_seconds += t->cull_seconds;
+    sum.lookup_seconds += t->lookup_seconds;
+    sum.draw_seconds += t->draw_seconds;
+    sum.looked_up_vertices += t->looked_up_vertices;
+  }
+  const double n = double(frame);
+  state.counters["cull_ms"] = benchmark::Counter(1e3 * sum.cull_seconds / n);
+  state.counters["lookup_ms"] = benchmark::Counter(1e3 * sum.lookup_seconds / n);
+  state.counters["draw_ms"] = benchmark::Counter(1e3 * sum.draw_seconds / n);
+  state.counters["fps"] = benchmark::Counter(n / sum.total_seconds());
+  state.counters["vertices"] = benchmark::Counter(double(sum.looked_up_vertices) / n);
+  state.counters["fixed_draw_ms"] = benchmark::Counter(1e3 * baseline);
+  state.counters["x_fixed_colour"] = benchmark::Counter(sum.total_seconds() / n / baseline);
+  state.SetLabel(std::string(projection == Projection::kParallel ? "parallel" : "perspective") +
+                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest"));
+}
+
+BENCHMARK(BM_FixedColourFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FieldFrame)
+    ->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace slf
+
+BENCHMARK_MAIN();

@@ -1,0 +1,263 @@
+// slf view: object-space rendering of a field (paper section 2.3), optionally with polygon
+// meshes in the same frame (figure 13), and the paper's turntable timing.
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/command.h"
+#include "format/image/image.h"
+#include "format/mesh/mesh.h"
+#include "scene/camera.h"
+#include "viewer/hybrid_view.h"
+#include "viewer/loaded_field.h"
+#include "viewer/output_image.h"
+#include "viewer/reader_colour_source.h"
+
+namespace slf::cli {
+namespace {
+
+// "a,b,c" -> exactly `count_min`..`count_max` finite numbers.
+StatusOr<std::vector<double>> parse_numbers(const std::string& option, const std::string& text,
+                                            size_t count_min, size_t count_max) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v))
+      return InvalidArgument(option + ": \"" + item + "\" is not a finite number");
+    values.push_back(v);
+  }
+  if (values.size() < count_min || values.size() > count_max)
+    return InvalidArgument(option + ": expected " + std::to_string(count_min) +
+                           (count_max > count_min ? "-" + std::to_string(count_max) : "") +
+                           " comma-separated numbers, got \"" + text + "\"");
+  return values;
+}
+
+StatusOr<std::pair<int, int>> parse_size(const std::string& text) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
+      w < 1 || h < 1 || w > kMaxFrameSide || h > kMaxFrameSide)
+    return InvalidArgument("--size: expected WxH with 1 <= W, H <= " +
+                           std::to_string(kMaxFrameSide) + ", got \"" + text + "\"");
+  return std::pair{w, h};
+}
+
+struct Options {
+  std::string input;
+  bool demo = false;
+  std::string output;
+  double azimuth = 30, elevation = 20;
+  double distance = 0;  // 0: fit the field (or meshes) into the view
+  std::string target;
+  double fov = 40;
+  bool parallel = false;
+  bool perspective = false;
+  double ortho_height = 0;  // 0: fit
+  std::string up = "z";
+  std::string size = "512x512";
+  std::string filter = "nearest";
+  std::string background = "0,0,0,1";
+  int turntable = 0;
+  std::string frames_dir;
+  std::vector<std::string> meshes;
+  std::vector<std::string> mesh_transforms;
+  std::string mesh_colour = "0.8,0.8,0.8";
+  std::string light = "0.4,0.3,0.87";
+  int threads = 0;
+};
+
+StatusOr<int> run_view(const Options& o) {
+  if (o.parallel && o.perspective) return InvalidArgument("give --parallel or --perspective, not both");
+  if (o.input.empty() == !o.demo) return InvalidArgument("give a FILE.slf or --demo (one of them)");
+  if (o.output.empty() && o.turntable == 0)
+    return InvalidArgument("nothing to do: give -o/--output and/or --turntable N");
+  if (o.mesh_transforms.size() > o.meshes.size())
+    return InvalidArgument("more --mesh-transform than --mesh options");
+  ColourFilter filter;
+  if (o.filter == "nearest") filter = ColourFilter::kNearest;
+  else if (o.filter == "linear") filter = ColourFilter::kLinear;
+  else return InvalidArgument("--filter: expected nearest or linear, got \"" + o.filter + "\"");
+  SLF_ASSIGN_OR_RETURN(auto wh, parse_size(o.size));
+  SLF_ASSIGN_OR_RETURN(auto bg, parse_numbers("--background", o.background, 3, 4));
+  ViewOptions view_options;
+  view_options.filter = filter;
+  for (size_t i = 0; i < 4; ++i) {
+    const double v = i < bg.size() ? bg[i] : 1.0;
+    if (v < 0 || v > 1) return InvalidArgument("--background: components must be in [0, 1]");
+    view_options.background[i] = float(v);
+  }
+
+  std::unique_ptr<LoadedField> field;
+  if (o.demo) {
+    SLF_ASSIGN_OR_RETURN(LoadedField demo, make_demo_field(PositionalBase::kOctahedron, 5, 4, o.threads));
+    field = std::make_unique<LoadedField>(std::move(demo));
+  } else {
+    SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(o.input, {.threads = o.threads}));
+    field = std::make_unique<LoadedField>(std::move(loaded));
+  }
+  SLF_ASSIGN_OR_RETURN(FieldRenderer renderer, FieldRenderer::Create(field->geometry, field->source.get()));
+
+  MeshShading shading;
+  SLF_ASSIGN_OR_RETURN(auto mc, parse_numbers("--mesh-colour", o.mesh_colour, 3, 3));
+  for (int c = 0; c < 3; ++c) {
+    if (mc[c] < 0 || mc[c] > 1) return InvalidArgument("--mesh-colour: components must be in [0, 1]");
+    shading.base_colour[c] = to_u8(float(mc[c]));
+  }
+  SLF_ASSIGN_OR_RETURN(auto light, parse_numbers("--light", o.light, 3, 3));
+  shading.light_towards = {light[0], light[1], light[2]};
+  std::vector<ShadedMesh> meshes;
+  for (size_t i = 0; i < o.meshes.size(); ++i) {
+    SLF_ASSIGN_OR_RETURN(Mesh mesh, read_mesh(o.meshes[i]));
+    glm::dmat4 transform(1.0);
+    if (i < o.mesh_transforms.size()) {
+      SLF_ASSIGN_OR_RETURN(auto t, parse_numbers("--mesh-transform", o.mesh_transforms[i], 4, 4));
+      if (!(t[0] > 0)) return InvalidArgument("--mesh-transform: the scale must be positive");
+      transform = glm::dmat4(t[0]);
+      transform[3] = glm::dvec4(t[1], t[2], t[3], 1.0);
+    }
+    auto shaded = shade_mesh(mesh, transform, shading);
+    if (!shaded.ok()) return shaded.status().with_context("'" + o.meshes[i] + "'");
+    meshes.push_back(std::move(shaded).value());
+  }
+
+  Camera camera;
+  camera.projection = o.parallel ? Projection::kParallel : Projection::kPerspective;
+  if (o.up == "z") camera.up_axis = UpAxis::kZ;
+  else if (o.up == "y") camera.up_axis = UpAxis::kY;
+  else return InvalidArgument("--up: expected z or y, got \"" + o.up + "\"");
+  camera.width = wh.first;
+  camera.height = wh.second;
+  camera.azimuth_deg = o.azimuth;
+  camera.elevation_deg = o.elevation;
+  camera.fov_y_deg = o.fov;
+  camera.target = renderer.world_centre();
+  if (!o.target.empty()) {
+    SLF_ASSIGN_OR_RETURN(auto t, parse_numbers("--target", o.target, 3, 3));
+    camera.target = {t[0], t[1], t[2]};
+  }
+  // Fit: the bounding sphere fills 90 % of the smaller image side.
+  const double fit = renderer.world_radius() / 0.9 / std::min(1.0, camera.aspect());
+  camera.ortho_height = o.ortho_height > 0 ? o.ortho_height : 2.0 * fit;
+  camera.distance = o.distance > 0 ? o.distance
+                                   : (o.parallel ? 2.0 * fit
+                                                 : fit / std::sin(0.5 * o.fov * 3.14159265358979323846 / 180.0));
+  if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
+
+  SLF_ASSIGN_OR_RETURN(std::unique_ptr<RenderBackend> backend, make_osmesa_backend());
+  HybridView view(backend.get(), &renderer, std::move(meshes));
+  const OutputEncoding encoding{.field_srgb = field->srgb};
+
+  if (o.turntable > 0) {
+    if (!o.frames_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(o.frames_dir, ec);
+      if (ec) return IoError("--frames-dir '" + o.frames_dir + "': " + ec.message());
+    }
+    std::function<Status(int, const RgbaImage&)> save;
+    if (!o.frames_dir.empty())
+      save = [&](int k, const RgbaImage& image) {
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%05d.png", k);
+        return write_rgba_image((std::filesystem::path(o.frames_dir) / name).string(), image, encoding);
+      };
+    SLF_ASSIGN_OR_RETURN(TurntableReport report, run_turntable(view, camera, o.turntable, view_options, save));
+    std::printf("%s\n%s\n", field->summary.c_str(), backend->description().c_str());
+    std::printf("turntable: %d frames, %.4g degrees apart, %dx%d, %s, %s filter\n", o.turntable,
+                360.0 / o.turntable, camera.width, camera.height,
+                o.parallel ? "parallel" : "perspective", o.filter.c_str());
+    auto line = [](const char* label, const TimingSummary& s) {
+      std::printf("%-13s lookup %8.3f ms (cull %.3f + colours %.3f)  drawing %8.3f ms  "
+                  "total %8.3f ms (min %.3f, max %.3f)  %.1f frames/s  [%d frames]\n",
+                  label, 1e3 * (s.cull + s.lookup), 1e3 * s.cull, 1e3 * s.lookup, 1e3 * s.draw,
+                  1e3 * s.total, 1e3 * s.total_min, 1e3 * s.total_max,
+                  s.total > 0 ? 1.0 / s.total : 0.0, s.frames);
+    };
+    line("first frame:", report.first);
+    line("steady state:", report.steady);
+    const FrameTiming& last = report.frames.back();
+    std::printf("last frame: %lld front triangles, %lld vertices looked up\n",
+                (long long)last.front_triangles, (long long)last.looked_up_vertices);
+  }
+  if (!o.output.empty()) {
+    SLF_ASSIGN_OR_RETURN(FrameTiming t, view.render(camera, view_options));
+    (void)t;
+    SLF_ASSIGN_OR_RETURN(RgbaImage image, view.image());
+    SLF_RETURN_IF_ERROR(write_rgba_image(o.output, image, encoding));
+  }
+  return kExitOk;
+}
+
+std::function<int()> setup_view(CLI::App& sub) {
+  auto o = std::make_shared<Options>();
+  sub.add_option("FILE", o->input, "The .slf field to view");
+  sub.add_flag("--demo", o->demo,
+               "View a synthetic field instead of a file (an analytic lit sphere inside an "
+               "octahedron-level-5 positional sphere, directional level 4, RGBA)");
+  sub.add_option("-o,--output", o->output,
+                 "Image to write (.png: 8-bit, straight alpha, sRGB; .exr: half float, "
+                 "premultiplied, linear); the camera's frame, after any turntable");
+  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (scene/camera.h)")->capture_default_str();
+  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees")->capture_default_str();
+  sub.add_option("--distance", o->distance,
+                 "Eye distance from the target (default: the field's bounding sphere fills 90 % "
+                 "of the view); the eye must stay outside the bounding sphere");
+  sub.add_option("--target", o->target, "Orbit target X,Y,Z (default: the field's centre)");
+  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view, degrees")->capture_default_str();
+  sub.add_flag("--parallel", o->parallel, "Parallel projection (one lookup direction per frame)");
+  sub.add_flag("--perspective", o->perspective, "Perspective projection (the default; one direction per vertex)");
+  sub.add_option("--ortho-height", o->ortho_height,
+                 "Parallel: world height of the view (default: fit the bounding sphere)");
+  sub.add_option("--up", o->up, "World up axis: z or y")->capture_default_str();
+  sub.add_option("--size", o->size, "Image size WxH")->capture_default_str();
+  sub.add_option("--filter", o->filter,
+                 "Directional lookup: nearest (the paper's choice) or linear (weighted over the "
+                 "neighbouring directional samples)")->capture_default_str();
+  sub.add_option("--background", o->background,
+                 "Background R,G,B[,A] in [0, 1] (A < 1 leaves the image transparent there)")->capture_default_str();
+  sub.add_option("--turntable", o->turntable,
+                 "Render N frames, the azimuth advancing 360/N degrees each, and print the "
+                 "per-frame time split into lookup (CPU) and drawing (GL, to glFinish), first "
+                 "frame and steady state apart")->check(CLI::Range(1, 1000000));
+  sub.add_option("--frames-dir", o->frames_dir, "With --turntable: save frame_NNNNN.png there");
+  sub.add_option("--mesh", o->meshes,
+                 "Polygon mesh (.ply, .obj, .drc) drawn in the same frame with a shared depth "
+                 "buffer (hybrid rendering); repeatable. Correct only outside the field's "
+                 "bounding sphere (spec/viewer.md)");
+  sub.add_option("--mesh-transform", o->mesh_transforms,
+                 "S,TX,TY,TZ: uniform scale then translation placing the i-th --mesh in the world; "
+                 "repeatable, in --mesh order (default identity)");
+  sub.add_option("--mesh-colour", o->mesh_colour,
+                 "R,G,B in [0, 1] for meshes without vertex colours")->capture_default_str();
+  sub.add_option("--light", o->light,
+                 "World direction X,Y,Z towards the light that shades the meshes (two-sided "
+                 "Lambert, 30 % ambient; fixed in the world like the field's own lighting)")->capture_default_str();
+  sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
+  return [o]() -> int {
+    auto rc = run_view(*o);
+    if (!rc.ok()) return report_error("view", rc.status());
+    return *rc;
+  };
+}
+
+}  // namespace
+}  // namespace slf::cli
+
+SLF_REGISTER_COMMAND(view, "view",
+                     "Render a field by object-space rendering (OSMesa), optionally with polygon "
+                     "meshes; time a turntable",
+                     slf::cli::setup_view)

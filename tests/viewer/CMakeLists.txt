@@ -1,0 +1,17 @@
+slf_add_gtest(viewer_test
+  SOURCES backend_test.cpp field_renderer_test.cpp image_test.cpp
+  LIBS slf_viewer slf_image)
+
+# `slf view` end to end on the synthetic field: a turntable and an image.
+if(TARGET slf_tool)
+  add_test(NAME viewer.cli_demo_turntable
+           COMMAND slf_tool view --demo --size 48x32 --turntable 4 --filter linear
+                   -o ${CMAKE_CURRENT_BINARY_DIR}/cli_demo.png
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_demo_turntable PROPERTIES LABELS viewer
+                       PASS_REGULAR_EXPRESSION "steady state:")
+  add_test(NAME viewer.cli_rejects_eye_inside
+           COMMAND slf_tool view --demo --distance 0.5 -o ${CMAKE_CURRENT_BINARY_DIR}/never.png
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_rejects_eye_inside PROPERTIES LABELS viewer WILL_FAIL TRUE)
+endif()
