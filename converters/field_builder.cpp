@@ -10,7 +10,6 @@
 
 #include "format/codec/unit_codec.h"
 #include "format/codec/unit_layout.h"
-#include "format/container/chunks.h"
 #include "format/container/field_writer.h"
 #include "format/core/bytes.h"
 #include "format/core/checked.h"
@@ -27,6 +26,11 @@ constexpr uint64_t kMaxShardRecord = uint64_t(64) << 20;
 
 struct Plan {
   FieldDescription desc;
+  // Encoder settings and the source's part names: shards that differ in them do not join
+  // into a one-pass file.
+  std::optional<double> tau;
+  double alpha = 0;
+  uint32_t source_fingerprint = 0;
   WriterOptions writer;
   std::vector<std::pair<std::string, std::string>> metadata;
   uint64_t units = 0, groups = 0;
@@ -45,10 +49,49 @@ void put_compression(ByteWriter& w, const ChunkCompression& c) {
   w.u32(uint32_t(int32_t(c.level)));
 }
 
+// The caller-settable part of the description (the stated figures are the writer's).
+void put_description(ByteWriter& w, const FieldDescription& d) {
+  for (uint8_t b : {uint8_t(d.positional_kind), uint8_t(d.positional_base), uint8_t(d.positional_level),
+                    uint8_t(d.directional_level), uint8_t(d.directional_map), uint8_t(d.unit_placement),
+                    uint8_t(d.group_size), uint8_t(d.vq), uint8_t(d.channels), uint8_t(d.colour_space),
+                    uint8_t(d.alpha_mode)})
+    w.u8(b);
+  w.u64(d.vertex_count);
+  for (int i = 0; i < 3; ++i) w.f64(d.centre[i]);
+  w.f64(d.radius);
+  for (double m : d.world_transform) w.f64(m);
+}
+
+FieldDescription get_description(ByteReader& r) {
+  FieldDescription d;
+  d.positional_kind = PositionalKind(r.u8());
+  d.positional_base = PositionalBase(r.u8());
+  d.positional_level = r.u8();
+  d.directional_level = r.u8();
+  d.directional_map = DirectionalMap(r.u8());
+  d.unit_placement = r.u8();
+  d.group_size = r.u8();
+  d.vq = r.u8() != 0;
+  d.channels = r.u8();
+  d.colour_space = ColourSpace(r.u8());
+  d.alpha_mode = AlphaMode(r.u8());
+  d.vertex_count = r.u64();
+  for (int i = 0; i < 3; ++i) d.centre[i] = r.f64();
+  d.radius = r.f64();
+  for (double& m : d.world_transform) m = r.f64();
+  return d;
+}
+
+// Bytes of put_description, then of the writer options: the part shards must share.
+constexpr size_t kPlanFixedBytes = 11 + 8 + 8 * 4 + 8 * 16 + 1 + 8 + 8 + 4 + 5 * 5 + 1;
+
 std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard_count, uint64_t g0, uint64_t g1) {
   ByteWriter w;
-  auto desc = container::serialise_field_description(plan.desc);
-  w.append(desc.data(), desc.size());
+  put_description(w, plan.desc);
+  w.u8(plan.tau ? 1 : 0);
+  w.f64(plan.tau.value_or(0.0));
+  w.f64(plan.alpha);
+  w.u32(plan.source_fingerprint);
   for (const auto* c : {&plan.writer.units, &plan.writer.index, &plan.writer.tables, &plan.writer.mesh,
                         &plan.writer.metadata})
     put_compression(w, *c);
@@ -216,6 +259,8 @@ StatusOr<Plan> make_plan(const BuildOptions& o, const glm::dvec3& centre, double
     if (!std::isfinite(b)) return InvalidArgument("background must be finite");
   if (o.zstd) plan.writer = WriterOptions::all_zstd(o.zstd_level);
   plan.metadata = o.metadata;
+  plan.tau = o.tau;
+  plan.alpha = o.alpha;
   plan.units = uint64_t(layout.unit_count());
   plan.groups = (plan.units + plan.group_size - 1) / plan.group_size;
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
@@ -316,6 +361,8 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
   double radius;
   SLF_RETURN_IF_ERROR(derive_sphere(source, o, &centre, &radius));
   SLF_ASSIGN_OR_RETURN(Plan plan, make_plan(o, centre, radius));
+  for (const auto& name : source.part_names())
+    plan.source_fingerprint = crc32c(name.data(), name.size(), crc32c("\n", 1, plan.source_fingerprint));
   SLF_ASSIGN_OR_RETURN(UnitLayout layout, UnitLayout::Create(o.directional_level, int64_t(plan.desc.vertex_count)));
   SLF_ASSIGN_OR_RETURN(DirectionalSphere dir, DirectionalSphere::Create(o.directional_level, o.directional_map));
   SLF_ASSIGN_OR_RETURN(TriangleMesh mesh, make_positional_sphere(o.positional_base, o.positional_level));
@@ -454,9 +501,9 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   for (const auto& p : paths) {
     SLF_ASSIGN_OR_RETURN(ShardReader r, ShardReader::Open(p));
     SLF_ASSIGN_OR_RETURN(std::vector<uint8_t> header, r.record("header"));
-    // The trailing 4 + 4 + 8 + 8 + 8 + metadata bytes name the shard; everything else must
-    // agree between shards.
-    size_t fixed = container::kFieldDescriptionSize + 5 * 5 + 1;
+    // After the fixed part, 4 + 4 + 8 + 8 + 8 bytes name the shard; the rest (metadata)
+    // must agree between shards.
+    const size_t fixed = kPlanFixedBytes;
     if (header.size() < fixed + 32) return FormatError("'" + p + "': shard header is too short");
     Shard s{std::move(r), {}, 0, 0, 0, 0, 0};
     const uint8_t* q = header.data() + fixed;
@@ -473,7 +520,7 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   if (shards.size() != n)
     return InvalidArgument("merge: the shards are " + std::to_string(n) + " parts of a conversion, " +
                            std::to_string(shards.size()) + " were given");
-  const size_t fixed = container::kFieldDescriptionSize + 5 * 5 + 1;
+  const size_t fixed = kPlanFixedBytes;
   for (uint32_t i = 0; i < n; ++i) {
     const Shard& s = shards[i];
     if (s.index != i) return InvalidArgument("merge: shard " + std::to_string(i) + "/" + std::to_string(n) + " is missing");
@@ -488,12 +535,14 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
                          std::to_string(n));
   }
   const auto& h = shards[0].header;
-  SLF_ASSIGN_OR_RETURN(FieldDescription desc,
-                       container::parse_field_description({h.data(), container::kFieldDescriptionSize},
-                                                          container::kVersionMinor));
+  ByteReader r(h.data(), h.size());
+  FieldDescription desc = get_description(r);
+  if (!r.ok()) return FormatError("'" + shards[0].reader.path() + "': malformed shard header");
+  Status valid = validate_description(desc);
+  if (!valid.ok()) return FormatError("'" + shards[0].reader.path() + "': " + valid.message());
   Plan plan;
   plan.desc = desc;
-  ByteReader r(h.data() + container::kFieldDescriptionSize, h.size() - container::kFieldDescriptionSize);
+  r.bytes(1 + 8 + 8 + 4);  // encoder settings and fingerprint: compared above, not needed
   for (auto* c : {&plan.writer.units, &plan.writer.index, &plan.writer.tables, &plan.writer.mesh,
                   &plan.writer.metadata}) {
     c->zstd = r.u8() != 0;

@@ -1,0 +1,301 @@
+// The field builder against closed forms, thread-count independence, shards + merge, and
+// the memory bound (a counting allocator in memory_test.cpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include <glm/geometric.hpp>
+
+#include "converters/field_builder.h"
+#include "converters/inputs.h"
+#include "converters/slab_source.h"
+#include "format/core/file_io.h"
+#include "slf/field.h"
+#include "tests/converters/test_util.h"
+
+namespace slf {
+namespace {
+
+using testing::TempDir;
+
+glm::vec4 sky(const glm::dvec3& d) {
+  glm::dvec3 n = glm::normalize(d);
+  return {float(0.5 + 0.4 * n.x), float(0.5 + 0.4 * n.y), float(0.5 + 0.4 * n.z), 1.0f};
+}
+
+// Radiance that depends on direction only, everywhere.
+class SkySource final : public RadianceSource {
+ public:
+  void sample(std::span<const Ray> rays, std::span<RaySample> out) const override {
+    for (size_t i = 0; i < rays.size(); ++i) {
+      glm::vec4 c = sky(rays[i].direction);
+      out[i] = RaySample{c.r, c.g, c.b, c.a, true, 0};
+    }
+  }
+  bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override {
+    lo = glm::dvec3(-1);
+    hi = glm::dvec3(1);
+    return true;
+  }
+};
+
+BuildOptions small_options() {
+  BuildOptions o;
+  o.positional_level = 2;
+  o.directional_level = 4;
+  o.progress = Progress::Mode::kQuiet;
+  o.threads = 2;
+  return o;
+}
+
+std::vector<uint8_t> file_bytes(const std::string& p) { return std::move(*read_file(p, 1 << 30)); }
+
+struct Errors {
+  double max = 0, mean = 0;
+};
+
+enum class Expect { kSkip, kSky, kBackground };
+
+// Compares decoded spheres with the closed form over the cells `use(p, omega)` selects.
+template <typename Use>
+Errors compare(const std::string& path, Use use, glm::vec4 background = glm::vec4(0)) {
+  auto field = Field::Open(path);
+  EXPECT_TRUE(field.ok()) << field.status().to_string();
+  if (!field.ok()) return {1e9, 1e9};
+  const auto& dir = (*field)->directional_sphere();
+  auto verts = (*field)->model_vertices();
+  Errors e;
+  uint64_t n = 0;
+  for (uint64_t v = 0; v < (*field)->vertex_count(); ++v) {
+    auto sphere = (*field)->decode_sphere(v);
+    EXPECT_TRUE(sphere.ok());
+    for (int r = 0; r < dir.height(); ++r)
+      for (int c = 0; c < dir.width(); ++c) {
+        glm::dvec3 omega = dir.centre(Cell{r, c});
+        Expect x = use((*verts)[v], omega);
+        if (x == Expect::kSkip) continue;
+        glm::vec4 want = x == Expect::kSky ? sky(omega) : background;
+        const uint8_t* px = &(*sphere)[(size_t(r) * dir.width() + c) * (*field)->channels()];
+        for (int k = 0; k < 3; ++k) {
+          double err = std::fabs(px[k] / 255.0 - want[k]);
+          e.max = std::max(e.max, err);
+          e.mean += err;
+          ++n;
+        }
+      }
+  }
+  e.mean /= double(std::max<uint64_t>(n, 1));
+  return e;
+}
+
+Expect everywhere(const glm::dvec3&, const glm::dvec3&) { return Expect::kSky; }
+
+// What a slab cube around [-1, 1]^3 shows along the viewing ray (p, omega): the sky if the
+// ray enters the cube ahead of p (unless it grazes the entry face: the uv quads are finite),
+// the background if the line misses the cube or the cube lies behind p.
+Expect cube_view(const glm::dvec3& p, const glm::dvec3& omega) {
+  double t0 = -1e300, t1 = 1e300;
+  int axis = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (std::fabs(omega[k]) < 1e-12) {
+      if (std::fabs(p[k]) > 1) return Expect::kBackground;
+      continue;
+    }
+    double a = (-1 - p[k]) / omega[k], b = (1 - p[k]) / omega[k];
+    if (a > b) std::swap(a, b);
+    if (a > t0) {
+      t0 = a;
+      axis = k;
+    }
+    t1 = std::min(t1, b);
+  }
+  if (t0 > t1 + 1e-6 || t1 < -1e-6) return Expect::kBackground;
+  if (t0 > t1 - 1e-3 || t0 < 1e-6 || axis < 0) return Expect::kSkip;  // edges, corners
+  return std::fabs(omega[axis]) > 0.35 ? Expect::kSky : Expect::kSkip;
+}
+
+TEST(BuildField, DirectionOnlyRadianceMatchesTheClosedForm) {
+  TempDir dir;
+  SkySource sky_source;
+  BuildOptions o = small_options();
+  o.vq = false;
+  o.alpha = 1.0;  // keep every coefficient: only 8-bit rounding and the Haar's byte storage
+  auto report = build_field(sky_source, o, dir.file("exact.slf"));
+  ASSERT_TRUE(report.ok()) << report.status().to_string();
+  EXPECT_EQ(report->covered, report->rays);
+  EXPECT_NEAR(report->radius, std::sqrt(3.0), 1e-12);
+  Errors exact = compare(dir.file("exact.slf"), everywhere);
+  // Stated tolerance: 3/255 per channel without thresholding or VQ.
+  EXPECT_LT(exact.max, 3.0 / 255) << exact.max * 255;
+
+  o = small_options();  // the paper's defaults: VQ, 10 % of coefficients
+  ASSERT_TRUE(build_field(sky_source, o, dir.file("coded.slf")).ok());
+  Errors coded = compare(dir.file("coded.slf"), everywhere);
+  // Stated tolerance with VQ and 10 % of the coefficients: mean error below 0.03.
+  EXPECT_LT(coded.mean, 0.03) << coded.mean * 255;
+}
+
+std::unique_ptr<SlabSource> sky_cube(int faces) {
+  auto pack = std::make_shared<LightPack>();
+  const char* names[6] = {"+x", "-x", "+z", "-z", "+y", "-y"};
+  for (int f = 0; f < faces; ++f) {
+    SlabDescription d = cube_face_slab(names[f], f, glm::dvec3(0.0), 1.0, 4.0, 10.0);
+    d.basename = names[f];
+    d.nu = d.nv = 17;
+    d.ns = d.nt = 24;
+    pack->slabs.push_back(testing::synthetic_slab(d, {}, SampleStorage::kF32, [](auto, auto dir) { return sky(dir); }));
+  }
+  auto src = SlabSource::Create(pack);
+  EXPECT_TRUE(src.ok());
+  return std::move(*src);
+}
+
+TEST(BuildField, SixSlabCubeGivesTheInwardHalfAndBackgroundOutside) {
+  TempDir dir;
+  auto cube = sky_cube(6);
+  BuildOptions o = small_options();
+  o.vq = false;
+  o.alpha = 1.0;
+  auto report = build_field(*cube, o, dir.file("cube.slf"));
+  ASSERT_TRUE(report.ok()) << report.status().to_string();
+  // The derived sphere holds the st quads' box [-1, 1]^3.
+  EXPECT_NEAR(report->radius, std::sqrt(3.0), 1e-12);
+  // Covered: the rays that enter the cube ahead of their vertex; every slab contributes.
+  EXPECT_GT(report->coverage(), 0.10);
+  EXPECT_LT(report->coverage(), 0.5);
+  ASSERT_EQ(report->part_covered.size(), 6u);
+  for (uint64_t c : report->part_covered) EXPECT_GT(c, report->covered / 10);
+  // Stated tolerance: 0.03 + 3/255 (slab interpolation of 17x17 cameras, 24x24 pixels), and
+  // the background exactly where no slab sees the ray.
+  Errors seen = compare(dir.file("cube.slf"), cube_view);
+  EXPECT_LT(seen.max, 0.03 + 3.0 / 255) << seen.max;
+}
+
+TEST(BuildField, FourSlabsAndRgbaBackground) {
+  TempDir dir;
+  auto ring = sky_cube(4);
+  BuildOptions o = small_options();
+  o.rgba = true;
+  o.vq = false;
+  o.alpha = 1.0;
+  auto report = build_field(*ring, o, dir.file("ring.slf"));
+  ASSERT_TRUE(report.ok()) << report.status().to_string();
+  auto field = Field::Open(dir.file("ring.slf"));
+  ASSERT_TRUE(field.ok());
+  EXPECT_EQ((*field)->channels(), 4);
+  // Looking straight down at the top vertex: no slab sees it, alpha 0.
+  auto verts = (*field)->model_vertices();
+  uint64_t top = 0;
+  for (uint64_t v = 0; v < verts->size(); ++v)
+    if ((*verts)[v].y > (*verts)[top].y) top = v;
+  auto down = (*field)->lookup(top, glm::dvec3(0, -1, 0));
+  ASSERT_TRUE(down.ok());
+  EXPECT_LE((*down)[3], 2);
+  // A horizontal inward ray at an equator vertex is covered, alpha 1.
+  uint64_t east = 0;
+  for (uint64_t v = 0; v < verts->size(); ++v)
+    if ((*verts)[v].x > (*verts)[east].x) east = v;
+  auto west = (*field)->lookup(east, glm::dvec3(-1, 0, 0));
+  ASSERT_TRUE(west.ok());
+  EXPECT_GE((*west)[3], 253);
+  EXPECT_NEAR((*west)[0], 255 * sky({-1, 0, 0}).r, 6);
+}
+
+TEST(BuildField, OutputIsIndependentOfTheThreadCount) {
+  TempDir dir;
+  auto cube = sky_cube(6);
+  std::vector<std::vector<uint8_t>> files;
+  for (int threads : {1, 2, 3}) {
+    BuildOptions o = small_options();
+    o.threads = threads;
+    o.groups_in_flight = threads == 3 ? 1 : 0;
+    std::string p = dir.file("t" + std::to_string(threads) + ".slf");
+    auto r = build_field(*cube, o, p);
+    ASSERT_TRUE(r.ok()) << r.status().to_string();
+    files.push_back(file_bytes(p));
+  }
+  EXPECT_EQ(files[0], files[1]);
+  EXPECT_EQ(files[0], files[2]);
+}
+
+TEST(BuildField, ShardsMergeIntoTheOnePassFile) {
+  TempDir dir;
+  auto cube = sky_cube(6);
+  BuildOptions o = small_options();
+  o.positional_level = 3;
+  o.metadata = {{"source", "sky cube"}};
+  auto whole = build_field(*cube, o, dir.file("whole.slf"));
+  ASSERT_TRUE(whole.ok()) << whole.status().to_string();
+  std::vector<std::string> shards;
+  for (int k = 2; k >= 0; --k) {  // any order
+    BuildOptions s = o;
+    s.shard_index = k;
+    s.shard_count = 3;
+    s.threads = 1 + k;
+    std::string p = dir.file("part" + std::to_string(k) + ".shard");
+    auto r = build_field(*cube, s, p);
+    ASSERT_TRUE(r.ok()) << r.status().to_string();
+    EXPECT_LT(r->rays, whole->rays);
+    shards.push_back(p);
+  }
+  auto merged = merge_shards(shards, dir.file("merged.slf"));
+  ASSERT_TRUE(merged.ok()) << merged.status().to_string();
+  EXPECT_EQ(file_bytes(dir.file("merged.slf")), file_bytes(dir.file("whole.slf")));
+  EXPECT_EQ(merged->rays, whole->rays);
+  EXPECT_EQ(merged->covered, whole->covered);
+  EXPECT_EQ(merged->part_covered, whole->part_covered);
+
+  // Missing, duplicated, foreign and damaged shards are refused.
+  EXPECT_FALSE(merge_shards({shards[0], shards[1]}, dir.file("m2.slf")).ok());
+  EXPECT_FALSE(merge_shards({shards[0], shards[0], shards[1]}, dir.file("m3.slf")).ok());
+  BuildOptions other = o;
+  other.alpha = 0.2;
+  other.shard_index = 0;
+  other.shard_count = 3;
+  ASSERT_TRUE(build_field(*cube, other, dir.file("foreign.shard")).ok());
+  auto foreign = merge_shards({shards[0], shards[1], dir.file("foreign.shard")}, dir.file("m4.slf"));
+  EXPECT_FALSE(foreign.ok());
+  auto bytes = file_bytes(shards[1]);
+  bytes[bytes.size() / 2] ^= 0x40;
+  ASSERT_TRUE(write_file_atomic(dir.file("bad.shard"), bytes.data(), bytes.size()).ok());
+  auto damaged = merge_shards({shards[0], dir.file("bad.shard"), shards[2]}, dir.file("m5.slf"));
+  ASSERT_FALSE(damaged.ok());
+  EXPECT_EQ(damaged.status().code(), ErrorCode::kChecksumMismatch) << damaged.status().to_string();
+  EXPECT_FALSE(std::filesystem::exists(dir.file("m5.slf")));
+  bytes = file_bytes(shards[1]);
+  bytes.resize(bytes.size() - 7);
+  ASSERT_TRUE(write_file_atomic(dir.file("short.shard"), bytes.data(), bytes.size()).ok());
+  EXPECT_FALSE(merge_shards({shards[0], dir.file("short.shard"), shards[2]}, dir.file("m6.slf")).ok());
+}
+
+TEST(BuildField, RejectsBadOptions) {
+  TempDir dir;
+  SkySource s;
+  BuildOptions o = small_options();
+  o.shard_index = 3;
+  o.shard_count = 3;
+  EXPECT_EQ(build_field(s, o, dir.file("a.slf")).status().code(), ErrorCode::kInvalidArgument);
+  o = small_options();
+  o.group_size = 9;
+  EXPECT_FALSE(build_field(s, o, dir.file("a.slf")).ok());
+  o = small_options();
+  o.radius = -1;
+  EXPECT_FALSE(build_field(s, o, dir.file("a.slf")).ok());
+  o = small_options();
+  o.directional_level = 9;
+  EXPECT_FALSE(build_field(s, o, dir.file("a.slf")).ok());
+  class NoBounds final : public RadianceSource {
+    void sample(std::span<const Ray>, std::span<RaySample> out) const override {
+      for (auto& x : out) x = RaySample{};
+    }
+  } none;
+  auto r = build_field(none, small_options(), dir.file("a.slf"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("give the positional sphere"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("a.slf")));
+}
+
+}  // namespace
+}  // namespace slf
