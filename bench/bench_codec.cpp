@@ -1,14 +1,15 @@
 // Unit codec benchmarks (issue 3, item 9). Each benchmark measures its baseline in the same
 // run and reports the ratio as a counter:
-//   BM_Encode/vq:{0,1}             MB/s of raw unit data; x_vs_novq = VQ-off time / this time
+//   BM_Encode/vq:{0,1}             MB/s of raw unit data, one thread; x_vs_novq = VQ-off time /
+//                                  this time
 //   BM_RandomAccess/rank:{0,1}     ns per cold lookup of random pixels; x_vs_raw = this /
 //                                  raw-array read, x_decode_unit = decode_unit / this lookup
 //   BM_Turntable/rank/incremental  ns per lookup along a turntable walk (64 spheres, 1 degree
 //                                  a frame); x_vs_cold = cold decode_pixel / this, hit_rate
-// Run: build-*/bench/bench_codec  (or scripts/bench.sh).
+// Times are thread CPU time. Run: build-*/bench/bench_codec  (or scripts/bench.sh).
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -41,11 +42,19 @@ std::vector<UnitImage> sample_units() {
   return units;
 }
 
+// CPU seconds of this thread per call: the baselines are single-threaded, and thread time
+// keeps the ratios meaningful on a shared, loaded machine.
+double thread_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 template <typename F>
 double seconds_of(F&& f, int reps) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = thread_seconds();
   for (int i = 0; i < reps; ++i) f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+  return (thread_seconds() - t0) / reps;
 }
 
 struct Coded {
@@ -73,6 +82,7 @@ void BM_Encode(benchmark::State& state) {
   EncodeOptions o;
   o.alpha = 0.10;
   o.vq = state.range(0) != 0;
+  o.threads = 1;  // MB/s per core
   for (auto _ : state) benchmark::DoNotOptimize(encode_group(units, o));
   const double raw_bytes = double(units.size()) * kUnitPixels * 3;
   state.SetBytesProcessed(int64_t(state.iterations() * raw_bytes));
