@@ -4,3 +4,7 @@ slf_add_gtest(converters_sources_test
 slf_add_gtest(converters_build_test
   SOURCES build_test.cpp test_util.cpp
   LIBS slf_converters slf)
+# Replaces the global operator new to measure the heap: its own binary (skips itself under ASan).
+slf_add_gtest(converters_memory_test
+  SOURCES memory_test.cpp test_util.cpp
+  LIBS slf_converters)
