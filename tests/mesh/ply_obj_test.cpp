@@ -319,3 +319,43 @@ TEST(Mesh, CanonicalTrianglesKeepOrientation) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Corrupted PLY (binary and ASCII), OBJ and Draco files: each read fails cleanly or gives
+// a mesh whose indices are in range; none may crash (most useful under the sanitizers).
+TEST(Mesh, CorruptedFilesFailCleanly) {
+  TempDir dir;
+  const Mesh in = quad_mesh(true);
+  ASSERT_TRUE(write_mesh(dir.file("m.ply"), in).ok());
+  ASSERT_TRUE(write_mesh(dir.file("m.drc"), in).ok());
+  const std::vector<std::pair<std::string, std::vector<uint8_t>>> files = {
+      {"ply", read_bytes(dir.file("m.ply"))},
+      {"drc", read_bytes(dir.file("m.drc"))},
+      {"ply", text_bytes("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+                         "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                         "0 0 0 1 2 3\n1 0 0 4 5 6\n0 1 0 7 8 9\n3 0 1 2\n")},
+      {"obj", text_bytes("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf -1 -2 -3\n")},
+  };
+  uint32_t state = 777;
+  for (const auto& [ext, good] : files) {
+    const std::string path = dir.file("c." + ext);
+    for (int trial = 0; trial < 120; ++trial) {
+      std::vector<uint8_t> b = good;
+      state = state * 1664525u + 1013904223u;
+      const size_t at = (state >> 8) % b.size();
+      if (trial % 3 == 0) b.resize(at);
+      else b[at] = trial % 3 == 1 ? uint8_t(b[at] ^ (1u << (state % 8))) : uint8_t("9-/ \n"[state % 5]);
+      write_bytes(path, b);
+      auto m = read_mesh(path);
+      if (!m.ok()) continue;
+      for (const auto& t : m->triangles)
+        for (uint32_t v : t) ASSERT_LT(v, m->positions.size()) << ext << " trial " << trial;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace slf
