@@ -8,16 +8,16 @@ target_include_directories(slf_reader_objects PUBLIC
 target_link_libraries(slf_reader_objects PUBLIC slf_container slf_codec slf_geometry slf_mesh slf_core glm::glm)
 slf_target_defaults(slf_reader_objects)
 
-add_library(slf STATIC $<TARGET_OBJECTS:slf_reader_objects>)
+# Linking the object library puts its objects into each library that links it directly.
+add_library(slf STATIC)
 target_link_libraries(slf PUBLIC slf_reader_objects)
 add_library(slf::slf ALIAS slf)
 
-add_library(slf_shared SHARED $<TARGET_OBJECTS:slf_reader_objects>)
+add_library(slf_shared SHARED)
 set_target_properties(slf_shared PROPERTIES OUTPUT_NAME slf EXPORT_NAME slf
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
-target_link_libraries(slf_shared PRIVATE slf_container slf_codec slf_geometry slf_mesh slf_core
-                      PUBLIC glm::glm)
+target_link_libraries(slf_shared PRIVATE slf_reader_objects PUBLIC glm::glm)
 target_include_directories(slf_shared PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/slf>)

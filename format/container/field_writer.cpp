@@ -47,7 +47,7 @@ StatusOr<std::unique_ptr<FieldWriter>> FieldWriter::Create(const std::string& pa
                                                            const WriterOptions& options,
                                                            const TriangleMesh* mesh) {
   const std::string where = "'" + path + "': ";
-  if (Status s = validate_description(description); !s.ok()) return s.with_context(where);
+  if (Status s = validate_description(description); !s.ok()) return s.with_context("'" + path + "'");
   auto impl = std::make_unique<Impl>();
   impl->desc = description;
   // The stated figures are computed from the units added, whatever the caller's copy says.
@@ -107,12 +107,12 @@ Status FieldWriter::Impl::check_group(const EncodedGroup& g) const {
   }
   for (uint64_t i = 0; i < n; ++i) {
     const EncodedUnit& u = g.units[i];
-    const std::string where = "unit " + std::to_string(units_written + i) + ": ";
+    const std::string where = "unit " + std::to_string(units_written + i);
     const size_t ns = u.nonnull_subblocks;
     if (ns > size_t(kSubblockCount) || u.coefficient_count > uint32_t(kUnitPixels) ||
         u.flags.size() != 8 * ns || u.offsets.size() != ns ||
         u.stream.size() != size_t(u.coefficient_count) * size_t(desc.vq ? 1 : desc.channels))
-      return InvalidArgument(where + "part sizes disagree with its counts");
+      return InvalidArgument(where + ": part sizes disagree with its counts");
     const std::vector<uint8_t> offsets = serialise_offsets(u);
     const UnitView view = make_view(u, offsets, g.table ? &*g.table : nullptr, desc.channels);
     if (Status s = check_unit(view); !s.ok()) return s.with_context(where);

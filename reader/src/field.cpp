@@ -72,7 +72,8 @@ struct Field::Impl {
   std::once_flag locator_once;
   std::unique_ptr<detail::TriangleLocator> locator;
 
-  std::string where() const { return "'" + info.path + "': "; }
+  std::string quoted_path() const { return "'" + info.path + "'"; }
+  std::string where() const { return quoted_path() + ": "; }
 
   Status reserve_memory(uint64_t n, const std::string& what) {
     const Limits& l = options.limits;
@@ -105,7 +106,7 @@ struct Field::Impl {
       SLF_RETURN_IF_ERROR(reserve_memory(e.stored_length, name));
       stored.resize(size_t(e.stored_length));
       if (Status s = file->read(e.offset, stored.size(), stored.data()); !s.ok())
-        return s.with_context(where() + name);
+        return s.with_context(quoted_path() + ": " + name);
       stored_ptr = stored.data();
     }
     if (options.verify_checksums && crc32c(stored_ptr, size_t(e.stored_length)) != e.crc)
@@ -214,7 +215,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   const size_t head_n = size_t(std::min<uint64_t>(size, kHeaderSize));
   SLF_RETURN_IF_ERROR(file->read(0, head_n, head.data()));
   auto header = parse_header(std::span<const uint8_t>(head.data(), head_n), size);
-  if (!header.ok()) return header.status().with_context(where());
+  if (!header.ok()) return header.status().with_context(quoted_path());
   const Header& h = *header;
   info.version_major = h.version_major;
   info.version_minor = h.version_minor;
@@ -228,7 +229,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   std::vector<uint8_t> table(size_t(h.chunk_count) * kChunkEntrySize);
   SLF_RETURN_IF_ERROR(file->read(h.table_offset, table.size(), table.data()));
   auto parsed = parse_chunk_table(table, h);
-  if (!parsed.ok()) return parsed.status().with_context(where());
+  if (!parsed.ok()) return parsed.status().with_context(quoted_path());
   entries = std::move(*parsed);
   const ChunkEntry* fdsc = nullptr;
   const ChunkEntry* meta = nullptr;
@@ -251,7 +252,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   if (fdsc->raw_length > 4096) return FormatError(where() + "'FDSC' raw_length " + std::to_string(fdsc->raw_length) + " is implausible");
   SLF_RETURN_IF_ERROR(load_chunk(fdsc_chunk));
   auto d = parse_field_description({fdsc_chunk.data, size_t(fdsc->raw_length)}, h.version_minor);
-  if (!d.ok()) return d.status().with_context(where());
+  if (!d.ok()) return d.status().with_context(quoted_path());
   desc = *d;
   release(fdsc_chunk);
   if (desc.vertex_count > opts.limits.max_vertices)
@@ -276,7 +277,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     MetadataLimits ml;
     ml.max_entries = opts.limits.max_metadata_entries;
     auto m = parse_metadata({mc.data, size_t(meta->raw_length)}, ml);
-    if (!m.ok()) return m.status().with_context(where());
+    if (!m.ok()) return m.status().with_context(quoted_path());
     metadata = std::move(*m);
     release(mc);
   }
@@ -368,7 +369,7 @@ Status Field::Impl::load_mesh() {
       ml.max_vertices = options.limits.max_vertices;
       ml.max_triangles = options.limits.max_triangles;
       auto m = decode_mesh_chunk({pmsh.data, size_t(pmsh.entry->raw_length)}, desc.vertex_count, ml);
-      if (!m.ok()) return m.status().with_context(where());
+      if (!m.ok()) return m.status().with_context(quoted_path());
       mesh = std::move(*m);
       release(pmsh);
       pmsh.owned = {};
