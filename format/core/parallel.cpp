@@ -19,10 +19,17 @@ int resolve_thread_count(int requested) {
   return std::max(1u, std::thread::hardware_concurrency());
 }
 
+namespace {
+// Set inside worker threads: a parallel_for nested in another runs serially, so nesting
+// never multiplies the thread count (the outer loop already uses every core).
+thread_local bool t_inside_parallel_for = false;
+}  // namespace
+
 void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t)>& fn,
                   int threads) {
   if (end <= begin) return;
   int n = std::min<int64_t>(resolve_thread_count(threads), end - begin);
+  if (t_inside_parallel_for) n = 1;
   if (n <= 1) {
     for (int64_t i = begin; i < end; ++i) fn(i);
     return;
@@ -31,6 +38,12 @@ void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t)>
   std::exception_ptr error;
   std::mutex error_mutex;
   auto worker = [&] {
+    const bool was_inside = t_inside_parallel_for;
+    t_inside_parallel_for = true;
+    struct Restore {
+      bool v;
+      ~Restore() { t_inside_parallel_for = v; }
+    } restore{was_inside};
     for (;;) {
       int64_t i = next.fetch_add(1);
       if (i >= end) return;

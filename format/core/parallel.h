@@ -13,7 +13,8 @@ int resolve_thread_count(int requested = 0);
 
 // Calls fn(i) for every i in [begin, end) using `threads` threads (see resolve_thread_count).
 // Items are handed out dynamically in index order. fn must be safe to call concurrently for
-// distinct i. If any call throws, the first exception is rethrown after all threads stop.
+// distinct i. Called from inside another parallel_for, it runs serially on the calling
+// thread (nesting never multiplies threads). If any call throws, the first exception is rethrown after all threads stop.
 void parallel_for(int64_t begin, int64_t end, const std::function<void(int64_t)>& fn,
                   int threads = 0);
 

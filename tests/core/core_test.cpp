@@ -94,3 +94,25 @@ TEST(AtomicFile, UncommittedLeavesNothing) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+TEST(Parallel, NestedLoopsRunSeriallyInside) {
+  std::atomic<int> max_concurrent{0}, current{0};
+  std::vector<std::atomic<int>> hits(4 * 50);
+  parallel_for(0, 4, [&](int64_t outer) {
+    parallel_for(0, 50, [&](int64_t inner) {
+      int c = current.fetch_add(1) + 1;
+      int m = max_concurrent.load();
+      while (c > m && !max_concurrent.compare_exchange_weak(m, c)) {}
+      hits[outer * 50 + inner].fetch_add(1);
+      current.fetch_sub(1);
+    }, 4);
+  }, 2);
+  for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+  EXPECT_LE(max_concurrent.load(), 2);
+}
+
+}  // namespace
+}  // namespace slf
