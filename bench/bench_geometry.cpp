@@ -6,7 +6,7 @@
 // get either neighbour); otherwise the benchmark stops with an error.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -22,6 +22,13 @@ namespace slf {
 namespace {
 
 namespace gd = geometry_detail;
+
+// This thread's CPU time: the machine is shared, so wall time would count other jobs.
+double cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e9 + double(ts.tv_nsec);
+}
 
 struct LeafRegion {
   Cell cell;
@@ -84,7 +91,7 @@ void BM_Locate(benchmark::State& state) {
   for (auto& d : dirs) d = {g(rng), g(rng), g(rng)};
 
   std::vector<Cell> brute(count);
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = cpu_ns();
   for (int i = 0; i < count; ++i) {
     const gd::FacePoint fp = gd::face_point(dirs[i], map);
     Cell found{-1, -1};
@@ -95,20 +102,17 @@ void BM_Locate(benchmark::State& state) {
       }
     brute[i] = found;
   }
-  const double brute_ns =
-      std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() /
-      count;
+  const double brute_ns = (cpu_ns() - t0) / count;
 
   std::vector<Cell> fast(count);
   double locate_ns_total = 0;
   int64_t located = 0;
   for (auto _ : state) {
-    const auto t1 = std::chrono::steady_clock::now();
+    const double t1 = cpu_ns();
     for (int i = 0; i < count; ++i) fast[i] = s.locate_unchecked(dirs[i]);
     benchmark::DoNotOptimize(fast.data());
     benchmark::ClobberMemory();
-    locate_ns_total +=
-        std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t1).count();
+    locate_ns_total += cpu_ns() - t1;
     located += count;
   }
   for (int i = 0; i < count; ++i) {
@@ -144,13 +148,13 @@ void BM_Stencil(benchmark::State& state) {
   double stencil_ns = 0, locate_ns = 0;
   int64_t n = 0;
   for (auto _ : state) {
-    auto t0 = std::chrono::steady_clock::now();
+    const double t0 = cpu_ns();
     for (const auto& d : dirs) benchmark::DoNotOptimize(s.stencil(d));
-    auto t1 = std::chrono::steady_clock::now();
+    const double t1 = cpu_ns();
     for (const auto& d : dirs) benchmark::DoNotOptimize(s.locate_unchecked(d));
-    auto t2 = std::chrono::steady_clock::now();
-    stencil_ns += std::chrono::duration<double, std::nano>(t1 - t0).count();
-    locate_ns += std::chrono::duration<double, std::nano>(t2 - t1).count();
+    const double t2 = cpu_ns();
+    stencil_ns += t1 - t0;
+    locate_ns += t2 - t1;
     n += int64_t(dirs.size());
   }
   state.SetItemsProcessed(n);
