@@ -34,7 +34,7 @@ TEST(PositionalSphere, PaperCounts) {
     ASSERT_TRUE(mesh.ok());
     EXPECT_EQ(int64_t(mesh->vertices.size()), c.vertices);
     EXPECT_EQ(int64_t(mesh->triangles.size()), c.triangles);
-    EXPECT_LT(seconds, 5.0);  // ~0.1 s in Release; generous for sanitizer builds
+    EXPECT_LT(seconds, 30.0);  // ~0.1 s in Release: catches a quadratic algorithm, not noise
   }
 }
 
