@@ -5,7 +5,7 @@
 // reading the whole file into memory.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -32,6 +32,13 @@ struct Fixture {
   double read_file_ns = 0;          // the open baseline: reading the whole file into memory
 };
 
+// Thread CPU time: the ratios stay meaningful on a loaded machine, where wall time is not.
+double cpu_ns() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e9 + double(t.tv_nsec);
+}
+
 glm::dvec3 turntable(int frame) {
   const double a = 2 * M_PI * frame / kFrames;
   return {std::sin(a), -0.35, -std::cos(a)};  // viewing rays into the sphere
@@ -41,7 +48,7 @@ glm::dvec3 turntable(int frame) {
 double codec_frame(const Fixture& f, const std::vector<std::vector<uint8_t>>& offsets,
                    std::vector<PathCursor>& cursors, const DirectionalSphere& ds, int frame, uint64_t* sink) {
   const Cell cell = ds.locate_unchecked(turntable(frame));
-  const auto start = std::chrono::steady_clock::now();
+  const double start = cpu_ns();
   for (uint64_t v = 0; v < f.desc.vertex_count; ++v) {
     const auto loc = f.layout->locate(int64_t(v), cell.row, cell.col);
     const EncodedGroup& g = f.groups[size_t(loc.unit / f.desc.group_size)];
@@ -52,7 +59,7 @@ double codec_frame(const Fixture& f, const std::vector<std::vector<uint8_t>>& of
     decode_pixel_incremental(view, loc.row, loc.col, cursors[v], px);
     *sink += px[0];
   }
-  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+  return cpu_ns() - start;
 }
 
 const Fixture& fixture() {
@@ -93,20 +100,18 @@ const Fixture& fixture() {
     const auto ds = *DirectionalSphere::Create(x.desc.directional_level, x.desc.directional_map);
     uint64_t sink = 0;
     for (int f = 0; f < kFrames; ++f) codec_frame(x, offsets, cursors, ds, f, &sink);  // warm
-    double best = 1e300;
-    for (int rep = 0; rep < 5; ++rep) {
-      double total = 0;
+    double total = 0;
+    constexpr int kReps = 10;
+    for (int rep = 0; rep < kReps; ++rep)
       for (int f = 0; f < kFrames; ++f) total += codec_frame(x, offsets, cursors, ds, f, &sink);
-      best = std::min(best, total);
-    }
     benchmark::DoNotOptimize(sink);
-    x.codec_ns_per_lookup = best / (double(kFrames) * double(x.desc.vertex_count));
-    best = 1e300;
+    x.codec_ns_per_lookup = total / (double(kReps) * kFrames * double(x.desc.vertex_count));
+    double best = 1e300;
     for (int rep = 0; rep < 20; ++rep) {
-      const auto start = std::chrono::steady_clock::now();
+      const double start = cpu_ns();
       auto bytes = read_file(x.path, uint64_t(1) << 30);
       benchmark::DoNotOptimize(bytes);
-      best = std::min(best, std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count());
+      best = std::min(best, cpu_ns() - start);
     }
     x.read_file_ns = best;
     return x;
@@ -147,10 +152,10 @@ void BM_ReaderLookup(benchmark::State& state) {
   int frame = 0;
   double ns = 0;
   for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
+    const double start = cpu_ns();
     if (!(*field)->lookup_vertices(turntable(frame++ % kFrames), 0, out, filter, &cursor).ok()) std::abort();
     benchmark::DoNotOptimize(out.data());
-    ns += std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+    ns += cpu_ns() - start;
   }
   const double lookups = double(state.iterations()) * double(f.desc.vertex_count);
   state.counters["vs_codec"] = ns / lookups / f.codec_ns_per_lookup;
@@ -169,7 +174,7 @@ void BM_Open(benchmark::State& state) {
   o.eager = state.range(1) != 0;
   double ns = 0;
   for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
+    const double start = cpu_ns();
     auto field = Field::Open(f.path, o);
     if (!field.ok()) {
       state.SkipWithError(field.status().to_string().c_str());
@@ -178,7 +183,7 @@ void BM_Open(benchmark::State& state) {
     Rgba c{};
     if (!(*field)->lookup_vertices({0, 0, -1}, 0, std::span<Rgba>(&c, 1)).ok()) std::abort();
     benchmark::DoNotOptimize(c);
-    ns += std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+    ns += cpu_ns() - start;
   }
   state.counters["vs_read_file"] = ns / double(state.iterations()) / f.read_file_ns;
   state.SetLabel(std::string(o.mode == OpenMode::kMmap ? "mmap" : "pread") + (o.eager ? " eager" : " lazy") +

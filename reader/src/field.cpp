@@ -176,16 +176,15 @@ struct Field::Impl {
   // Memory still reserved for a chunk that is about to be dropped.
   void release(LazyChunk& c) { memory.fetch_sub(c.owned.size()); }
 
-  Status sample_into(uint64_t vertex, Cell cell, PathCursor* path, DecodeStats* stats, float* acc, float w) {
+  // The reconstructed sample (row, col) of `vertex`'s sphere into px (channels bytes).
+  Status decode_sample(uint64_t vertex, Cell cell, PathCursor* path, DecodeStats* stats, uint8_t* px) {
     const UnitLayout::Location loc = layout->locate(int64_t(vertex), cell.row, cell.col);
     SLF_RETURN_IF_ERROR(unit_ready(uint64_t(loc.unit)));
     const UnitView v = view_unchecked(uint64_t(loc.unit));
-    uint8_t px[4] = {0, 0, 0, 255};
     if (path)
       decode_pixel_incremental(v, loc.row, loc.col, *path, px, RankMethod::kPopcount, stats);
     else
       decode_pixel(v, loc.row, loc.col, px);
-    for (int c = 0; c < 4; ++c) acc[c] += w * float(px[c]);
     return Status::Ok();
   }
 
@@ -412,15 +411,15 @@ Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cur
                                const CellStencil* stencil, Cell nearest, Rgba& out) {
   PathCursor* path = cursor ? &cursor->paths_[vertex] : nullptr;
   DecodeStats* stats = cursor ? &cursor->stats : nullptr;
+  out = {0, 0, 0, 255};
+  if (filter == Filter::kNearest) return decode_sample(vertex, nearest, path, stats, out.data());
   float acc[4] = {0, 0, 0, 0};
-  if (filter == Filter::kNearest) {
-    SLF_RETURN_IF_ERROR(sample_into(vertex, nearest, path, stats, acc, 1.0f));
-  } else {
-    for (int i = 0; i < stencil->count; ++i)
-      SLF_RETURN_IF_ERROR(sample_into(vertex, stencil->cells[i], path, stats, acc, stencil->weights[i]));
+  for (int i = 0; i < stencil->count; ++i) {
+    uint8_t px[4] = {0, 0, 0, 255};
+    SLF_RETURN_IF_ERROR(decode_sample(vertex, stencil->cells[size_t(i)], path, stats, px));
+    for (int c = 0; c < 4; ++c) acc[c] += stencil->weights[size_t(i)] * float(px[c]);
   }
-  for (int c = 0; c < 4; ++c) out[c] = round_channel(acc[c]);
-  if (desc.channels == 3) out[3] = 255;
+  for (int c = 0; c < desc.channels; ++c) out[size_t(c)] = round_channel(acc[c]);
   return Status::Ok();
 }
 
