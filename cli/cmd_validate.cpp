@@ -1,6 +1,7 @@
 // slf validate: checks .slf files against spec/slf.md with the independent validator.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -16,11 +17,16 @@ std::function<int()> setup_validate(CLI::App& sub) {
     std::vector<std::string> files;
     std::string format = "text";
     bool quiet = false;
+    uint64_t max_decoded_mib = 4096;
   };
   auto opt = std::make_shared<Options>();
   sub.add_option("files", opt->files, "The .slf files to check")->required();
   sub.add_option("--format", opt->format, "Report as text (one line per issue) or json")
       ->check(CLI::IsMember({"text", "json"}));
+  sub.add_option("--max-decoded-mib", opt->max_decoded_mib,
+                 "Most MiB of zstd-decoded chunk data held at once (one chunk at most half of it, "
+                 "and never more than 2048); a larger chunk is reported as code 2017, not decoded")
+      ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
   sub.add_flag("-q,--quiet", opt->quiet, "Text format: print only the verdict line of each file");
   sub.footer(
       "Every issue has a stable code (spec/validator.md), a severity (fatal, error, warning) and a "
@@ -29,8 +35,11 @@ std::function<int()> setup_validate(CLI::App& sub) {
   return [opt]() -> int {
     std::vector<validator::Report> reports;
     bool io_failure = false, invalid = false;
+    validator::Limits limits;
+    limits.max_decoded_bytes = opt->max_decoded_mib << 20;
+    limits.max_chunk_bytes = std::min(limits.max_chunk_bytes, limits.max_decoded_bytes / 2);
     for (const std::string& path : opt->files) {
-      StatusOr<validator::Report> report = validator::validate_file(path);
+      StatusOr<validator::Report> report = validator::validate_file(path, limits);
       if (!report.ok()) {
         report_error("validate", report.status());
         io_failure = true;

@@ -16,3 +16,11 @@ endif()
 add_executable(make_validator_corpus make_corpus_main.cpp)
 target_link_libraries(make_validator_corpus PRIVATE slf_validator_corpus)
 slf_target_defaults(make_validator_corpus)
+
+if(TARGET slf_tool)
+  add_test(NAME validator_cli_exit_status
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_exit_test.sh $<TARGET_FILE:slf_tool>
+                   $<TARGET_FILE:make_validator_corpus>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(validator_cli_exit_status PROPERTIES LABELS validator)
+endif()

@@ -19,7 +19,7 @@
 #include "validator/issue_codes.h"
 #include "validator/validator.h"
 #ifdef SLF_HAVE_READER
-#include "reader/include/slf/field.h"
+#include "slf/field.h"
 #endif
 
 namespace slf {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "format/core/bytes.h"
+#include "format/core/file_io.h"
 #include "tests/validator/corpus.h"
 #include "validator/issue_codes.h"
 #include "validator/validator.h"
@@ -198,6 +199,24 @@ TEST(ValidatorUtf8, Rfc3629) {
   EXPECT_FALSE(valid_utf8("\xE2\x82"));          // cut short
   EXPECT_FALSE(valid_utf8("\x80"));
   EXPECT_FALSE(valid_utf8("\xFF"));
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+// spec/validator.md lists every code with its severity and name.
+TEST(ValidatorSpec, SpecListsEveryCode) {
+  auto text = read_file("spec/validator.md", 1 << 20);
+  ASSERT_TRUE(text.ok()) << text.status().to_string();
+  const std::string spec(text->begin(), text->end());
+  for (const auto& kind : validator::issue_catalogue()) {
+    const std::string row = "| " + std::to_string(kind.code) + " | " + validator::severity_name(kind.severity) +
+                            " | `" + kind.name + "` |";
+    EXPECT_NE(spec.find(row), std::string::npos) << "spec/validator.md lacks: " << row;
+  }
 }
 
 }  // namespace
