@@ -28,6 +28,7 @@ struct Fixture {
   FieldDescription desc;
   std::vector<EncodedGroup> groups;
   std::unique_ptr<UnitLayout> layout;
+  std::vector<std::vector<uint8_t>> offsets;  // per unit, little-endian, for make_view
   double codec_ns_per_lookup = 0;  // the lookup baseline, measured once
   double read_file_ns = 0;          // the open baseline: reading the whole file into memory
 };
@@ -45,15 +46,14 @@ glm::dvec3 turntable(int frame) {
 }
 
 // The codec alone: the same lookups straight from the in-memory coded units.
-double codec_frame(const Fixture& f, const std::vector<std::vector<uint8_t>>& offsets,
-                   std::vector<PathCursor>& cursors, const DirectionalSphere& ds, int frame, uint64_t* sink) {
+double codec_frame(const Fixture& f, std::vector<PathCursor>& cursors, const DirectionalSphere& ds, int frame, uint64_t* sink) {
   const Cell cell = ds.locate_unchecked(turntable(frame));
   const double start = cpu_ns();
   for (uint64_t v = 0; v < f.desc.vertex_count; ++v) {
     const auto loc = f.layout->locate(int64_t(v), cell.row, cell.col);
     const EncodedGroup& g = f.groups[size_t(loc.unit / f.desc.group_size)];
     const size_t in_group = size_t(loc.unit % f.desc.group_size);
-    const UnitView view = make_view(g.units[in_group], offsets[size_t(loc.unit)], g.table ? &*g.table : nullptr,
+    const UnitView view = make_view(g.units[in_group], f.offsets[size_t(loc.unit)], g.table ? &*g.table : nullptr,
                                     f.desc.channels);
     uint8_t px[4];
     decode_pixel_incremental(view, loc.row, loc.col, cursors[v], px);
@@ -93,17 +93,16 @@ const Fixture& fixture() {
     }
     if (!(*writer)->finish().ok()) std::abort();
 
-    std::vector<std::vector<uint8_t>> offsets;
     for (const auto& g : x.groups)
-      for (const auto& u : g.units) offsets.push_back(serialise_offsets(u));
+      for (const auto& u : g.units) x.offsets.push_back(serialise_offsets(u));
     std::vector<PathCursor> cursors(x.desc.vertex_count);
     const auto ds = *DirectionalSphere::Create(x.desc.directional_level, x.desc.directional_map);
     uint64_t sink = 0;
-    for (int f = 0; f < kFrames; ++f) codec_frame(x, offsets, cursors, ds, f, &sink);  // warm
+    for (int f = 0; f < kFrames; ++f) codec_frame(x, cursors, ds, f, &sink);  // warm
     double total = 0;
     constexpr int kReps = 10;
     for (int rep = 0; rep < kReps; ++rep)
-      for (int f = 0; f < kFrames; ++f) total += codec_frame(x, offsets, cursors, ds, f, &sink);
+      for (int f = 0; f < kFrames; ++f) total += codec_frame(x, cursors, ds, f, &sink);
     benchmark::DoNotOptimize(sink);
     x.codec_ns_per_lookup = total / (double(kReps) * kFrames * double(x.desc.vertex_count));
     double best = 1e300;
@@ -121,14 +120,11 @@ const Fixture& fixture() {
 
 void BM_CodecInMemoryLookup(benchmark::State& state) {
   const Fixture& f = fixture();
-  std::vector<std::vector<uint8_t>> offsets;
-  for (const auto& g : f.groups)
-    for (const auto& u : g.units) offsets.push_back(serialise_offsets(u));
   std::vector<PathCursor> cursors(f.desc.vertex_count);
   const auto ds = *DirectionalSphere::Create(f.desc.directional_level, f.desc.directional_map);
   uint64_t sink = 0;
   int frame = 0;
-  for (auto _ : state) codec_frame(f, offsets, cursors, ds, frame++ % kFrames, &sink);
+  for (auto _ : state) codec_frame(f, cursors, ds, frame++ % kFrames, &sink);
   benchmark::DoNotOptimize(sink);
   state.counters["ns_per_lookup"] = benchmark::Counter(double(state.iterations()) * double(f.desc.vertex_count),
                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);

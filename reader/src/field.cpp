@@ -188,8 +188,20 @@ struct Field::Impl {
     return Status::Ok();
   }
 
-  Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor,
-                    const CellStencil* stencil, Cell nearest, Rgba& out);
+  // Where one direction falls on the directional sphere, found once per direction.
+  struct Probe {
+    CellStencil stencil;  // kInterpolated
+    Cell nearest;         // kNearest
+  };
+  Probe probe(const glm::dvec3& omega, Filter filter) const {
+    Probe p;
+    if (filter == Filter::kInterpolated)
+      p.stencil = sphere->stencil(omega);
+    else
+      p.nearest = sphere->locate_unchecked(omega);
+    return p;
+  }
+  Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe, Rgba& out);
 };
 
 Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -407,17 +419,18 @@ std::optional<std::string_view> Field::metadata_value(std::string_view key) cons
   return std::string_view(it->second);
 }
 
-Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor,
-                               const CellStencil* stencil, Cell nearest, Rgba& out) {
+Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe,
+                               Rgba& out) {
   PathCursor* path = cursor ? &cursor->paths_[vertex] : nullptr;
   DecodeStats* stats = cursor ? &cursor->stats : nullptr;
   out = {0, 0, 0, 255};
-  if (filter == Filter::kNearest) return decode_sample(vertex, nearest, path, stats, out.data());
+  if (filter == Filter::kNearest) return decode_sample(vertex, probe.nearest, path, stats, out.data());
   float acc[4] = {0, 0, 0, 0};
-  for (int i = 0; i < stencil->count; ++i) {
+  const CellStencil& st = probe.stencil;
+  for (int i = 0; i < st.count; ++i) {
     uint8_t px[4] = {0, 0, 0, 255};
-    SLF_RETURN_IF_ERROR(decode_sample(vertex, stencil->cells[size_t(i)], path, stats, px));
-    for (int c = 0; c < 4; ++c) acc[c] += stencil->weights[size_t(i)] * float(px[c]);
+    SLF_RETURN_IF_ERROR(decode_sample(vertex, st.cells[size_t(i)], path, stats, px));
+    for (int c = 0; c < 4; ++c) acc[c] += st.weights[size_t(i)] * float(px[c]);
   }
   for (int c = 0; c < desc.channels; ++c) out[size_t(c)] = round_channel(acc[c]);
   return Status::Ok();
@@ -436,7 +449,7 @@ StatusOr<Rgba> Field::sample(uint64_t vertex, Cell cell, LookupCursor* cursor) c
     return OutOfRange("cell (" + std::to_string(cell.row) + ", " + std::to_string(cell.col) + ") outside the directional sphere");
   if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
   Rgba out{};
-  SLF_RETURN_IF_ERROR(m.lookup_one(vertex, Filter::kNearest, cursor, nullptr, cell, out));
+  SLF_RETURN_IF_ERROR(m.lookup_one(vertex, Filter::kNearest, cursor, Impl::Probe{{}, cell}, out));
   return out;
 }
 
@@ -448,14 +461,9 @@ Status Field::lookup_vertices(const glm::dvec3& omega, uint64_t first, std::span
     return OutOfRange("vertices " + std::to_string(first) + ".." + std::to_string(first + out.size()) +
                       " outside 0.." + std::to_string(m.desc.vertex_count));
   if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
-  CellStencil stencil;
-  Cell nearest;
-  if (filter == Filter::kInterpolated)
-    stencil = m.sphere->stencil(omega);
-  else
-    nearest = m.sphere->locate_unchecked(omega);
+  const Impl::Probe probe = m.probe(omega, filter);
   for (size_t i = 0; i < out.size(); ++i)
-    SLF_RETURN_IF_ERROR(m.lookup_one(first + i, filter, cursor, &stencil, nearest, out[i]));
+    SLF_RETURN_IF_ERROR(m.lookup_one(first + i, filter, cursor, probe, out[i]));
   return Status::Ok();
 }
 
@@ -469,13 +477,8 @@ Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const g
     if (vertices[i] >= m.desc.vertex_count)
       return OutOfRange("vertex " + std::to_string(vertices[i]) + " >= " + std::to_string(m.desc.vertex_count));
     if (!finite_nonzero(omegas[i])) return bad_direction(omegas[i]);
-    CellStencil stencil;
-    Cell nearest;
-    if (filter == Filter::kInterpolated)
-      stencil = m.sphere->stencil(omegas[i]);
-    else
-      nearest = m.sphere->locate_unchecked(omegas[i]);
-    SLF_RETURN_IF_ERROR(m.lookup_one(vertices[i], filter, cursor, &stencil, nearest, out[i]));
+    const Impl::Probe probe = m.probe(omegas[i], filter);
+    SLF_RETURN_IF_ERROR(m.lookup_one(vertices[i], filter, cursor, probe, out[i]));
   }
   return Status::Ok();
 }
@@ -489,17 +492,12 @@ StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter f
   if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
-  CellStencil stencil;
-  Cell nearest;
-  if (filter == Filter::kInterpolated)
-    stencil = m.sphere->stencil(omega);
-  else
-    nearest = m.sphere->locate_unchecked(omega);
+  const Impl::Probe probe = m.probe(omega, filter);
   double acc[4] = {0, 0, 0, 0};
   for (int k = 0; k < 3; ++k) {
     if (hit.weights[k] == 0) continue;
     Rgba c{};
-    SLF_RETURN_IF_ERROR(m.lookup_one(hit.vertices[k], filter, cursor, &stencil, nearest, c));
+    SLF_RETURN_IF_ERROR(m.lookup_one(hit.vertices[k], filter, cursor, probe, c));
     for (int i = 0; i < 4; ++i) acc[i] += hit.weights[k] * c[i];
   }
   Rgba out{};
