@@ -107,7 +107,7 @@ StatusOr<int> run_view(const Options& o) {
     SLF_ASSIGN_OR_RETURN(LoadedField demo, make_demo_field(PositionalBase::kOctahedron, 5, 4, o.threads));
     field = std::make_unique<LoadedField>(std::move(demo));
   } else {
-    SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(o.input, {.threads = o.threads}));
+    SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(o.input, {.threads = o.threads, .open = {}}));
     field = std::make_unique<LoadedField>(std::move(loaded));
   }
   SLF_ASSIGN_OR_RETURN(FieldRenderer renderer, FieldRenderer::Create(field->geometry, field->source.get()));

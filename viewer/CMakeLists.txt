@@ -9,10 +9,6 @@ add_library(slf_viewer STATIC
   loaded_field.cpp
   output_image.cpp
   reader_colour_source.cpp)
-target_link_libraries(slf_viewer PUBLIC slf_core glm::glm PRIVATE PkgConfig::OSMESA)
-foreach(lib slf_geometry slf_mesh slf_image)
-  if(TARGET ${lib})
-    target_link_libraries(slf_viewer PUBLIC ${lib})
-  endif()
-endforeach()
+target_link_libraries(slf_viewer PUBLIC slf slf_geometry slf_mesh slf_image slf_core glm::glm
+                      PRIVATE PkgConfig::OSMESA)
 slf_target_defaults(slf_viewer)

@@ -47,6 +47,14 @@ class OsMesaBackend final : public RenderBackend {
     setup.width = 1;
     setup.height = 1;
     SLF_RETURN_IF_ERROR(begin_frame(setup));
+    // llvmpipe compiles a pipeline per state combination on first use: draw once with each
+    // compositing mode so that cost is not charged to the first real frame.
+    const glm::vec3 positions[3] = {{-1.f, -1.f, 0.f}, {1.f, -1.f, 0.f}, {0.f, 1.f, 0.f}};
+    const uint32_t indices[3] = {0, 1, 2};
+    const uint8_t rgba[12] = {255, 0, 0, 128, 0, 255, 0, 128, 0, 0, 255, 128};
+    for (Compositing c : {Compositing::kOpaque, Compositing::kPremultipliedOver})
+      for (bool cull : {false, true})
+        SLF_RETURN_IF_ERROR(draw_coloured_mesh({positions, indices, rgba}, {cull, c}));
     SLF_RETURN_IF_ERROR(finish());
     const GLubyte* renderer = glGetString(GL_RENDERER);
     const GLubyte* version = glGetString(GL_VERSION);

@@ -1,18 +1,53 @@
-// The viewer's adapter onto the reader library (reader/include/slf): opens a .slf file and
-// serves batch colour lookups through it, with one incremental-decoding cursor per vertex.
+// The viewer's adapter onto the reader library (reader/include/slf/field.h): opens a .slf file
+// and serves the renderer's batch lookups through slf::Field, keeping one LookupCursor per
+// worker so each directional sphere's incremental-decoding stack survives from frame to frame.
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "format/core/status.h"
+#include "slf/field.h"
 #include "viewer/loaded_field.h"
 
 namespace slf {
 
-struct OpenFieldOptions {
-  int threads = 0;  // lookup threads (0: all cores or SLF_THREADS)
+class ReaderColourSource final : public VertexColourSource {
+ public:
+  // threads: see resolve_thread_count (0 = all cores). Vertex v is always decoded by worker
+  // v / ceil(V / threads), with that worker's cursor: the paper's per-sphere stacks, unbroken.
+  ReaderColourSource(std::unique_ptr<Field> field, int threads = 0);
+
+  int64_t vertex_count() const override { return int64_t(field_->vertex_count()); }
+  bool has_alpha() const override { return field_->channels() == 4; }
+  Status colours_for_direction(const glm::dvec3& direction, std::span<const uint32_t> vertices,
+                               ColourFilter filter, std::span<uint8_t> rgba_out) override;
+  Status colours_for_directions(std::span<const glm::dvec3> directions,
+                                std::span<const uint32_t> vertices, ColourFilter filter,
+                                std::span<uint8_t> rgba_out) override;
+
+  const Field& field() const { return *field_; }
+  // Summed over every worker's cursor since the source was made.
+  DecodeStats decode_stats() const;
+
+ private:
+  template <typename Batch>
+  Status run(std::span<const uint32_t> vertices, std::span<uint8_t> rgba_out, const Batch& batch);
+
+  std::unique_ptr<Field> field_;
+  int workers_ = 1;
+  uint64_t block_ = 1;  // vertices per worker
+  std::vector<std::unique_ptr<LookupCursor>> cursors_;
+  bool premultiplied_ = false;
 };
 
+struct OpenFieldOptions {
+  int threads = 0;  // lookup threads (0: all cores or SLF_THREADS)
+  OpenOptions open;
+};
+
+// The file's field with its placed positional sphere (centre, radius, world transform).
 StatusOr<LoadedField> open_field(const std::string& path, const OpenFieldOptions& options = {});
 
 }  // namespace slf

@@ -1,6 +1,6 @@
 slf_add_gtest(viewer_test
-  SOURCES backend_test.cpp field_renderer_test.cpp image_test.cpp
-  LIBS slf_viewer slf_image)
+  SOURCES backend_test.cpp field_renderer_test.cpp image_test.cpp reader_test.cpp
+  LIBS slf_viewer slf_image slf_converters slf_scene)
 
 # `slf view` end to end on the synthetic field: a turntable and an image.
 if(TARGET slf_tool)
