@@ -28,7 +28,7 @@ struct RenderSceneOptions {
   std::vector<double> target = {0, 0, 0};
   std::string cube_dir, slab_dir, slab_face = "px", format = "png";
   int cube_uv = 8, cube_st = 64;
-  double st_half = 1.1, uv_distance = 3.0, uv_half = 0.0;
+  double st_distance = 0.0, st_half = 1.8, uv_distance = 3.0, uv_half = 4.5;
   std::string slf_path;
   std::string positional = "octahedron";
   int positional_level = 5, directional_level = 4;
@@ -107,7 +107,8 @@ int run(const RenderSceneOptions& o) {
   CubeOptions co;
   co.st_half = o.st_half;
   co.uv_distance = o.uv_distance;
-  co.uv_half = o.uv_half > 0.0 ? o.uv_half : o.uv_distance;
+  co.uv_half = o.uv_half;
+  co.st_distance = o.st_distance;
   co.samples_uv = o.cube_uv;
   co.samples_st = o.cube_st;
   co.extension = o.format;
@@ -119,7 +120,7 @@ int run(const RenderSceneOptions& o) {
   }
   if (!o.slab_dir.empty()) {
     const auto slabs = cube_slabs(co);
-    const SlabGeometry* face = nullptr;
+    const SlabLayout* face = nullptr;
     for (const auto& s : slabs)
       if (s.name == "cube_" + o.slab_face) face = &s;
     if (!face) {
@@ -181,11 +182,13 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--format", o->format, "Slab image format: png, exr or tif")->capture_default_str();
   sub.add_option("--cube-uv", o->cube_uv, "Cameras per side of each slab")->capture_default_str();
   sub.add_option("--cube-st", o->cube_st, "Pixels per side of each slab image")->capture_default_str();
-  sub.add_option("--st-half", o->st_half, "Half size of the cube whose faces are the st planes")
+  sub.add_option("--st-distance", o->st_distance,
+                 "Distance of each face's st plane from the centre (0: all through the centre)")
       ->capture_default_str();
+  sub.add_option("--st-half", o->st_half, "Half size of each st quad")->capture_default_str();
   sub.add_option("--uv-distance", o->uv_distance, "Distance of the uv (camera) planes from the centre")
       ->capture_default_str();
-  sub.add_option("--uv-half", o->uv_half, "Half size of the uv planes (default: --uv-distance)");
+  sub.add_option("--uv-half", o->uv_half, "Half size of each uv quad")->capture_default_str();
   sub.add_option("--slf", o->slf_path, "Write a .slf field sampled from exact rays (no slab resampling)");
   sub.add_option("--positional", o->positional, "With --slf: octahedron or icosahedron")->capture_default_str();
   sub.add_option("--positional-level", o->positional_level, "With --slf: positional subdivision level")

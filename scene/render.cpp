@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "converters/lightpack.h"
 #include "format/core/file_io.h"
 #include "format/core/parallel.h"
 #include "scene/scene.h"
@@ -32,11 +33,11 @@ glm::dvec3 bilerp(const glm::dvec3 q[4], double a, double b) {
   return (q[0] * (1.0 - a) + q[1] * a) * (1.0 - b) + (q[3] * (1.0 - a) + q[2] * a) * b;
 }
 
-std::string image_name(const SlabGeometry& slab, int u, int v, const std::string& ext) {
+std::string image_name(const SlabLayout& slab, int u, int v, const std::string& ext) {
   return slab.name + "." + std::to_string(u) + "." + std::to_string(v) + "." + ext;
 }
 
-Status check_slab(const SlabGeometry& s) {
+Status check_slab(const SlabLayout& s) {
   if (s.name.empty() || s.name.find('/') != std::string::npos)
     return InvalidArgument("slab: name must be a plain file name, got \"" + s.name + "\"");
   if (s.nu < 1 || s.nv < 1 || s.ns < 1 || s.nt < 1 || s.nu > 4096 || s.nv > 4096 || s.ns > 32768 ||
@@ -50,7 +51,7 @@ Status check_slab(const SlabGeometry& s) {
 }
 
 // One slab image: camera (u, v) looking through every st pixel centre.
-Image render_slab_image(const RadianceSource& source, const SlabGeometry& slab, int u, int v) {
+Image render_slab_image(const RadianceSource& source, const SlabLayout& slab, int u, int v) {
   Image im;
   im.width = slab.ns;
   im.height = slab.nt;
@@ -87,12 +88,6 @@ Image render_slab_image(const RadianceSource& source, const SlabGeometry& slab, 
 Status check_extension(const std::string& ext) {
   if (ext == "png" || ext == "exr" || ext == "tif" || ext == "tiff") return Status::Ok();
   return InvalidArgument("image extension must be png, exr, tif or tiff, got \"" + ext + "\"");
-}
-
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
 }
 
 }  // namespace
@@ -143,7 +138,7 @@ Status render_image(const Scene& scene, const Camera& camera, const std::string&
   return write_render(im, path);
 }
 
-std::vector<SlabGeometry> cube_slabs(const CubeOptions& o) {
+std::vector<SlabLayout> cube_slabs(const CubeOptions& o) {
   // Per face: outward axis n, and the image's right (s) and up (t) axes as a camera outside
   // looking in sees them (right = -n x up). Side faces have up = +z; the top face has
   // up = -x, the bottom face up = +x (spec/scene.md, "Lumigraph cube").
@@ -156,13 +151,13 @@ std::vector<SlabGeometry> cube_slabs(const CubeOptions& o) {
       {"py", {0, 1, 0}, {-1, 0, 0}, {0, 0, 1}},  {"ny", {0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
       {"pz", {0, 0, 1}, {0, 1, 0}, {-1, 0, 0}},  {"nz", {0, 0, -1}, {0, 1, 0}, {1, 0, 0}},
   };
-  std::vector<SlabGeometry> out;
+  std::vector<SlabLayout> out;
   for (const Face& f : faces) {
-    SlabGeometry s;
+    SlabLayout s;
     s.name = std::string("cube_") + f.name;
     const double sign[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
     for (int k = 0; k < 4; ++k) {
-      s.st[k] = f.n * o.st_half + f.right * (sign[k][0] * o.st_half) + f.up * (sign[k][1] * o.st_half);
+      s.st[k] = f.n * o.st_distance + f.right * (sign[k][0] * o.st_half) + f.up * (sign[k][1] * o.st_half);
       s.uv[k] = f.n * o.uv_distance + f.right * (sign[k][0] * o.uv_half) + f.up * (sign[k][1] * o.uv_half);
     }
     s.nu = s.nv = o.samples_uv;
@@ -172,7 +167,7 @@ std::vector<SlabGeometry> cube_slabs(const CubeOptions& o) {
   return out;
 }
 
-Status render_slab_images(const RadianceSource& source, const SlabGeometry& slab, const std::string& dir,
+Status render_slab_images(const RadianceSource& source, const SlabLayout& slab, const std::string& dir,
                           const std::string& extension, const RenderOptions& options) {
   SLF_RETURN_IF_ERROR(check_slab(slab));
   SLF_RETURN_IF_ERROR(check_extension(extension));
@@ -196,41 +191,41 @@ Status render_slab_images(const RadianceSource& source, const SlabGeometry& slab
   return Status::Ok();
 }
 
-Status write_slab_lid(const std::vector<SlabGeometry>& slabs, const std::string& dir, const std::string& lid_name,
-                 const std::string& extension) {
-  if (slabs.empty() || slabs.size() > 30) return InvalidArgument("write_slab_lid: 1 to 30 slabs");
-  std::ostringstream s;
-  s << "# Stanford lightpack description written by slf render-scene (spec/scene.md).\n"
-    << "# Images: <basename>.<u>.<v>." << extension << ", top row first; camera (u, v) at\n"
-    << "# uv(u / (nu - 1), v / (nv - 1)); pixel (i, j) looks through st((i + 0.5) / ns, 1 - (j + 0.5) / nt).\n";
+Status write_slab_lid(const std::vector<SlabLayout>& slabs, const std::string& dir, const std::string& lid_name,
+                      const std::string& extension) {
+  if (slabs.empty() || slabs.size() > size_t(kLidMaxSlabId))
+    return InvalidArgument("write_slab_lid: 1 to " + std::to_string(kLidMaxSlabId) + " slabs");
+  std::vector<SlabDescription> desc;
   const double tex[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
   for (size_t i = 0; i < slabs.size(); ++i) {
-    const SlabGeometry& g = slabs[i];
+    const SlabLayout& g = slabs[i];
     SLF_RETURN_IF_ERROR(check_slab(g));
-    s << "\nSLAB " << i << " " << g.name << "\n";
-    s << "SLAB_UV\n";
-    for (int k = 0; k < 4; ++k)
-      s << fmt(g.uv[k].x) << " " << fmt(g.uv[k].y) << " " << fmt(g.uv[k].z) << " 1  " << tex[k][0] << " "
-        << tex[k][1] << "\n";
-    s << "SLAB_ST\n";
-    for (int k = 0; k < 4; ++k)
-      s << fmt(g.st[k].x) << " " << fmt(g.st[k].y) << " " << fmt(g.st[k].z) << " 1  " << tex[k][0] << " "
-        << tex[k][1] << "\n";
-    s << "SAMPLES_UV " << g.nu << " " << g.nv << "\n";
-    s << "SAMPLES_ST " << g.ns << " " << g.nt << "\n";
-    s << "FORMAT " << (extension == "exr" ? "RGBA" : "RGB") << "\n";
+    SlabDescription d;
+    d.id = int(i);
+    d.basename = g.name;
+    for (int k = 0; k < 4; ++k) {
+      d.uv[k] = {g.uv[k].x, g.uv[k].y, g.uv[k].z, 1.0, tex[k][0], tex[k][1]};
+      d.st[k] = {g.st[k].x, g.st[k].y, g.st[k].z, 1.0, tex[k][0], tex[k][1]};
+    }
+    d.nu = g.nu;
+    d.nv = g.nv;
+    d.ns = g.ns;
+    d.nt = g.nt;
+    d.format = extension == "exr" ? SlabFormat::kRgba : SlabFormat::kRgb;
+    desc.push_back(d);
   }
-  const std::string text = s.str();
+  // The converters' own writer, so what they parse is exactly what we wrote.
+  const std::string text = format_lid(desc);
   return write_file_atomic((std::filesystem::path(dir) / lid_name).string(), text.data(), text.size());
 }
 
 Status render_cube(const RadianceSource& source, const CubeOptions& options, const std::string& dir) {
-  if (!(options.st_half > 0.0) || !(options.uv_distance > options.st_half) || !(options.uv_half > 0.0) ||
-      !std::isfinite(options.uv_distance + options.uv_half))
-    return InvalidArgument("cube: need 0 < st_half < uv_distance and uv_half > 0");
+  if (!(options.st_half > 0.0) || !(options.st_distance >= 0.0) || !(options.uv_distance > options.st_distance) ||
+      !(options.uv_half > 0.0) || !std::isfinite(options.uv_distance + options.uv_half + options.st_half))
+    return InvalidArgument("cube: need 0 <= st_distance < uv_distance and st_half, uv_half > 0");
   SLF_RETURN_IF_ERROR(check_extension(options.extension));
   const auto slabs = cube_slabs(options);
-  for (const SlabGeometry& s : slabs) SLF_RETURN_IF_ERROR(render_slab_images(source, s, dir, options.extension, options.render));
+  for (const SlabLayout& s : slabs) SLF_RETURN_IF_ERROR(render_slab_images(source, s, dir, options.extension, options.render));
   return write_slab_lid(slabs, dir, "cube.lid", options.extension);
 }
 

@@ -95,17 +95,22 @@ Status render_image(const Scene& scene, const Camera& camera, const std::string&
 // A two-plane slab with finite planes: corners in order (0,0) (1,0) (1,1) (0,1) of (u,v)
 // resp. (s,t). Camera (u, v) sits at uv(u / (nu - 1), v / (nv - 1)); image pixel (i, j),
 // row 0 at the top, looks through st((i + 0.5) / ns, 1 - (j + 0.5) / nt).
-struct SlabGeometry {
+struct SlabLayout {
   std::string name;  // basename of the images
   glm::dvec3 uv[4];
   glm::dvec3 st[4];
   int nu = 8, nv = 8, ns = 64, nt = 64;
 };
 
+// Face n of the cube has its uv (camera) plane at n * uv_distance and its st plane at
+// n * st_distance, each a square about the axis. The defaults put every st plane through
+// the centre (least parallax blur for an object about the origin) and let the six slabs
+// see every line through a sphere of radius 1.15 (spec/scene.md, "Lumigraph cube").
 struct CubeOptions {
-  double st_half = 1.1;     // the st planes are the faces of the cube [-st_half, st_half]^3
-  double uv_distance = 3.0; // the uv planes lie this far from the centre...
-  double uv_half = 3.0;     // ...with corners at +-uv_half (>= uv_distance sees every ray)
+  double st_distance = 0.0;  // 0: through the centre; st_half: on the faces of a cube
+  double st_half = 1.8;
+  double uv_distance = 3.0;
+  double uv_half = 4.5;
   int samples_uv = 8;       // cameras per side
   int samples_st = 64;      // pixels per side
   std::string extension = "png";  // png (8-bit), exr (float RGBA), tif (16-bit)
@@ -113,14 +118,16 @@ struct CubeOptions {
 };
 
 // The six slabs of a lumigraph cube, faces +x -x +y -y +z -z.
-std::vector<SlabGeometry> cube_slabs(const CubeOptions& options);
+std::vector<SlabLayout> cube_slabs(const CubeOptions& options);
 // Renders one slab's nu * nv images into `dir` as <name>.<u>.<v>.<ext>.
-Status render_slab_images(const RadianceSource& source, const SlabGeometry& slab, const std::string& dir,
+Status render_slab_images(const RadianceSource& source, const SlabLayout& slab, const std::string& dir,
                           const std::string& extension, const RenderOptions& options);
-// Writes `dir`/<lid_name> describing the slabs (Stanford .lid text).
-Status write_slab_lid(const std::vector<SlabGeometry>& slabs, const std::string& dir, const std::string& lid_name,
-                 const std::string& extension);
-// Renders the cube's 36 * ... images and writes `dir`/cube.lid.
+// Writes `dir`/<lid_name> describing the slabs (Stanford .lid text, via the converters'
+// format_lid): slab i gets id i; FORMAT RGBA for .exr images, else RGB.
+Status write_slab_lid(const std::vector<SlabLayout>& slabs, const std::string& dir, const std::string& lid_name,
+                      const std::string& extension);
+// Renders the six slabs' images (6 * samples_uv^2 of samples_st^2 pixels) into `dir` and
+// writes `dir`/cube.lid.
 Status render_cube(const RadianceSource& source, const CubeOptions& options, const std::string& dir);
 
 }  // namespace slf

@@ -567,12 +567,13 @@ TEST(Render, ImagesAndCubeFiles) {
   std::ifstream lid(dir / "cube" / "cube.lid");
   std::string line;
   int slabs = 0;
-  while (std::getline(lid, line)) slabs += line.rfind("SLAB ", 0) == 0;
+  while (std::getline(lid, line)) slabs += line.rfind("SLAB", 0) == 0 && line.size() > 4 && std::isspace(static_cast<unsigned char>(line[4]));
   EXPECT_EQ(slabs, 6);
   // The centre pixel of the +x slab's middle camera sees the head like a camera on +x does.
   const auto faces = cube_slabs(co);
   EXPECT_EQ(faces.size(), 6u);
-  co.uv_distance = 0.5;  // inside the st cube: refused
+  co.st_distance = 1.0;
+  co.uv_distance = 0.5;  // cameras inside the st planes: refused
   EXPECT_FALSE(render_cube(*scene, co, (dir / "bad").string()).ok());
 }
 
