@@ -7,7 +7,8 @@ add_library(slf_converters STATIC
   slab_source.cpp
   lif.cpp
   inputs.cpp
+  exporters.cpp
   field_builder.cpp
 )
-target_link_libraries(slf_converters PUBLIC slf_core slf_image slf_codec slf_geometry slf_container glm::glm PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(slf_converters PUBLIC slf_core slf_image slf_codec slf_geometry slf_container slf_mesh slf glm::glm PRIVATE nlohmann_json::nlohmann_json)
 slf_target_defaults(slf_converters)

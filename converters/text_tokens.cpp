@@ -96,6 +96,18 @@ bool parse_int64(std::string_view s, int64_t* out) {
   return true;
 }
 
+bool parse_number_list(std::string_view s, std::vector<double>* out) {
+  out->clear();
+  while (true) {
+    size_t comma = s.find(',');
+    double v;
+    if (!parse_double(s.substr(0, comma), &v)) return false;
+    out->push_back(v);
+    if (comma == std::string_view::npos) return true;
+    s.remove_prefix(comma + 1);
+  }
+}
+
 std::string format_number(double v) {
   char buf[64];
   auto r = std::to_chars(buf, buf + sizeof buf, v);

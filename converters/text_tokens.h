@@ -44,6 +44,8 @@ class TokenStream {
 
 bool parse_double(std::string_view s, double* out);
 bool parse_int64(std::string_view s, int64_t* out);
+// "1,2.5,-3" -> {1, 2.5, -3}: comma-separated finite numbers (command-line vectors).
+bool parse_number_list(std::string_view s, std::vector<double>* out);
 // Shortest text that reads back to exactly `v`.
 std::string format_number(double v);
 
