@@ -29,6 +29,7 @@ struct FieldParams {
   WriterOptions writer;
   glm::dvec3 centre{0.5, -1.0, 2.0};
   double radius = 3.0;
+  bool explicit_mesh = false;  // store the generated sphere as a caller's mesh (kind 1)
 };
 
 struct WrittenField {
@@ -72,6 +73,7 @@ inline FieldDescription make_description(const FieldParams& p) {
   d.vertex_count = uint64_t(positional_vertex_count(p.base, p.positional_level));
   d.centre = p.centre;
   d.radius = p.radius;
+  if (p.explicit_mesh) d.positional_kind = PositionalKind::kExplicitMesh;
   return d;
 }
 
@@ -98,7 +100,9 @@ inline WrittenField write_field(const std::string& path, const FieldParams& p,
   eo.vq = p.vq;
   std::unique_ptr<FieldWriter> writer;
   if (!path.empty()) {
-    auto wr = FieldWriter::Create(path, out.desc, p.writer);
+    TriangleMesh mesh;
+    if (p.explicit_mesh) mesh = *make_positional_sphere(p.base, p.positional_level);
+    auto wr = FieldWriter::Create(path, out.desc, p.writer, p.explicit_mesh ? &mesh : nullptr);
     EXPECT_TRUE(wr.ok()) << wr.status().to_string();
     if (!wr.ok()) return out;
     writer = std::move(*wr);

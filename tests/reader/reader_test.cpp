@@ -84,6 +84,9 @@ std::vector<Variant> variants() {
   v.push_back({"level2_g1", {}});
   v.back().params.directional_level = 2;
   v.back().params.group_size = 1;
+  v.push_back({"explicit_mesh_icosahedron", {}});
+  v.back().params.explicit_mesh = true;
+  v.back().params.base = PositionalBase::kIcosahedron;
   v.push_back({"level6_spans_units", {}});
   v.back().params.directional_level = 6;
   v.back().params.positional_level = 0;
