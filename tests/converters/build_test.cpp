@@ -8,8 +8,10 @@
 
 #include <glm/geometric.hpp>
 
+#include "converters/exporters.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
+#include "converters/slab_geometry.h"
 #include "converters/slab_source.h"
 #include "format/core/file_io.h"
 #include "slf/field.h"
@@ -211,7 +213,7 @@ TEST(BuildField, OutputIsIndependentOfTheThreadCount) {
     BuildOptions o = small_options();
     o.threads = threads;
     o.groups_in_flight = threads == 3 ? 1 : 0;
-    std::string p = dir.file("t" + std::to_string(threads) + ".slf");
+    std::string p = dir.file(std::string("t").append(std::to_string(threads)).append(".slf"));
     auto r = build_field(*cube, o, p);
     ASSERT_TRUE(r.ok()) << r.status().to_string();
     files.push_back(file_bytes(p));
@@ -234,7 +236,7 @@ TEST(BuildField, ShardsMergeIntoTheOnePassFile) {
     s.shard_index = k;
     s.shard_count = 3;
     s.threads = 1 + k;
-    std::string p = dir.file("part" + std::to_string(k) + ".shard");
+    std::string p = dir.file(std::string("part").append(std::to_string(k)).append(".shard"));
     auto r = build_field(*cube, s, p);
     ASSERT_TRUE(r.ok()) << r.status().to_string();
     EXPECT_LT(r->rays, whole->rays);
@@ -268,6 +270,47 @@ TEST(BuildField, ShardsMergeIntoTheOnePassFile) {
   bytes.resize(bytes.size() - 7);
   ASSERT_TRUE(write_file_atomic(dir.file("short.shard"), bytes.data(), bytes.size()).ok());
   EXPECT_FALSE(merge_shards({shards[0], dir.file("short.shard"), shards[2]}, dir.file("m6.slf")).ok());
+}
+
+TEST(BuildField, SlabToFieldToSlabRoundTrip) {
+  TempDir dir;
+  auto cube = sky_cube(6);
+  BuildOptions o = small_options();
+  o.positional_level = 4;
+  ASSERT_TRUE(build_field(*cube, o, dir.file("rt.slf")).ok());
+  auto field = Field::Open(dir.file("rt.slf"));
+  ASSERT_TRUE(field.ok());
+  FieldSource back(**field, Filter::kInterpolated);
+  std::vector<SlabDescription> geometry;
+  for (const auto& s : cube->pack().slabs) geometry.push_back(s.description());
+  auto pack = resample_slabs(back, geometry, {}, {0, 0, 0, 0}, 2);
+  ASSERT_TRUE(pack.ok()) << pack.status().to_string();
+  auto cmp = compare_packs(cube->pack(), *pack);
+  ASSERT_TRUE(cmp.ok());
+  // Slab rays whose line misses the positional sphere come back black: the PSNR counts them.
+  std::printf("slab -> slf -> slab PSNR %.2f dB\n", cmp->psnr);
+  EXPECT_GT(cmp->psnr, 15.0);
+  // Rays through the middle of each face come back close to the closed form.
+  const SlabGeometry g = *SlabGeometry::Create(geometry[0], {});
+  Ray r = g.ray(0.5, 0.5, 0.5, 0.5);
+  RaySample s;
+  back.sample(std::span<const Ray>(&r, 1), std::span<RaySample>(&s, 1));
+  EXPECT_TRUE(s.covered);
+  EXPECT_NEAR(s.r, sky(r.direction).r, 0.05);
+  // Images and meshes out of the field.
+  auto img = sphere_image(**field, 3);
+  ASSERT_TRUE(img.ok());
+  EXPECT_EQ(img->width, 64);
+  EXPECT_EQ(img->height, 32);
+  auto unit = unit_image(**field, 0);
+  ASSERT_TRUE(unit.ok());
+  EXPECT_EQ(unit->width, 128);
+  EXPECT_FALSE(sphere_image(**field, 1u << 30).ok());
+  auto mesh = view_mesh(**field, glm::dvec3(0, 0, -1), Filter::kNearest);
+  ASSERT_TRUE(mesh.ok());
+  EXPECT_EQ(mesh->positions.size(), (*field)->vertex_count());
+  EXPECT_EQ(mesh->colours.size(), (*field)->vertex_count());
+  EXPECT_TRUE(write_mesh(dir.file("view.ply"), *mesh).ok());
 }
 
 TEST(BuildField, RejectsBadOptions) {
