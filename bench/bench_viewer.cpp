@@ -3,18 +3,25 @@
 // same run: the same positional mesh drawn with fixed vertex colours (no lookup), so
 // `x_fixed_colour` is the cost of the light field itself.
 //
-// The field is the in-memory demo field (an analytic sphere sampled at the directional
-// samples): its lookup cost is that of evaluating the stencil's samples, not of decoding a
-// compressed .slf; BM_ReaderFrame (when built with the reader) measures that.
+// BM_FieldFrame/source:file reads a real .slf through the reader (viewer/reader_colour_source.h,
+// incremental decoding with per-worker cursors): the analytic inner sphere converted once at
+// start-up (build_field, 15 % of the coefficients, the paper's setting) into a temporary file.
+// source:memory evaluates the same analytic field at the directional samples instead (no
+// decoding): the difference between the two is the reader's decoding cost.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
 
+#include <filesystem>
+
+#include "converters/field_builder.h"
 #include "scene/camera.h"
 #include "viewer/hybrid_view.h"
+#include "viewer/inner_sphere_source.h"
 #include "viewer/loaded_field.h"
+#include "viewer/reader_colour_source.h"
 
 namespace slf {
 namespace {
@@ -25,6 +32,8 @@ struct Fixture {
   std::unique_ptr<RenderBackend> backend;
   LoadedField field;
   std::unique_ptr<FieldRenderer> renderer;
+  LoadedField file_field;
+  std::unique_ptr<FieldRenderer> file_renderer;
   std::vector<glm::vec3> positions;
   std::vector<uint32_t> indices;
   std::vector<uint8_t> fixed_rgba;
@@ -51,6 +60,30 @@ Fixture& fixture() {
       x.fixed_rgba.insert(x.fixed_rgba.end(), c.begin(), c.end());
     }
     for (const auto& t : x.field.geometry.triangles) x.indices.insert(x.indices.end(), t.begin(), t.end());
+
+    const std::string path =
+        (std::filesystem::temp_directory_path() / "slf_bench_viewer_o7_d4.slf").string();
+    BuildOptions build;
+    build.positional_level = 7;
+    build.directional_level = 4;
+    build.centre = glm::dvec3(0.0);
+    build.radius = 1.0;
+    build.rgba = true;
+    build.alpha = 0.15;
+    build.progress = Progress::Mode::kQuiet;
+    std::fprintf(stderr, "bench_viewer: converting the 65,538-vertex field to %s ...\n", path.c_str());
+    auto built = build_field(InnerSphereSource{}, build, path);
+    if (!built.ok()) {
+      std::fprintf(stderr, "%s\n", built.status().to_string().c_str());
+      std::abort();
+    }
+    auto file_field = open_field(path, {.threads = 0, .open = {}});
+    if (!file_field.ok()) std::abort();
+    x.file_field = std::move(file_field).value();
+    std::filesystem::remove(path);  // the mapping stays valid while the field is open
+    auto file_renderer = FieldRenderer::Create(x.file_field.geometry, x.file_field.source.get());
+    if (!file_renderer.ok()) std::abort();
+    x.file_renderer = std::make_unique<FieldRenderer>(std::move(file_renderer).value());
     return x;
   }();
   return f;
@@ -109,8 +142,9 @@ void BM_FieldFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
   const ColourFilter filter = state.range(1) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  const bool from_file = state.range(2) != 0;
   const double baseline = fixed_colour_baseline(projection);
-  HybridView view(f.backend.get(), f.renderer.get(), {});
+  HybridView view(f.backend.get(), from_file ? f.file_renderer.get() : f.renderer.get(), {});
   ViewOptions options;
   options.filter = filter;
   int frame = 0;
@@ -135,12 +169,15 @@ void BM_FieldFrame(benchmark::State& state) {
   state.counters["fixed_draw_ms"] = benchmark::Counter(1e3 * baseline);
   state.counters["x_fixed_colour"] = benchmark::Counter(sum.total_seconds() / n / baseline);
   state.SetLabel(std::string(projection == Projection::kParallel ? "parallel" : "perspective") +
-                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest"));
+                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest") +
+                 (from_file ? ", file" : ", memory"));
 }
 
 BENCHMARK(BM_FixedColourFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FieldFrame)
-    ->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+    ->ArgNames({"perspective", "linear", "file"})
+    ->Args({0, 0, 1})->Args({1, 0, 1})->Args({0, 1, 1})->Args({1, 1, 1})
+    ->Args({0, 0, 0})->Args({1, 0, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "scene/scene.h"
 #include "tests/viewer/viewer_test_util.h"
 #include "viewer/hybrid_view.h"
+#include "viewer/inner_sphere_source.h"
 #include "viewer/output_image.h"
 #include "viewer/reader_colour_source.h"
 
@@ -18,25 +19,6 @@ namespace {
 
 using viewer_test::backend;
 using viewer_test::small_camera;
-
-// InnerSphere as a converter input: viewing rays in, straight RGBA out.
-class InnerSphereSource final : public RadianceSource {
- public:
-  void sample(std::span<const Ray> rays, std::span<RaySample> out) const override {
-    for (size_t i = 0; i < rays.size(); ++i) {
-      const auto c = object_.colour(rays[i].origin, rays[i].direction);
-      out[i] = {c[0] / 255.f, c[1] / 255.f, c[2] / 255.f, c[3] / 255.f, c[3] > 0, c[3] > 0 ? 0 : -1};
-    }
-  }
-  bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override {
-    lo = glm::dvec3(-1.0);
-    hi = glm::dvec3(1.0);
-    return true;
-  }
-
- private:
-  InnerSphere object_;
-};
 
 BuildOptions small_build(int positional_level, int directional_level, bool rgba) {
   BuildOptions o;
