@@ -129,6 +129,7 @@ double fixed_colour_baseline(Projection projection) {
 }
 
 void BM_FixedColourFrame(benchmark::State& state) {
+  fixture();  // the one-time conversion stays out of the timing
   const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
   int frame = 0;
   double draw = 0;
