@@ -1,0 +1,193 @@
+// slf demo: the main job on the embedded default, end to end. The Shepp-Logan head phantom
+// is ray-cast into a lumigraph cube, the cube converted into a spherical light field,
+// the file validated, a view rendered by the object-space viewer and compared (PSNR) with
+// the ray caster's ground truth for the same camera. A second field sampled from the scene's
+// exact rays shows what the conversion itself costs.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli/command.h"
+#include "converters/field_builder.h"
+#include "converters/inputs.h"
+#include "converters/slab_source.h"
+#include "format/image/image.h"
+#include "scene/scene.h"
+#include "validator/validator.h"
+#include "viewer/hybrid_view.h"
+#include "viewer/output_image.h"
+#include "viewer/reader_colour_source.h"
+
+namespace slf::cli {
+namespace {
+
+struct DemoOptions {
+  std::string out_dir = "slf-demo";
+  int threads = 0;
+  int positional_level = 5;
+  int directional_level = 4;
+  double alpha = 0.15;
+  int cube_cameras = 8;
+  int cube_pixels = 96;
+  int image_size = 256;
+};
+
+class Stopwatch {
+ public:
+  double lap() {
+    auto now = std::chrono::steady_clock::now();
+    double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+// The ground truth as the viewer's frame format: 8-bit codes of the composited colour.
+RgbaImage to_frame(const Image& image) {
+  RgbaImage frame;
+  frame.width = image.width;
+  frame.height = image.height;
+  frame.rgba.resize(size_t(image.width) * image.height * 4);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      uint8_t* p = &frame.rgba[(size_t(y) * image.width + x) * 4];
+      for (int c = 0; c < 3; ++c) p[c] = to_u8(image.at(x, y, std::min(c, image.channels - 1)));
+      p[3] = 255;
+    }
+  return frame;
+}
+
+StatusOr<RgbaImage> view_field(const std::string& path, const Camera& camera, int threads,
+                               FrameTiming* timing) {
+  OpenFieldOptions open;
+  open.threads = threads;
+  SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(path, open));
+  SLF_ASSIGN_OR_RETURN(FieldRenderer renderer,
+                       FieldRenderer::Create(std::move(loaded.geometry), loaded.source.get()));
+  SLF_ASSIGN_OR_RETURN(auto backend, make_osmesa_backend());
+  HybridView view(backend.get(), &renderer, {});
+  ViewOptions options;
+  options.filter = ColourFilter::kLinear;
+  SLF_ASSIGN_OR_RETURN(*timing, view.render(camera, options));
+  return view.image();
+}
+
+int run_demo(const DemoOptions& o) {
+  namespace fs = std::filesystem;
+  const std::string dir = o.out_dir;
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "cube", ec);
+  if (ec) return report_error("demo", IoError("cannot create '" + dir + "': " + ec.message()));
+  std::printf("slf demo: writing into '%s/'\n", dir.c_str());
+  Stopwatch clock, total;
+
+  // 1. The embedded default scene, ray-cast into a lumigraph cube.
+  auto scene = make_phantom_scene();
+  std::printf("[1/5] scene: %s\n", scene->describe().c_str());
+  CubeOptions cube;
+  cube.samples_uv = o.cube_cameras;
+  cube.samples_st = o.cube_pixels;
+  cube.render.threads = o.threads;
+  const std::string cube_dir = (fs::path(dir) / "cube").string();
+  if (Status s = render_cube(*scene, cube, cube_dir); !s.ok()) return report_error("demo", s);
+  std::printf("      lumigraph cube: 6 slabs of %dx%d cameras, %dx%d pixels -> %s/cube.lid (%.1f s)\n",
+              o.cube_cameras, o.cube_cameras, o.cube_pixels, o.cube_pixels, cube_dir.c_str(), clock.lap());
+
+  // 2. Conversion of the cube into a spherical light field.
+  auto pack = load_input(cube_dir + "/cube.lid");
+  if (!pack.ok()) return report_error("demo", pack.status());
+  auto source = SlabSource::Create(std::make_shared<const LightPack>(std::move(*pack)));
+  if (!source.ok()) return report_error("demo", source.status());
+  BuildOptions build;
+  build.positional_base = PositionalBase::kOctahedron;
+  build.positional_level = o.positional_level;
+  build.directional_level = o.directional_level;
+  build.alpha = o.alpha;
+  build.centre = glm::dvec3(0.0);
+  build.radius = 1.2;  // encloses the phantom inside [-1, 1]^3 along every axis (spec/scene.md)
+  build.threads = o.threads;
+  build.metadata = {{"source", "slf demo: phantom lumigraph cube"}};
+  const std::string field_path = (fs::path(dir) / "phantom.slf").string();
+  auto report = build_field(**source, build, field_path);
+  if (!report.ok()) return report_error("demo", report.status());
+  std::printf("[2/5] convert: %llu vertices x %d directions, coverage %.1f %% -> %s (%llu bytes, %.1f s)\n",
+              (unsigned long long)report->vertex_count, 8 << (2 * o.directional_level),
+              100.0 * report->coverage(), field_path.c_str(),
+              (unsigned long long)fs::file_size(field_path, ec), clock.lap());
+
+  // 3. Validation, by the checker that does not share the reader's code.
+  auto validation = validator::validate_file(field_path);
+  if (!validation.ok()) return report_error("demo", validation.status());
+  std::printf("[3/5] validate: %s (%zu issues)\n", validation->valid() ? "valid" : "INVALID",
+              validation->issues.size());
+  if (!validation->valid()) return kExitInvalid;
+
+  // 4. A view by the object-space viewer, and the ray caster's ground truth.
+  Camera camera;
+  camera.projection = Projection::kPerspective;
+  camera.azimuth_deg = 30;
+  camera.elevation_deg = 20;
+  camera.distance = 4.0;
+  camera.fov_y_deg = 40;
+  camera.width = camera.height = o.image_size;
+  FrameTiming timing;
+  auto frame = view_field(field_path, camera, o.threads, &timing);
+  if (!frame.ok()) return report_error("demo", frame.status());
+  RenderOptions render;
+  render.threads = o.threads;
+  render.progress = Progress::Mode::kQuiet;
+  auto truth_image = render_image(*scene, camera, render);
+  if (!truth_image.ok()) return report_error("demo", truth_image.status());
+  RgbaImage truth = to_frame(*truth_image);
+  const std::string view_path = (fs::path(dir) / "view.png").string();
+  const std::string truth_path = (fs::path(dir) / "truth.png").string();
+  if (Status s = write_rgba_image(view_path, *frame, {}); !s.ok()) return report_error("demo", s);
+  if (Status s = write_rgba_image(truth_path, truth, {}); !s.ok()) return report_error("demo", s);
+  std::printf("[4/5] view: %dx%d perspective, lookup %.1f ms, drawing %.1f ms -> %s (ground truth %s, %.1f s)\n",
+              camera.width, camera.height, 1e3 * timing.lookup_seconds, 1e3 * timing.draw_seconds,
+              view_path.c_str(), truth_path.c_str(), clock.lap());
+
+  // 5. Accuracy: the converted field, and a field sampled from exact rays (the best case).
+  const std::string exact_path = (fs::path(dir) / "phantom-exact.slf").string();
+  build.metadata = {{"source", "slf demo: phantom, exact rays"}};
+  build.progress = Progress::Mode::kQuiet;
+  auto exact_report = build_field(*scene, build, exact_path);
+  if (!exact_report.ok()) return report_error("demo", exact_report.status());
+  FrameTiming exact_timing;
+  auto exact_frame = view_field(exact_path, camera, o.threads, &exact_timing);
+  if (!exact_frame.ok()) return report_error("demo", exact_frame.status());
+  std::printf("[5/5] PSNR against ground truth: converted from the cube %.2f dB, from exact rays %.2f dB (%.1f s)\n",
+              psnr_rgb(*frame, truth), psnr_rgb(*exact_frame, truth), clock.lap());
+  std::printf("slf demo: done in %.1f s\n", total.lap());
+  return kExitOk;
+}
+
+std::function<int()> setup_demo(CLI::App& sub) {
+  auto o = std::make_shared<DemoOptions>();
+  sub.add_option("-o,--out", o->out_dir, "Folder for the demo's outputs (created)")->capture_default_str();
+  sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub.add_option("--positional-level", o->positional_level, "Octahedral positional sphere level")
+      ->check(CLI::Range(0, 8))->capture_default_str();
+  sub.add_option("--directional-level", o->directional_level, "Directional sphere level")
+      ->check(CLI::Range(0, 6))->capture_default_str();
+  sub.add_option("--alpha", o->alpha, "Fraction of wavelet coefficients kept")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub.add_option("--size", o->image_size, "Side of the rendered view in pixels")
+      ->check(CLI::Range(16, 4096))->capture_default_str();
+  return [o] { return run_demo(*o); };
+}
+
+}  // namespace
+}  // namespace slf::cli
+
+SLF_REGISTER_COMMAND(demo, "demo",
+                     "Run the main job on the embedded phantom: cube -> .slf -> validate -> view -> PSNR",
+                     slf::cli::setup_demo)
