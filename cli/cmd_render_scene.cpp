@@ -81,6 +81,8 @@ int run(const RenderSceneOptions& o) {
     std::cerr << "slf render-scene: nothing to do: give --image, --cube, --slab, --slf or --describe\n";
     return kExitUsage;
   }
+  if (!o.image.empty())
+    if (Status s = check_render_path(o.image); !s.ok()) return report_error(cmd, s);
   std::unique_ptr<Scene> scene;
   if (o.phantom) {
     PhantomOptions po;

@@ -13,20 +13,34 @@
 namespace slf {
 namespace {
 
+Image rgba_image(int width, int height) {
+  Image im;
+  im.width = width;
+  im.height = height;
+  im.channels = 4;
+  im.source_float = true;
+  im.source_bits = 32;
+  im.data.assign(size_t(width) * size_t(height) * 4, 0.0f);
+  return im;
+}
+
+// Uncovered rays are transparent black whatever a source put in them.
+void store_row(const std::vector<RaySample>& samples, float* rgba) {
+  for (size_t x = 0; x < samples.size(); ++x) {
+    const RaySample& s = samples[x];
+    rgba[4 * x + 0] = s.covered ? s.r : 0.0f;
+    rgba[4 * x + 1] = s.covered ? s.g : 0.0f;
+    rgba[4 * x + 2] = s.covered ? s.b : 0.0f;
+    rgba[4 * x + 3] = s.covered ? s.a : 0.0f;
+  }
+}
+
 void sample_row(const RadianceSource& source, const Camera& camera, int y, float* rgba) {
   std::vector<Ray> rays(size_t(camera.width));
   std::vector<RaySample> out(rays.size());
   for (int x = 0; x < camera.width; ++x) camera.ray(x + 0.5, y + 0.5, rays[x].origin, rays[x].direction);
   source.sample(rays, out);
-  for (int x = 0; x < camera.width; ++x) {
-    const RaySample& s = out[x];
-    // Uncovered rays are transparent black whatever a source put in them.
-    const bool c = s.covered;
-    rgba[4 * x + 0] = c ? s.r : 0.0f;
-    rgba[4 * x + 1] = c ? s.g : 0.0f;
-    rgba[4 * x + 2] = c ? s.b : 0.0f;
-    rgba[4 * x + 3] = c ? s.a : 0.0f;
-  }
+  store_row(out, rgba);
 }
 
 glm::dvec3 bilerp(const glm::dvec3 q[4], double a, double b) {
@@ -52,13 +66,7 @@ Status check_slab(const SlabLayout& s) {
 
 // One slab image: camera (u, v) looking through every st pixel centre.
 Image render_slab_image(const RadianceSource& source, const SlabLayout& slab, int u, int v) {
-  Image im;
-  im.width = slab.ns;
-  im.height = slab.nt;
-  im.channels = 4;
-  im.source_float = true;
-  im.source_bits = 32;
-  im.data.assign(size_t(im.width) * im.height * 4, 0.0f);
+  Image im = rgba_image(slab.ns, slab.nt);
   const glm::dvec3 eye =
       bilerp(slab.uv, slab.nu > 1 ? double(u) / (slab.nu - 1) : 0.5, slab.nv > 1 ? double(v) / (slab.nv - 1) : 0.5);
   std::vector<Ray> rays(size_t(slab.ns));
@@ -73,14 +81,7 @@ Image render_slab_image(const RadianceSource& source, const SlabLayout& slab, in
       rays[i].direction = len > 0.0 ? d / len : glm::dvec3(0.0, 0.0, 1.0);
     }
     source.sample(rays, out);
-    float* row = &im.data[size_t(j) * im.width * 4];
-    for (int i = 0; i < slab.ns; ++i) {
-      const RaySample& s = out[i];
-      row[4 * i + 0] = s.covered ? s.r : 0.0f;
-      row[4 * i + 1] = s.covered ? s.g : 0.0f;
-      row[4 * i + 2] = s.covered ? s.b : 0.0f;
-      row[4 * i + 3] = s.covered ? s.a : 0.0f;
-    }
+    store_row(out, &im.data[size_t(j) * im.width * 4]);
   }
   return im;
 }
@@ -94,13 +95,7 @@ Status check_extension(const std::string& ext) {
 
 StatusOr<Image> render_image(const RadianceSource& source, const Camera& camera, const RenderOptions& options) {
   if (const std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
-  Image im;
-  im.width = camera.width;
-  im.height = camera.height;
-  im.channels = 4;
-  im.source_float = true;
-  im.source_bits = 32;
-  im.data.assign(size_t(im.width) * im.height * 4, 0.0f);
+  Image im = rgba_image(camera.width, camera.height);
   Progress progress("rendering", uint64_t(camera.height), "rows", options.progress, options.progress_out);
   parallel_for(
       0, camera.height,
@@ -128,10 +123,17 @@ Status write_render(const Image& rgba, const std::string& path) {
     for (int c = 0; c < 3; ++c) rgb.data[3 * i + c] = rgba.data[4 * i + c];
   if (type == ImageFileType::kTiff) return write_image(path, rgb, ImageWriteOptions{16});
   if (type == ImageFileType::kPng) return write_image(path, rgb, ImageWriteOptions{8});
+  return check_render_path(path);
+}
+
+Status check_render_path(const std::string& path) {
+  const ImageFileType type = image_type_from_path(path);
+  if (type == ImageFileType::kPng || type == ImageFileType::kExr || type == ImageFileType::kTiff) return Status::Ok();
   return InvalidArgument("'" + path + "': output must end in .png, .exr, .tif or .tiff");
 }
 
 Status render_image(const Scene& scene, const Camera& camera, const std::string& path, int threads) {
+  SLF_RETURN_IF_ERROR(check_render_path(path));
   RenderOptions o;
   o.threads = threads;
   SLF_ASSIGN_OR_RETURN(Image im, render_image(scene, camera, o));

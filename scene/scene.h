@@ -90,6 +90,8 @@ StatusOr<Image> render_image(const RadianceSource& source, const Camera& camera,
 // Writes by extension: .png = 8-bit RGB (colour over black, or over the background);
 // .exr = 32-bit float RGBA, premultiplied; .tif/.tiff = 16-bit RGB.
 Status write_render(const Image& rgba, const std::string& path);
+// Ok when write_render can write `path` (by its extension): check before a long render.
+Status check_render_path(const std::string& path);
 Status render_image(const Scene& scene, const Camera& camera, const std::string& path, int threads);
 
 // A two-plane slab with finite planes: corners in order (0,0) (1,0) (1,1) (0,1) of (u,v)

@@ -330,6 +330,44 @@ TEST(Surface, PhongHighlightIsViewDependent) {
   EXPECT_GT(head_on.r, oblique.r + 0.3f);
 }
 
+TEST(Surface, VertexColoursAndTextures) {
+  const fs::path dir = temp_dir("colour");
+  // A 2 x 2 texture: top row red, green; bottom row blue, white.
+  Image tex;
+  tex.width = tex.height = 2;
+  tex.channels = 3;
+  tex.data = {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
+  ASSERT_TRUE(write_image((dir / "tex.png").string(), tex).ok());
+  const char* quad =
+      "ply\nformat ascii 1.0\ncomment TextureFile tex.png\nelement vertex 4\n"
+      "property float x\nproperty float y\nproperty float z\nproperty float s\nproperty float t\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+      "-1 -1 0 0 0 255 128 0\n1 -1 0 1 0 255 128 0\n1 1 0 1 1 255 128 0\n-1 1 0 0 1 255 128 0\n"
+      "3 0 1 2\n3 0 2 3\n";
+  std::ofstream(dir / "quad.ply") << quad;
+  // With texture coordinates and a texture, the texture wins; bilinear at texel centres.
+  auto textured = scene_from(R"({"meshes": [{"path": "quad.ply"}], "effects": {"shading": "emissive"}})", dir.string());
+  ASSERT_TRUE(textured);
+  const RaySample a = trace(*textured, {-0.5, 0.5, 2}, {0, 0, -1});
+  EXPECT_NEAR(a.r, 1.0, 1e-6);
+  EXPECT_NEAR(a.g, 0.0, 1e-6);
+  const RaySample d = trace(*textured, {0.5, -0.5, 2}, {0, 0, -1});
+  EXPECT_NEAR(d.r, 1.0, 1e-6);
+  EXPECT_NEAR(d.g, 1.0, 1e-6);
+  EXPECT_NEAR(d.b, 1.0, 1e-6);
+  // Without the texture file the vertex colours show.
+  std::string no_tex = quad;
+  no_tex.replace(no_tex.find("comment TextureFile tex.png\n"), 28, "");
+  std::ofstream(dir / "plain.ply") << no_tex;
+  auto coloured = scene_from(R"({"meshes": [{"path": "plain.ply"}], "effects": {"shading": "emissive"}})", dir.string());
+  ASSERT_TRUE(coloured);
+  const RaySample c = trace(*coloured, {0.1, 0.2, 2}, {0, 0, -1});
+  EXPECT_NEAR(c.r, 1.0, 1e-6);
+  EXPECT_NEAR(c.g, 128.0 / 255.0, 1e-6);
+  EXPECT_NEAR(c.b, 0.0, 1e-6);
+}
+
 // ---------------------------------------------------------------- effects
 
 struct PixelsFixture {
