@@ -42,12 +42,14 @@ bool FieldSource::bounds(glm::dvec3& lo, glm::dvec3& hi) const {
 
 StatusOr<LightPack> resample_slabs(const RadianceSource& source, const std::vector<SlabDescription>& geometry,
                                    const SlabConventions& conventions, const std::array<float, 4>& background,
-                                   int threads) {
+                                   int threads, CoverageMask* mask) {
   LightPack pack;
   pack.conventions = conventions;
+  if (mask) mask->clear();
   for (const auto& desc : geometry) {
     SLF_ASSIGN_OR_RETURN(SlabGeometry g, SlabGeometry::Create(desc, conventions));
     SLF_ASSIGN_OR_RETURN(LightSlab slab, LightSlab::Create(desc, SampleStorage::kU8));
+    std::vector<uint8_t> covered(mask ? size_t(desc.nu) * desc.nv * desc.nt * desc.ns : 0);
     parallel_for(0, int64_t(desc.nu) * desc.nv, [&](int64_t i) {
       const int u = int(i / desc.nv), v = int(i % desc.nv);
       std::vector<Ray> rays(size_t(desc.ns) * desc.nt);
@@ -61,15 +63,18 @@ StatusOr<LightPack> resample_slabs(const RadianceSource& source, const std::vect
           const RaySample& r = samples[size_t(t) * desc.ns + s];
           float px[4] = {r.r, r.g, r.b, r.a};
           slab.set_sample(u, v, s, t, r.covered ? px : background.data());
+          if (mask) covered[((size_t(u) * desc.nv + v) * desc.nt + t) * desc.ns + s] = r.covered;
         }
     }, threads);
     pack.slabs.push_back(std::move(slab));
+    if (mask) mask->push_back(std::move(covered));
   }
   return pack;
 }
 
-StatusOr<PackComparison> compare_packs(const LightPack& a, const LightPack& b) {
+StatusOr<PackComparison> compare_packs(const LightPack& a, const LightPack& b, const CoverageMask* mask) {
   if (a.slabs.size() != b.slabs.size()) return InvalidArgument("compare: the packs have different slab counts");
+  if (mask && mask->size() != a.slabs.size()) return InvalidArgument("compare: the mask has another slab count");
   PackComparison out;
   double sum = 0;
   for (size_t i = 0; i < a.slabs.size(); ++i) {
@@ -77,11 +82,14 @@ StatusOr<PackComparison> compare_packs(const LightPack& a, const LightPack& b) {
     const auto& e = b.slabs[i].description();
     if (d.nu != e.nu || d.nv != e.nv || d.ns != e.ns || d.nt != e.nt)
       return InvalidArgument("compare: slab " + std::to_string(d.id) + " differs in sample counts");
+    const size_t n = size_t(d.nu) * d.nv * d.nt * d.ns;
+    if (mask && (*mask)[i].size() != n) return InvalidArgument("compare: the mask does not fit slab " + std::to_string(d.id));
     for (int u = 0; u < d.nu; ++u)
       for (int v = 0; v < d.nv; ++v)
         for (int t = 0; t < d.nt; ++t)
           for (int s = 0; s < d.ns; ++s)
             for (int c = 0; c < 3; ++c) {
+              if (mask && !(*mask)[i][((size_t(u) * d.nv + v) * d.nt + t) * d.ns + s]) continue;
               double x = double(a.slabs[i].sample(u, v, s, t, c)) - double(b.slabs[i].sample(u, v, s, t, c));
               sum += x * x;
               ++out.samples;

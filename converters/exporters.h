@@ -31,19 +31,23 @@ class FieldSource final : public RadianceSource {
   Filter filter_;
 };
 
+// Per slab, one byte per sample (u, v, t, s order): 1 where the source covered the ray.
+using CoverageMask = std::vector<std::vector<uint8_t>>;
+
 // Slabs with the geometry (quads, sample counts, format) of `geometry`, sampled from `source`;
-// uncovered samples get `background`. Storage is 8-bit.
+// uncovered samples get `background`. Storage is 8-bit. `mask`, if given, receives coverage.
 StatusOr<LightPack> resample_slabs(const RadianceSource& source, const std::vector<SlabDescription>& geometry,
                                    const SlabConventions& conventions, const std::array<float, 4>& background,
-                                   int threads = 0);
+                                   int threads = 0, CoverageMask* mask = nullptr);
 
 struct PackComparison {
   double mse = 0;   // mean squared error of RGB on the 0..1 scale
   double psnr = 0;  // 10 log10(1 / mse) dB; +inf when identical
   uint64_t samples = 0;
 };
-// Compares two packs of the same geometry sample by sample (RGB).
-StatusOr<PackComparison> compare_packs(const LightPack& a, const LightPack& b);
+// Compares two packs of the same geometry sample by sample (RGB); with `mask`, only the
+// samples it marks.
+StatusOr<PackComparison> compare_packs(const LightPack& a, const LightPack& b, const CoverageMask* mask = nullptr);
 
 // Vertex v's directional sphere (height() x width(), row 0 at the top), or unit u.
 StatusOr<Image> sphere_image(const Field& field, uint64_t vertex);

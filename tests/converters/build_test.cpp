@@ -283,13 +283,19 @@ TEST(BuildField, SlabToFieldToSlabRoundTrip) {
   FieldSource back(**field, Filter::kInterpolated);
   std::vector<SlabDescription> geometry;
   for (const auto& s : cube->pack().slabs) geometry.push_back(s.description());
-  auto pack = resample_slabs(back, geometry, {}, {0, 0, 0, 0}, 2);
+  CoverageMask mask;
+  auto pack = resample_slabs(back, geometry, {}, {0, 0, 0, 0}, 2, &mask);
   ASSERT_TRUE(pack.ok()) << pack.status().to_string();
   auto cmp = compare_packs(cube->pack(), *pack);
-  ASSERT_TRUE(cmp.ok());
-  // Slab rays whose line misses the positional sphere come back black: the PSNR counts them.
-  std::printf("slab -> slf -> slab PSNR %.2f dB\n", cmp->psnr);
+  auto inside = compare_packs(cube->pack(), *pack, &mask);
+  ASSERT_TRUE(cmp.ok() && inside.ok());
+  // Slab rays whose line misses the positional sphere come back black: the first PSNR counts
+  // them, the second only the rays through the sphere (here every slab line crosses it). The
+  // loss is at grazing rays, where neighbouring vertices' parallel lines miss the cube.
+  std::printf("slab -> slf -> slab PSNR %.2f dB, %.2f dB through the sphere\n", cmp->psnr, inside->psnr);
   EXPECT_GT(cmp->psnr, 15.0);
+  EXPECT_GE(inside->psnr, cmp->psnr);
+  EXPECT_LE(inside->samples, cmp->samples);
   // Rays through the middle of each face come back close to the closed form.
   const SlabGeometry g = *SlabGeometry::Create(geometry[0], {});
   Ray r = g.ray(0.5, 0.5, 0.5, 0.5);

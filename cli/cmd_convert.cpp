@@ -1,0 +1,213 @@
+// slf convert: light slabs, lumigraph cubes and camera grids -> a spherical light field.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "cli/command.h"
+#include "converters/field_builder.h"
+#include "converters/inputs.h"
+#include "converters/slab_source.h"
+#include "converters/text_tokens.h"
+
+namespace slf::cli {
+namespace {
+
+struct ConvertArgs {
+  std::string input, output, input_type = "auto";
+  std::string base = "octahedron", map = "octahedral", filter = "linear", blend = "aligned";
+  int positional_level = 5, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3;
+  double alpha = 0.10, tau = -1, radius = 0, radius_scale = 1.0;
+  bool no_vq = false, no_zstd = false, zstd = false, rgba = false, quiet = false, linear = false;
+  std::string centre, background, shard;
+  std::string uv_sampling = "edges", st_sampling = "pixel-centres", rows = "top-first", infinite_uv = "camera";
+  bool conventions_given = false;
+  std::string lif_order = "t-fastest", image_root;
+  bool hci_rows_up = false, hci_cols_left = false;
+  double scale = 1.0, plane_distance = 0, plane_width = 0;
+  bool flip_y = false, lawnmower = false;
+};
+
+template <typename E>
+CLI::Option* choice(CLI::App& sub, const std::string& name, std::string& target, const std::map<std::string, E>& m,
+                    const std::string& help) {
+  std::vector<std::string> names;
+  for (const auto& [k, v] : m) names.push_back(k);
+  return sub.add_option(name, target, help)->check(CLI::IsMember(names))->capture_default_str();
+}
+
+int run_convert(const ConvertArgs& a) {
+  InputOptions in;
+  static const std::map<std::string, InputKind> kinds = {{"auto", InputKind::kAuto}, {"lid", InputKind::kLid},
+                                                         {"lif", InputKind::kLif},   {"json", InputKind::kJson},
+                                                         {"hci", InputKind::kHci},   {"gantry", InputKind::kGantry}};
+  in.kind = kinds.at(a.input_type);
+  SlabConventions conv;
+  conv.uv = a.uv_sampling == "edges" ? UvSampling::kEdges : UvSampling::kCellCentres;
+  conv.st = a.st_sampling == "pixel-centres" ? StSampling::kPixelCentres : StSampling::kEdges;
+  conv.rows = a.rows == "top-first" ? RowOrder::kTopFirst : RowOrder::kBottomFirst;
+  conv.infinite_uv = a.infinite_uv == "camera" ? InfiniteUv::kCameraDirection : InfiniteUv::kViewDirection;
+  if (a.conventions_given) in.conventions = conv;
+  in.lid.image_root = a.image_root;
+  in.lid.threads = a.threads;
+  in.lif.order = a.lif_order == "t-fastest" ? LifSampleOrder::kTFastest : LifSampleOrder::kSFastest;
+  in.hci.rows_downward = !a.hci_rows_up;
+  in.hci.cols_rightward = !a.hci_cols_left;
+  in.hci.scale = a.scale;
+  in.gantry.scale = a.scale;
+  in.gantry.flip_y = a.flip_y;
+  in.gantry.lawnmower = a.lawnmower;
+  if (a.plane_distance > 0) in.gantry.plane_distance = a.plane_distance;
+  if (a.plane_width > 0) in.gantry.plane_width = a.plane_width;
+
+  BuildOptions o;
+  static const std::map<std::string, PositionalBase> bases = {{"octahedron", PositionalBase::kOctahedron},
+                                                              {"icosahedron", PositionalBase::kIcosahedron},
+                                                              {"bipyramid16", PositionalBase::kBipyramid16}};
+  o.positional_base = bases.at(a.base);
+  o.positional_level = a.positional_level;
+  o.directional_level = a.directional_level;
+  o.directional_map = a.map == "octahedral" ? DirectionalMap::kOctahedral : DirectionalMap::kEqualArea;
+  o.group_size = a.group_size;
+  o.vq = !a.no_vq;
+  o.alpha = a.alpha;
+  if (a.tau >= 0) o.tau = a.tau;
+  o.zstd = !a.no_zstd;
+  o.zstd_level = a.zstd_level;
+  o.rgba = a.rgba;
+  o.colour_space = a.linear ? ColourSpace::kLinear : ColourSpace::kSrgb;
+  o.threads = a.threads;
+  o.progress = a.quiet ? Progress::Mode::kQuiet : Progress::Mode::kAuto;
+  o.radius_scale = a.radius_scale;
+  std::vector<double> v;
+  if (!a.centre.empty()) {
+    if (!parse_number_list(a.centre, &v) || v.size() != 3)
+      return report_error("convert", InvalidArgument("--centre: expected x,y,z, got \"" + a.centre + "\""));
+    o.centre = glm::dvec3(v[0], v[1], v[2]);
+  }
+  if (a.radius > 0) o.radius = a.radius;
+  if (!a.background.empty()) {
+    if (!parse_number_list(a.background, &v) || (v.size() != 3 && v.size() != 4))
+      return report_error("convert", InvalidArgument("--background: expected r,g,b or r,g,b,a in [0, 1]"));
+    for (size_t i = 0; i < v.size(); ++i) o.background[i] = float(v[i]);
+    if (v.size() == 3) o.background[3] = 1.0f;
+  }
+  if (!a.shard.empty()) {
+    auto slash = a.shard.find('/');
+    int64_t k = -1, n = -1;
+    if (slash == std::string::npos || !parse_int64(a.shard.substr(0, slash), &k) ||
+        !parse_int64(a.shard.substr(slash + 1), &n) || n < 1 || k < 0 || k >= n || n > 1 << 20)
+      return report_error("convert", InvalidArgument("--shard: expected k/N with 0 <= k < N, got \"" + a.shard + "\""));
+    o.shard_index = int(k);
+    o.shard_count = int(n);
+  }
+  o.metadata = {{"converter", "slf convert"}, {"source", a.input}};
+
+  auto pack = load_input(a.input, in);
+  if (!pack.ok()) return report_error("convert", pack.status());
+  SlabSourceOptions so;
+  so.filter = a.filter == "nearest" ? SlabFilter::kNearest : SlabFilter::kLinear;
+  so.blend = a.blend == "aligned" ? SlabBlend::kMostAligned : SlabBlend::kWeighted;
+  auto source = SlabSource::Create(std::make_shared<LightPack>(std::move(*pack)), so);
+  if (!source.ok()) return report_error("convert", source.status());
+  auto report = build_field(**source, o, a.output);
+  if (!report.ok()) return report_error("convert", report.status());
+  const BuildReport& r = *report;
+  std::printf("wrote %s: %llu vertices, %llu units, groups %llu..%llu of %llu, sphere centre (%g, %g, %g) radius %g\n",
+              a.output.c_str(), (unsigned long long)r.vertex_count, (unsigned long long)r.unit_count,
+              (unsigned long long)r.first_group, (unsigned long long)r.end_group, (unsigned long long)r.group_count,
+              r.centre.x, r.centre.y, r.centre.z, r.radius);
+  std::printf("coverage: %.2f %% of %llu rays\n", 100.0 * r.coverage(), (unsigned long long)r.rays);
+  for (size_t i = 0; i < r.part_names.size(); ++i)
+    std::printf("  %s: %.2f %%\n", r.part_names[i].c_str(), r.rays ? 100.0 * r.part_covered[i] / r.rays : 0.0);
+  std::printf("time: %.2f s\n", r.seconds);
+  return kExitOk;
+}
+
+std::function<int()> setup_convert(CLI::App& sub) {
+  auto a = std::make_shared<ConvertArgs>();
+  sub.description(
+      "Convert a light-field source into a .slf. INPUT is a .lid (Stanford lightpack: slabs + images "
+      "<basename>.<u>.<v>.<ext>), a .lif (Stanford light field file, raw or VQ), a .json slab set or "
+      "lumigraph cube, an HCI benchmark folder (parameters.cfg + input_CamNNN.png) or a Stanford gantry "
+      "folder (out_RR_CC_Y_X_.png). For each positional vertex p and directional cell omega the source is "
+      "sampled along the viewing ray through p in direction omega; rays no slab sees get the background. "
+      "Conventions: spec/converters.md.");
+  sub.add_option("INPUT", a->input, "Input file or folder")->required();
+  sub.add_option("-o,--output", a->output, "Output .slf (with --shard: a shard file for 'slf merge')")->required();
+  sub.add_option("--input-type", a->input_type, "Input kind instead of guessing from the path")
+      ->check(CLI::IsMember({"auto", "lid", "lif", "json", "hci", "gantry"}))->capture_default_str();
+  auto& g = *sub.add_option_group("Field", "The spheres and the codec (paper sections 2-3)");
+  g.add_option("--positional-base", a->base, "Base polyhedron of the positional sphere")
+      ->check(CLI::IsMember({"octahedron", "icosahedron", "bipyramid16"}))->capture_default_str();
+  g.add_option("--positional-level", a->positional_level, "Subdivision level of the positional sphere (0-10)")
+      ->check(CLI::Range(0, 10))->capture_default_str();
+  g.add_option("--directional-level", a->directional_level, "Directional sphere level (0-8; 4: 64x32, 5: 128x64)")
+      ->check(CLI::Range(0, 8))->capture_default_str();
+  g.add_option("--map", a->map, "Direction -> octahedron map")
+      ->check(CLI::IsMember({"octahedral", "equal-area"}))->capture_default_str();
+  auto* alpha = g.add_option("--alpha", a->alpha, "Fraction of coefficients kept per unit (0, 1]")
+                    ->check(CLI::Range(1e-9, 1.0))->capture_default_str();
+  auto* tau = g.add_option("--tau", a->tau, "Delete details with L2 norm below tau (instead of --alpha)")
+                  ->check(CLI::NonNegativeNumber);
+  alpha->excludes(tau);
+  g.add_option("--group-size", a->group_size, "Units per colour table G (1-8; 0: 8 for levels <= 4, else 4)")
+      ->check(CLI::Range(0, 8))->capture_default_str();
+  g.add_flag("--no-vq", a->no_vq, "No colour tables: store coefficients as RGB(A) bytes");
+  auto* z = g.add_flag("--zstd", a->zstd, "zstd over unit data, index and tables (the default)");
+  auto* nz = g.add_flag("--no-zstd", a->no_zstd, "No zstd");
+  z->excludes(nz);
+  g.add_option("--zstd-level", a->zstd_level, "zstd level")->check(CLI::Range(-7, 22))->capture_default_str();
+  g.add_flag("--rgba", a->rgba, "RGBA8 field (straight alpha; uncovered rays get the background's alpha, 0 by default)");
+  g.add_flag("--linear", a->linear, "Mark the values as linear (default: sRGB-encoded, as image files hold them)");
+  auto& s = *sub.add_option_group("Sampling", "Resampling the source");
+  s.add_option("--filter", a->filter, "Interpolation in (u, v, s, t)")
+      ->check(CLI::IsMember({"nearest", "linear"}))->capture_default_str();
+  s.add_option("--blend", a->blend, "Where several slabs see a ray: the most aligned slab, or all weighted by cos^4")
+      ->check(CLI::IsMember({"aligned", "weighted"}))->capture_default_str();
+  s.add_option("--centre", a->centre, "Positional sphere centre x,y,z (default: centre of the st quads' box)");
+  s.add_option("--radius", a->radius, "Positional sphere radius (default: half the diagonal of the st quads' box, "
+                                      "which encloses it; parts of the object outside are seen only along lines "
+                                      "that also cross the sphere)")->check(CLI::PositiveNumber);
+  s.add_option("--radius-scale", a->radius_scale, "Multiplies the derived radius")->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  s.add_option("--background", a->background, "Colour of uncovered rays r,g,b[,a] in [0, 1] (default 0,0,0,0)");
+  auto& c = *sub.add_option_group("Conventions", "Where the sources disagree (spec/converters.md)");
+  auto mark = [a](const std::string&) { a->conventions_given = true; };
+  c.add_option("--uv-sampling", a->uv_sampling, "Camera i at i/(nu-1) (edges) or (i+0.5)/nu (cell-centres)")
+      ->check(CLI::IsMember({"edges", "cell-centres"}))->capture_default_str()->each(mark);
+  c.add_option("--st-sampling", a->st_sampling, "Pixel j at (j+0.5)/ns (pixel-centres) or j/(ns-1) (edges)")
+      ->check(CLI::IsMember({"pixel-centres", "edges"}))->capture_default_str()->each(mark);
+  c.add_option("--rows", a->rows, "Image row order: top-first (row 0 = largest t) or bottom-first")
+      ->check(CLI::IsMember({"top-first", "bottom-first"}))->capture_default_str()->each(mark);
+  c.add_option("--infinite-uv", a->infinite_uv, "uv corners with w = 0: where the cameras are (camera: rays run "
+                                                "along -(x,y,z)) or the rays' direction (view)")
+      ->check(CLI::IsMember({"camera", "view"}))->capture_default_str()->each(mark);
+  c.add_option("--lif-order", a->lif_order, "Sample order of uncompressed .lif slabs")
+      ->check(CLI::IsMember({"t-fastest", "s-fastest"}))->capture_default_str();
+  c.add_option("--image-root", a->image_root, "Folder the .lid/.json basenames are relative to (default: the file's)");
+  auto& grid = *sub.add_option_group("Camera grids", "HCI and Stanford gantry folders");
+  grid.add_flag("--hci-rows-up", a->hci_rows_up, "HCI: camera row 0 is the bottom row (default: the top row)");
+  grid.add_flag("--hci-cols-left", a->hci_cols_left, "HCI: camera column 0 is the rightmost (default: leftmost)");
+  grid.add_option("--scale", a->scale, "Multiplies camera positions (HCI: metres; gantry: name units)")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  grid.add_flag("--flip-y", a->flip_y, "Gantry: +Y in the file names points down");
+  grid.add_flag("--lawnmower", a->lawnmower, "Gantry: odd rows were shot right to left (their CC runs backwards)");
+  grid.add_option("--plane-distance", a->plane_distance, "Gantry: distance of the reference plane (required)")
+      ->check(CLI::PositiveNumber);
+  grid.add_option("--plane-width", a->plane_width, "Gantry: width each image spans on the reference plane (required)")
+      ->check(CLI::PositiveNumber);
+  sub.add_option("--threads", a->threads, "Worker threads (0: all cores; the output does not depend on it)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  sub.add_option("--shard", a->shard, "Convert only shard k of N (0-based, group-aligned vertex range); join with 'slf merge'");
+  sub.add_flag("-q,--quiet", a->quiet, "No progress output");
+  return [a]() { return run_convert(*a); };
+}
+
+}  // namespace
+}  // namespace slf::cli
+
+SLF_REGISTER_COMMAND(convert, "convert", "Convert light slabs, lumigraph cubes or camera grids into a .slf",
+                     slf::cli::setup_convert)
