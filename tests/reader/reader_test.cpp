@@ -13,8 +13,13 @@
 #include "tests/container/file_surgery.h"
 
 // Largest single allocation since the last reset: lets a test prove that a hostile declared
-// size was rejected before anything was allocated for it.
+// size was rejected before anything was allocated for it. Sanitizer builds keep their own
+// operator new (replacing it there mismatches allocators), so they check the errors only.
 static std::atomic<size_t> g_largest_allocation{0};
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kCountsAllocations = false;
+#else
+constexpr bool kCountsAllocations = true;
 // The replaced pair is malloc/free underneath; GCC cannot see that they match.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(size_t n) {
@@ -26,6 +31,7 @@ void* operator new(size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { ::operator delete(p); }
+#endif
 
 namespace slf {
 namespace {
@@ -401,7 +407,9 @@ TEST(Reader, DeclaredSizesOfTwoToTheFortyAllocateNothing) {
       EXPECT_FALSE(s.ok()) << type_name(type);
       EXPECT_TRUE(s.code() == ErrorCode::kLimitExceeded || s.code() == ErrorCode::kFormatError)
           << type_name(type) << ": " << s.to_string();
-      EXPECT_LT(g_largest_allocation.load(), size_t(1) << 24) << type_name(type);
+      if (kCountsAllocations) {
+        EXPECT_LT(g_largest_allocation.load(), size_t(1) << 24) << type_name(type);
+      }
     }
   }
   // Stored (uncompressed) sizes are bounded by the file itself; the memory limit still binds.
