@@ -68,7 +68,10 @@ TEST(ViewerReader, FileRenderMatchesTheInMemorySource) {
       const RgbaImage from_file = render(*file_field->source, file_field->geometry, cam, f);
       const RgbaImage from_memory = render(*memory_field->source, memory_field->geometry, cam, f);
       // Only the unit codec's loss separates them.
-      EXPECT_GT(psnr_rgb(from_file, from_memory), 30.0)
+      const double psnr = psnr_rgb(from_file, from_memory);
+      std::printf("file vs memory: %s %s %.2f dB\n", p == Projection::kParallel ? "parallel" : "perspective",
+                  f == ColourFilter::kLinear ? "linear" : "nearest", psnr);
+      EXPECT_GT(psnr, 35.0)
           << (p == Projection::kParallel ? "parallel" : "perspective")
           << (f == ColourFilter::kLinear ? " linear" : " nearest");
     }
