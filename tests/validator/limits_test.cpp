@@ -96,6 +96,12 @@ Bytes zero_bomb(uint64_t zeros, bool content_size) {
   return out;
 }
 
+// 1 GiB of zeros without a declared content size, made once.
+const Bytes& gib_bomb() {
+  static const Bytes b = zero_bomb(uint64_t(1) << 30, false);
+  return b;
+}
+
 Bytes with_meta(const Bytes& stored, uint64_t raw_length) {
   corpus::RawFile f = corpus::split(base());
   corpus::RawChunk& m = *f.find("meta");
@@ -120,16 +126,21 @@ TEST(ValidatorLimits, RawLength2To40IsRefusedBeforeAllocation) {
 }
 
 TEST(ValidatorLimits, FrameDeclaring2To40BytesIsRefusedBeforeAllocation) {
-  Bytes frame = zero_bomb(4096, true);
-  // Re-make the frame header claim 2^40 bytes of content: a lying header must cost nothing.
-  const Bytes lying = zero_bomb(uint64_t(1) << 30, true);
+  // A frame whose header declares 2^40 bytes, given as a 4 KiB chunk: the header is not trusted.
+  Bytes lying = zero_bomb(4096, false);
+  // Frame header descriptor (byte 4): no content size, no single segment, so a window
+  // descriptor follows at 5; set the 8-byte content size field and insert it after that.
+  ASSERT_EQ(lying[4], 0);
+  lying[4] = 0xC0;
+  const uint8_t fcs[8] = {0, 0, 0, 0, 0, 1, 0, 0};  // 2^40, little-endian
+  lying.insert(lying.begin() + 6, fcs, fcs + 8);
+  ASSERT_EQ(ZSTD_getFrameContentSize(lying.data(), lying.size()), uint64_t(1) << 40);
   expect_refused_cheaply(with_meta(lying, 4096), c::kZstdContentSize);
-  (void)frame;
 }
 
 TEST(ValidatorLimits, RatioBombStopsAtRawLength) {
   // 1 GiB of zeros in ~40 KB, declared as 64 bytes: decoding stops one byte past raw_length.
-  const Bytes bomb = zero_bomb(uint64_t(1) << 30, false);
+  const Bytes& bomb = gib_bomb();
   EXPECT_LT(bomb.size(), 200000u);
   expect_refused_cheaply(with_meta(bomb, 64), c::kZstdLength);
 }
@@ -137,7 +148,7 @@ TEST(ValidatorLimits, RatioBombStopsAtRawLength) {
 TEST(ValidatorLimits, RatioBombAboveTheChunkLimitIsNotDecoded) {
   validator::Limits limits;
   limits.max_chunk_bytes = 16 << 20;
-  expect_refused_cheaply(with_meta(zero_bomb(uint64_t(1) << 30, false), uint64_t(1) << 30), c::kChunkLimit, limits);
+  expect_refused_cheaply(with_meta(gib_bomb(), uint64_t(1) << 30), c::kChunkLimit, limits);
 }
 
 TEST(ValidatorLimits, DecodedBytesStayWithinTheLimit) {
@@ -179,7 +190,7 @@ TEST(ReaderLimits, HostileFilesFailCheaply) {
   corpus::RawFile units = corpus::split(base());
   store_u64le(&units.content("FDSC")[24], uint64_t(1) << 32);
   const std::vector<Bytes> files = {with_meta(zero_bomb(4096, false), uint64_t(1) << 40),
-                                    with_meta(zero_bomb(uint64_t(1) << 30, false), 64),
+                                    with_meta(gib_bomb(), 64),
                                     corpus::build(units)};
   for (size_t i = 0; i < files.size(); ++i) {
     const auto path = std::filesystem::temp_directory_path() /
