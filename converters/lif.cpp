@@ -70,17 +70,6 @@ StatusOr<Channel> parse_channel(TokenStream& ts, int line) {
   return c;
 }
 
-Status parse_geometry(TokenStream& ts, int line, const std::string& field, SlabQuad* q) {
-  for (int c = 0; c < 4; ++c) {
-    std::string what = "corner " + std::to_string(c) + ": expected 6 numbers x y z w s t";
-    double* dst[6] = {&(*q)[c].x, &(*q)[c].y, &(*q)[c].z, &(*q)[c].w, &(*q)[c].s, &(*q)[c].t};
-    for (double* d : dst) {
-      SLF_ASSIGN_OR_RETURN(*d, ts.number(line, field, what));
-    }
-  }
-  return Status::Ok();
-}
-
 int type_bytes(const std::string& type) {
   if (type == "int8") return 1;
   if (type == "int16") return 2;
@@ -166,7 +155,7 @@ StatusOr<LightPack> read_lif(const std::string& path, const LifReadOptions& opti
             (uv ? s.has_suv : s.has_sst) = true;
           } else if (k.text == "geometry_uv" || k.text == "geometry_st") {
             bool uv = k.text == "geometry_uv";
-            SLF_RETURN_IF_ERROR(parse_geometry(ts, k.line, k.text, uv ? &s.desc.uv : &s.desc.st));
+            SLF_RETURN_IF_ERROR(read_quad(ts, k.line, k.text, uv ? &s.desc.uv : &s.desc.st));
             (uv ? s.has_uv : s.has_st) = true;
           } else {
             return FormatError(ts.where(k.line) + "slab segment: unexpected \"" + k.text + "\"");

@@ -165,14 +165,7 @@ StatusOr<std::vector<SlabDescription>> parse_lid_text(std::string_view text, con
     };
     if (k == "SLAB_UV" || k == "SLAB_ST") {
       SLF_RETURN_IF_ERROR(duplicate(k == "SLAB_UV" ? s.has_uv : s.has_st));
-      SlabQuad& q = k == "SLAB_UV" ? s.desc.uv : s.desc.st;
-      for (int c = 0; c < 4; ++c) {
-        std::string what = "corner " + std::to_string(c) + ": expected 6 numbers x y z w s t";
-        double* dst[6] = {&q[c].x, &q[c].y, &q[c].z, &q[c].w, &q[c].s, &q[c].t};
-        for (double* d : dst) {
-          SLF_ASSIGN_OR_RETURN(*d, ts.number(key.line, k, what));
-        }
-      }
+      SLF_RETURN_IF_ERROR(read_quad(ts, key.line, k, k == "SLAB_UV" ? &s.desc.uv : &s.desc.st));
     } else if (k == "SAMPLES_UV" || k == "SAMPLES_ST") {
       bool uv = k == "SAMPLES_UV";
       SLF_RETURN_IF_ERROR(duplicate(uv ? s.has_samples_uv : s.has_samples_st));

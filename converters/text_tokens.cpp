@@ -76,6 +76,17 @@ StatusOr<std::pair<int64_t, int64_t>> TokenStream::integer_pair(int line, const 
   return std::make_pair(a, b);
 }
 
+Status read_quad(TokenStream& ts, int line, const std::string& field, SlabQuad* q) {
+  for (int c = 0; c < 4; ++c) {
+    std::string what = "corner " + std::to_string(c) + ": expected 6 numbers x y z w s t";
+    double* dst[6] = {&(*q)[c].x, &(*q)[c].y, &(*q)[c].z, &(*q)[c].w, &(*q)[c].s, &(*q)[c].t};
+    for (double* d : dst) {
+      SLF_ASSIGN_OR_RETURN(*d, ts.number(line, field, what));
+    }
+  }
+  return Status::Ok();
+}
+
 bool parse_double(std::string_view s, double* out) {
   if (s.empty()) return false;
   if (s[0] == '+') s.remove_prefix(1);

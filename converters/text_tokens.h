@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "converters/lightpack.h"
 #include "format/core/status.h"
 
 namespace slf {
@@ -41,6 +42,9 @@ class TokenStream {
   size_t pos_ = 0;
   std::string file_;
 };
+
+// The 24 numbers of a quad (4 corners x y z w s t) after the keyword on line `line`.
+Status read_quad(TokenStream& ts, int line, const std::string& field, SlabQuad* quad);
 
 bool parse_double(std::string_view s, double* out);
 bool parse_int64(std::string_view s, int64_t* out);

@@ -1,5 +1,5 @@
 slf_add_gtest(converters_sources_test
-  SOURCES lid_test.cpp lif_test.cpp slab_geometry_test.cpp slab_source_test.cpp test_util.cpp
+  SOURCES lid_test.cpp lif_test.cpp inputs_test.cpp slab_geometry_test.cpp slab_source_test.cpp test_util.cpp
   LIBS slf_converters)
 slf_add_gtest(converters_build_test
   SOURCES build_test.cpp test_util.cpp
