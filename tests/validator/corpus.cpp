@@ -377,7 +377,7 @@ void table_cases(Maker& m) {
         }));
   m.add(c::kZstdContentSize, "zstd_content_size",
         m.zstd_meta([](RawChunk& ch, const Bytes&) { ch.raw_length += 1; }));
-  m.add(c::kZstdCorrupt, "zstd_corrupt", m.zstd_meta([](RawChunk& ch, const Bytes&) { ch.stored.resize(ch.stored.size() - 3); }));
+  m.add(c::kZstdCorrupt, "zstd_corrupt", m.zstd_meta([](RawChunk& ch, const Bytes&) { ch.stored.erase(ch.stored.end() - 3, ch.stored.end()); }));
   m.add(c::kZstdLength, "zstd_too_long", m.zstd_meta([](RawChunk& ch, const Bytes& raw) {
           ch.stored = zstd_frame(raw, false);
           ch.raw_length -= 1;
