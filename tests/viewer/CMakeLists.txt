@@ -15,3 +15,11 @@ if(TARGET slf_tool)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(viewer.cli_rejects_eye_inside PROPERTIES LABELS viewer WILL_FAIL TRUE)
 endif()
+if(TARGET slf_tool)
+  # Hybrid: a floor mesh below the field (read through format/mesh), written as EXR.
+  add_test(NAME viewer.cli_demo_hybrid_floor
+           COMMAND slf_tool view --demo --size 48x48 --mesh tests/data/viewer/floor.obj
+                   --mesh-transform 1,0,0,-1.2 -o ${CMAKE_CURRENT_BINARY_DIR}/cli_hybrid.exr
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_demo_hybrid_floor PROPERTIES LABELS viewer)
+endif()
