@@ -29,7 +29,7 @@ namespace {
 struct DemoOptions {
   std::string out_dir = "slf-demo";
   int threads = 0;
-  int positional_level = 5;
+  int positional_level = 6;
   int directional_level = 4;
   double alpha = 0.15;
   int cube_cameras = 8;
@@ -86,6 +86,7 @@ int run_demo(const DemoOptions& o) {
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "cube", ec);
   if (ec) return report_error("demo", IoError("cannot create '" + dir + "': " + ec.message()));
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // keep our lines in order with progress on stderr
   std::printf("slf demo: writing into '%s/'\n", dir.c_str());
   Stopwatch clock, total;
 
