@@ -70,6 +70,7 @@ struct RowResult {
   double psnr_mean = 0, psnr_min = 0;
   double lookup_ms = 0, draw_ms = 0, first_lookup_ms = 0;
   double convert_s = 0;  // encoding + writing (ray casting is shared: see the sampling lines)
+  double kept_alpha = -1;  // slf: coefficients kept / samples, as the file states it
   int jpeg_quality = 0;
 };
 
@@ -90,6 +91,13 @@ std::string alpha_label(double a) {
   return s;
 }
 
+// (snprintf: g++ 12 warns falsely, -Wrestrict, on "L" + std::to_string(level) here.)
+std::string level_name(int level) {
+  char s[16];
+  std::snprintf(s, sizeof s, "L%d", level);
+  return s;
+}
+
 std::vector<RowSpec> sweep_rows(bool small) {
   std::vector<RowSpec> rows;
   RowSpec d;
@@ -103,7 +111,7 @@ std::vector<RowSpec> sweep_rows(bool small) {
     if (level != 4) {
       RowSpec r = d;
       r.directional_level = level;
-      r.name = "L" + std::to_string(level);
+      r.name = level_name(level);
       r.factor = "directional level";
       rows.push_back(r);
     }
@@ -111,7 +119,7 @@ std::vector<RowSpec> sweep_rows(bool small) {
       RowSpec r = d;
       r.directional_level = level;
       r.alpha = a;
-      r.name = "L" + std::to_string(level) + " alpha " + alpha_label(a);
+      r.name = level_name(level) + " alpha " + alpha_label(a);
       r.factor = "alpha";
       rows.push_back(r);
     }
@@ -314,6 +322,10 @@ StatusOr<RowResult> run_row(Context& ctx, const RowSpec& spec, const std::vector
           if (r.spec.kind == RowKind::kSlf && build_key(r.spec) == build_key(spec)) row.convert_s = r.convert_s;
       }
       row.bytes = fs::file_size(path);
+      {
+        SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> stated, Field::Open(path.string()));
+        row.kept_alpha = stated->description().stated_alpha;
+      }
       OpenFieldOptions oo;
       oo.threads = ctx.settings.threads;
       SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(path.string(), oo));
@@ -441,6 +453,7 @@ json row_json(const RowResult& r) {
   j["draw_ms"] = r.draw_ms;
   j["first_frame_lookup_ms"] = r.first_lookup_ms;
   j["convert_s"] = r.convert_s;
+  if (r.kept_alpha >= 0) j["kept_alpha"] = r.kept_alpha;
   if (r.spec.kind == RowKind::kJpeg) {
     j["jpeg_quality"] = r.jpeg_quality;
     j["matches"] = r.spec.match_row;
@@ -466,13 +479,17 @@ std::string markdown(const json& report) {
           "against the scene renderer (mean and worst of " << st["views"].get<int>()
        << " turntable views, elevation " << st["elevation_deg"].get<double>()
        << " deg). Times per frame in the steady state (frames 2..N), " << st["threads"].get<int>()
-       << " lookup thread(s); conversion = encoding and writing (ray casting is shared, below).\n\n"
-       << "| row | varies | size KiB | ratio | PSNR dB | worst dB | lookup ms | draw ms | first-frame lookup ms | convert s |\n"
-       << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+       << " lookup thread(s); conversion = encoding and writing (ray casting is shared, below). "
+          "Kept = coefficients kept / samples as the file states it: the encoder never keeps a zero "
+          "detail, so past the share of non-zero details (the phantom's spheres are partly black) a "
+          "higher alpha changes nothing.\n\n"
+       << "| row | varies | kept | size KiB | ratio | PSNR dB | worst dB | lookup ms | draw ms | first-frame lookup ms | convert s |\n"
+       << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const json& r : report["rows"]) {
       std::string name = r["name"].get<std::string>();
       if (r.contains("jpeg_quality")) name += " (q " + std::to_string(r["jpeg_quality"].get<int>()) + ")";
       md << "| " << name << " | " << r["factor"].get<std::string>() << " | "
+         << (r.contains("kept_alpha") ? fmt("%.1f%%", 100.0 * r["kept_alpha"].get<double>()) : std::string("-")) << " | "
          << fmt("%.1f", double(r["bytes"].get<uint64_t>()) / 1024.0) << " | " << fmt("%.1f", r["ratio"].get<double>())
          << " | " << fmt("%.2f", r["psnr_db"].get<double>()) << " | " << fmt("%.2f", r["psnr_min_db"].get<double>())
          << " | " << fmt("%.2f", r["lookup_ms"].get<double>()) << " | " << fmt("%.2f", r["draw_ms"].get<double>())
