@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <sstream>
 #include <vector>
 
 #include "cli/command.h"
@@ -15,6 +17,19 @@ std::vector<CommandSpec>& registry() {
   static std::vector<CommandSpec> commands;
   return commands;
 }
+
+// `slf --help` lists each command with the first sentence of its description, as git does;
+// `slf <command> --help` shows the whole text.
+class ListFormatter : public CLI::Formatter {
+ public:
+  std::string make_subcommand(const CLI::App* sub) const override {
+    std::string summary = sub->get_description();
+    if (auto end = summary.find(". "); end != std::string::npos) summary.resize(end);
+    std::stringstream out;
+    CLI::detail::format_help(out, sub->get_display_name(), summary, column_width_);
+    return out.str();
+  }
+};
 
 }  // namespace
 
@@ -44,6 +59,7 @@ int main(int argc, char** argv) {
                "(Ihm, Park, Lee 1997).\nRun 'slf <command> --help' for a command's options."};
   app.name("slf");
   app.require_subcommand(1);
+  app.formatter(std::make_shared<ListFormatter>());
   app.set_version_flag("--version", std::string("slf 1.0.0 (format 1.0)"));
 
   auto commands = registry();
