@@ -224,11 +224,14 @@ ColourTable quantise_group(std::vector<StagedUnit>& staged, const EncodeOptions&
 // ---------------------------------------------------------------------------------------
 // Random access
 
-constexpr std::array<uint8_t, 1 << 16> kPopcount16 = [] {
+// Built by doubling (t[i] = t[i >> 1] + (i & 1)), which stays within every compiler's
+// constant-evaluation budget (clang's default stops a 64 Ki-iteration popcount loop).
+constexpr std::array<uint8_t, 1 << 16> make_popcount16() {
   std::array<uint8_t, 1 << 16> t{};
-  for (uint32_t i = 0; i < t.size(); ++i) t[i] = uint8_t(std::popcount(i));
+  for (uint32_t i = 1; i < t.size(); ++i) t[i] = uint8_t(t[i >> 1] + (i & 1));
   return t;
-}();
+}
+const std::array<uint8_t, 1 << 16> kPopcount16 = make_popcount16();
 
 template <RankMethod R>
 inline uint32_t rank_below(uint64_t flags, int bit) {

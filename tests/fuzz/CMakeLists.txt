@@ -5,10 +5,8 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SLF_BUILD_FUZZERS needs clang (cmake --preset fuzz)")
 endif()
 
-# -fconstexpr-steps: clang's default budget is too small for format/codec's 64 Ki-entry
-# constexpr popcount table (g++ accepts it as is).
 set(SLF_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                   -fno-omit-frame-pointer -fconstexpr-steps=100000000)
+                   -fno-omit-frame-pointer)
 foreach(lib slf_core slf_geometry slf_codec slf_image slf_mesh slf_container slf_reader_objects slf
             slf_converters slf_scene slf_validator)
   if(TARGET ${lib})
