@@ -29,7 +29,16 @@ void FieldSource::sample(std::span<const Ray> rays, std::span<RaySample> out) co
     const glm::dvec3 p = rays[i].origin + u * (-b - std::sqrt(disc));
     auto rgba = field_.ray(p, u, filter_);
     if (!rgba.ok()) continue;
-    out[i] = RaySample{(*rgba)[0] / 255.0f, (*rgba)[1] / 255.0f, (*rgba)[2] / 255.0f, (*rgba)[3] / 255.0f, true, 0};
+    const Rgba& px = *rgba;
+    // Alpha 0: every sample the blend touched was uncovered (the builder stores those as
+    // alpha 0), so the ray is not covered either and the caller's background applies.
+    if (d.channels == 4 && px[3] == 0) continue;
+    float rgb[3] = {px[0] / 255.0f, px[1] / 255.0f, px[2] / 255.0f};
+    // A premultiplied field blends exactly; dividing by the blended alpha gives the straight
+    // colour of the covered part of the footprint (slabs hold straight alpha).
+    if (d.alpha_mode == AlphaMode::kPremultiplied)
+      for (float& x : rgb) x = std::min(1.0f, x * 255.0f / float(px[3]));
+    out[i] = RaySample{rgb[0], rgb[1], rgb[2], px[3] / 255.0f, true, 0};
   }
 }
 

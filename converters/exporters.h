@@ -19,7 +19,10 @@ namespace slf {
 
 // A field as a RadianceSource: the viewing ray's line enters the positional sphere at p and
 // the field's ray(p, direction) answers (the three vertices of p's triangle, blended).
-// Lines that miss the sphere are not covered. Thread-safe (cursor-free lookups).
+// Lines that miss the sphere are not covered, nor (4 channels) rays whose blend is alpha 0.
+// Premultiplied fields are returned straight (divided by the blended alpha). A straight-alpha
+// or RGB field blends uncovered samples (background) into rays at the rim of what the source
+// covered: see spec/converters.md 5. Thread-safe (cursor-free lookups).
 class FieldSource final : public RadianceSource {
  public:
   FieldSource(const Field& field, Filter filter) : field_(field), filter_(filter) {}

@@ -277,22 +277,55 @@ TEST(BuildField, SlabToFieldToSlabRoundTrip) {
   auto cube = sky_cube(6);
   BuildOptions o = small_options();
   o.positional_level = 4;
+  o.vq = false;
+  o.alpha = 1.0;
+  // RGBA: uncovered rays are stored as alpha 0, so the export can tell which slab rays the
+  // field saw whole. The RGB values are those of the RGB field (binary alpha, black background).
+  o.rgba = true;
   ASSERT_TRUE(build_field(*cube, o, dir.file("rt.slf")).ok());
   auto field = Field::Open(dir.file("rt.slf"));
   ASSERT_TRUE(field.ok());
   FieldSource back(**field, Filter::kInterpolated);
   std::vector<SlabDescription> geometry;
-  for (const auto& s : cube->pack().slabs) geometry.push_back(s.description());
+  for (const auto& s : cube->pack().slabs) {
+    geometry.push_back(s.description());
+    geometry.back().format = SlabFormat::kRgba;
+  }
   CoverageMask mask;
   auto pack = resample_slabs(back, geometry, {}, {0, 0, 0, 0}, 2, &mask);
   ASSERT_TRUE(pack.ok()) << pack.status().to_string();
+  // The slab rays every one of whose field samples (3 vertices x the directional stencil) was
+  // covered come back with alpha 1.
+  CoverageMask whole(pack->slabs.size());
+  uint64_t whole_rays = 0, rays = 0;
+  for (size_t i = 0; i < pack->slabs.size(); ++i) {
+    const auto& d = pack->slabs[i].description();
+    whole[i].resize(mask[i].size());
+    for (int u = 0; u < d.nu; ++u)
+      for (int v = 0; v < d.nv; ++v)
+        for (int t = 0; t < d.nt; ++t)
+          for (int s = 0; s < d.ns; ++s) {
+            const bool w = pack->slabs[i].sample(u, v, s, t, 3) >= 1.0f;
+            whole[i][((size_t(u) * d.nv + v) * d.nt + t) * d.ns + s] = w;
+            whole_rays += w;
+            ++rays;
+          }
+  }
   auto cmp = compare_packs(cube->pack(), *pack);
   auto inside = compare_packs(cube->pack(), *pack, &mask);
-  ASSERT_TRUE(cmp.ok() && inside.ok());
-  // Slab rays whose line misses the positional sphere come back black: the first PSNR counts
-  // them, the second only the rays through the sphere (here every slab line crosses it). The
-  // loss is at grazing rays, where neighbouring vertices' parallel lines miss the cube.
-  std::printf("slab -> slf -> slab PSNR %.2f dB, %.2f dB through the sphere\n", cmp->psnr, inside->psnr);
+  auto seen = compare_packs(cube->pack(), *pack, &whole);
+  ASSERT_TRUE(cmp.ok() && inside.ok() && seen.ok());
+  const double whole_fraction = double(whole_rays) / double(rays);
+  std::printf("slab -> slf -> slab PSNR %.2f dB over all, %.2f dB covered, %.2f dB over the %.1f %% seen whole\n",
+              cmp->psnr, inside->psnr, seen->psnr, 100 * whole_fraction);
+  // Where the field saw every sample it blends, only the directional sampling (level 4),
+  // 8 bits and the slabs' own interpolation remain: measured 49.0 dB.
+  EXPECT_GT(seen->psnr, 45.0);
+  // The slabs' uv quads are finite: a ray grazing its face at the edge of the cone a face's
+  // cameras see, or a line grazing the cube, has neighbouring field samples that no slab saw.
+  // Their background (black) is blended in: measured 57 % of the slab rays touch one, and
+  // 16.1 dB over all (see spec/converters.md 5).
+  EXPECT_GT(whole_fraction, 0.40);
   EXPECT_GT(cmp->psnr, 15.0);
   EXPECT_GE(inside->psnr, cmp->psnr);
   EXPECT_LE(inside->samples, cmp->samples);
