@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# render-scene -> convert (one pass and 2 shards) -> merge -> validate -> info -> view -> export.
+# Each step must succeed, the merged file must equal the one-pass file byte for byte, and
+# bad input must fail with the documented exit status and a message naming the file.
+set -euo pipefail
+slf=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+"$slf" --help | grep -q convert || fail "slf --help does not list convert"
+for c in convert merge export validate info view render-scene bench demo; do
+  "$slf" "$c" --help >/dev/null || fail "slf $c --help"
+done
+
+"$slf" render-scene --phantom --cube "$work/cube" --cube-uv 4 --cube-st 32 >/dev/null 2>&1 \
+  || fail "render-scene --cube"
+[ -f "$work/cube/cube.lid" ] || fail "no cube.lid"
+
+common=(--positional-level 3 --directional-level 3 --centre 0,0,0 --radius 1.2 -q)
+"$slf" convert "$work/cube/cube.lid" -o "$work/one.slf" "${common[@]}" > "$work/convert.txt" \
+  || fail "convert"
+grep -qi coverage "$work/convert.txt" || fail "convert prints no coverage"
+"$slf" convert "$work/cube/cube.lid" -o "$work/part0" --shard 0/2 "${common[@]}" >/dev/null || fail "shard 0/2"
+"$slf" convert "$work/cube/cube.lid" -o "$work/part1" --shard 1/2 "${common[@]}" >/dev/null || fail "shard 1/2"
+"$slf" merge "$work/part1" "$work/part0" -o "$work/merged.slf" >/dev/null || fail "merge"
+cmp -s "$work/one.slf" "$work/merged.slf" || fail "merged shards differ from the one-pass file"
+
+"$slf" validate "$work/one.slf" >/dev/null || fail "validate rejects a converted file"
+"$slf" validate --format json "$work/one.slf" | grep -q '"valid"' || fail "validate --format json"
+"$slf" info "$work/one.slf" --json | grep -q '"alpha"' || fail "info --json"
+
+"$slf" view "$work/one.slf" -o "$work/view.png" --size 64x64 --turntable 3 >"$work/view.txt" || fail "view"
+[ -s "$work/view.png" ] || fail "view wrote no image"
+grep -qi lookup "$work/view.txt" || fail "view --turntable prints no lookup time"
+
+"$slf" export "$work/one.slf" --slab "$work/cube/cube.lid" -o "$work/back/back.lid" >"$work/export.txt" \
+  || fail "export --slab"
+grep -qi psnr "$work/export.txt" || fail "export prints no PSNR"
+"$slf" export "$work/one.slf" --sphere 0 -o "$work/sphere.png" >/dev/null || fail "export --sphere"
+"$slf" export "$work/one.slf" --mesh --view 1,0,0 -o "$work/mesh.ply" >/dev/null || fail "export --mesh"
+
+# Bad input: a truncated file is invalid (3), a missing one an I/O failure (2).
+head -c 100 "$work/one.slf" > "$work/cut.slf"
+set +e
+"$slf" validate "$work/cut.slf" >/dev/null 2>&1; rc=$?
+[ $rc -eq 3 ] || fail "validate of a truncated file exited $rc, want 3"
+"$slf" validate "$work/nothing.slf" >/dev/null 2>"$work/err.txt"; rc=$?
+[ $rc -eq 2 ] || fail "validate of a missing file exited $rc, want 2"
+grep -q nothing.slf "$work/err.txt" || fail "the error does not name the missing file"
+"$slf" convert "$work/missing.lid" -o "$work/x.slf" >/dev/null 2>"$work/err.txt"; rc=$?
+set -e
+[ $rc -ne 0 ] || fail "convert of a missing input succeeded"
+grep -q missing.lid "$work/err.txt" || fail "convert's error does not name the input"
+[ ! -e "$work/x.slf" ] || fail "a failed convert left an output file"
+echo "cli end to end: ok"
