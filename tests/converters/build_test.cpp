@@ -13,6 +13,8 @@
 #include "converters/inputs.h"
 #include "converters/slab_geometry.h"
 #include "converters/slab_source.h"
+#include "format/codec/unit_layout.h"
+#include "format/container/field_writer.h"
 #include "format/core/file_io.h"
 #include "slf/field.h"
 #include "tests/converters/test_util.h"
@@ -350,6 +352,63 @@ TEST(BuildField, SlabToFieldToSlabRoundTrip) {
   EXPECT_EQ(mesh->positions.size(), (*field)->vertex_count());
   EXPECT_EQ(mesh->colours.size(), (*field)->vertex_count());
   EXPECT_TRUE(write_mesh(dir.file("view.ply"), *mesh).ok());
+}
+
+// A uniform half-transparent field written directly (the builder writes straight alpha only).
+std::string uniform_field(const TempDir& dir, AlphaMode mode, const std::array<uint8_t, 4>& rgba) {
+  FieldDescription d;
+  d.positional_level = 1;
+  d.directional_level = 1;
+  d.vq = false;
+  d.channels = 4;
+  d.alpha_mode = mode;
+  d.vertex_count = uint64_t(positional_vertex_count(d.positional_base, d.positional_level));
+  auto layout = UnitLayout::Create(d.directional_level, int64_t(d.vertex_count));
+  EXPECT_TRUE(layout.ok());
+  d.group_size = layout->default_group_size();
+  const std::string path = dir.file(mode == AlphaMode::kStraight ? "straight.slf" : "premultiplied.slf");
+  auto writer = FieldWriter::Create(path, d);
+  EXPECT_TRUE(writer.ok()) << writer.status().to_string();
+  std::vector<uint8_t> sphere(size_t(sphere_samples(d.directional_level)) * 4);
+  for (size_t i = 0; i < sphere.size(); ++i) sphere[i] = rgba[i % 4];
+  EncodeOptions enc;
+  enc.channels = 4;
+  enc.alpha = 1.0;
+  enc.vq = false;
+  for (int64_t u0 = 0; u0 < layout->unit_count(); u0 += d.group_size) {
+    std::vector<UnitImage> units;
+    for (int64_t u = u0; u < std::min(layout->unit_count(), u0 + d.group_size); ++u)
+      units.push_back(*layout->gather_unit(u, 4, [&](int64_t) { return sphere.data(); }));
+    auto group = encode_group(units, enc);
+    EXPECT_TRUE(group.ok());
+    EXPECT_TRUE((*writer)->add_group(*group).ok());
+  }
+  EXPECT_TRUE((*writer)->finish().ok());
+  return path;
+}
+
+TEST(FieldSource, ReturnsStraightColourForEitherAlphaMode) {
+  TempDir dir;
+  // Colour 0.8 at alpha 0.5: stored as 204 straight, 102 premultiplied.
+  for (auto [mode, stored] : {std::pair{AlphaMode::kStraight, uint8_t(204)}, std::pair{AlphaMode::kPremultiplied, uint8_t(102)}}) {
+    auto field = Field::Open(uniform_field(dir, mode, {stored, stored, stored, 128}));
+    ASSERT_TRUE(field.ok()) << field.status().to_string();
+    FieldSource source(**field, Filter::kInterpolated);
+    Ray r{glm::dvec3(3, 0.2, 0.1), glm::dvec3(-1, 0, 0)};
+    RaySample s;
+    source.sample(std::span<const Ray>(&r, 1), std::span<RaySample>(&s, 1));
+    EXPECT_TRUE(s.covered);
+    EXPECT_NEAR(s.r, 0.8, 3.0 / 255) << int(mode);
+    EXPECT_NEAR(s.a, 128 / 255.0, 1.0 / 255);
+  }
+  // Alpha 0 everywhere: nothing covered.
+  auto empty = Field::Open(uniform_field(dir, AlphaMode::kStraight, {0, 0, 0, 0}));
+  ASSERT_TRUE(empty.ok());
+  FieldSource source(**empty, Filter::kInterpolated);
+  Ray r{glm::dvec3(3, 0.2, 0.1), glm::dvec3(-1, 0, 0)};
+  RaySample s;
+  source.sample(std::span<const Ray>(&r, 1), std::span<RaySample>(&s, 1));
+  EXPECT_FALSE(s.covered);
 }
 
 TEST(BuildField, RejectsBadOptions) {
