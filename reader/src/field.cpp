@@ -425,13 +425,23 @@ Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cur
   DecodeStats* stats = cursor ? &cursor->stats : nullptr;
   out = {0, 0, 0, 255};
   if (filter == Filter::kNearest) return decode_sample(vertex, probe.nearest, path, stats, out.data());
+  // Straight alpha: colours are blended weighted by their alpha (premultiplied, then divided
+  // back), so that a transparent or uncovered sample adds no colour.
+  const bool straight = desc.alpha_mode == AlphaMode::kStraight;
   float acc[4] = {0, 0, 0, 0};
+  float colour_weight = 0;
   const CellStencil& st = probe.stencil;
   for (int i = 0; i < st.count; ++i) {
     uint8_t px[4] = {0, 0, 0, 255};
     SLF_RETURN_IF_ERROR(decode_sample(vertex, st.cells[size_t(i)], path, stats, px));
-    for (int c = 0; c < 4; ++c) acc[c] += st.weights[size_t(i)] * float(px[c]);
+    const float w = st.weights[size_t(i)];
+    const float wc = straight ? w * float(px[3]) / 255.0f : w;
+    for (int c = 0; c < 3; ++c) acc[c] += wc * float(px[c]);
+    acc[3] += w * float(px[3]);
+    colour_weight += wc;
   }
+  if (straight)
+    for (int c = 0; c < 3; ++c) acc[c] = colour_weight > 0 ? acc[c] / colour_weight : 0.0f;
   for (int c = 0; c < desc.channels; ++c) out[size_t(c)] = round_channel(acc[c]);
   return Status::Ok();
 }
@@ -493,13 +503,20 @@ StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter f
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
   const Impl::Probe probe = m.probe(omega, filter);
+  const bool straight = m.desc.alpha_mode == AlphaMode::kStraight;
   double acc[4] = {0, 0, 0, 0};
+  double colour_weight = 0;
   for (int k = 0; k < 3; ++k) {
     if (hit.weights[k] == 0) continue;
     Rgba c{};
     SLF_RETURN_IF_ERROR(m.lookup_one(hit.vertices[k], filter, cursor, probe, c));
-    for (int i = 0; i < 4; ++i) acc[i] += hit.weights[k] * c[i];
+    const double wc = straight ? hit.weights[k] * c[3] / 255.0 : hit.weights[k];
+    for (int i = 0; i < 3; ++i) acc[i] += wc * c[i];
+    acc[3] += hit.weights[k] * c[3];
+    colour_weight += wc;
   }
+  if (straight)
+    for (int i = 0; i < 3; ++i) acc[i] = colour_weight > 0 ? acc[i] / colour_weight : 0.0;
   Rgba out{};
   for (int i = 0; i < 4; ++i) out[i] = uint8_t(std::clamp(std::lround(acc[i]), 0l, 255l));
   return out;

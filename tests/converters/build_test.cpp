@@ -324,11 +324,12 @@ TEST(BuildField, SlabToFieldToSlabRoundTrip) {
   // 8 bits and the slabs' own interpolation remain: measured 49.0 dB.
   EXPECT_GT(seen->psnr, 45.0);
   // The slabs' uv quads are finite: a ray grazing its face at the edge of the cone a face's
-  // cameras see, or a line grazing the cube, has neighbouring field samples that no slab saw.
-  // Their background (black) is blended in: measured 57 % of the slab rays touch one, and
-  // 16.1 dB over all (see spec/converters.md 5).
+  // cameras see, or a line grazing the cube, has neighbouring field samples that no slab saw
+  // (57 % of the slab rays touch one). They are transparent in this RGBA field, and the reader
+  // blends straight alpha weighted by alpha, so they add no colour: measured 37.7 dB over all
+  // (16.1 dB when their black was blended in; see spec/converters.md 5).
   EXPECT_GT(whole_fraction, 0.40);
-  EXPECT_GT(cmp->psnr, 15.0);
+  EXPECT_GT(cmp->psnr, 35.0);
   EXPECT_GE(inside->psnr, cmp->psnr);
   EXPECT_LE(inside->samples, cmp->samples);
   // Rays through the middle of each face come back close to the closed form.
