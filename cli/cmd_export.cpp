@@ -124,7 +124,7 @@ std::function<int()> setup_export(CLI::App& sub) {
       "Export a .slf. --slab GEOMETRY resamples the field into slabs of the geometry of a .lid, .lif or .json "
       "(each slab ray's line enters the positional sphere at p; the field's ray(p, direction) gives its colour; "
       "lines that miss the sphere get black, alpha 0) and writes a .lid with images, or a .lif; when GEOMETRY "
-      "has samples (a .lid with images, a .lif) it prints the PSNR of the round trip, over all samples and over those whose ray meets the positional sphere. --sphere V / --unit U "
+      "has samples (a .lid with images, a .lif) it prints the PSNR of the round trip, over all samples and over those the field covers (the ray meets the positional sphere and, in an RGBA field, its blend is not transparent). --sphere V / --unit U "
       "write one directional sphere / unit as an image (PNG, TIFF, EXR, SGI by extension). --mesh --view x,y,z "
       "writes the positional mesh with per-vertex colours for that viewing direction (.ply or .drc).");
   sub.add_option("FIELD", a->field, "Input .slf")->required();
