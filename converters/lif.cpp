@@ -88,6 +88,7 @@ StatusOr<LightPack> read_lif(const std::string& path, const LifReadOptions& opti
   const uint64_t head_len = std::min<uint64_t>(file->size(), options.max_header_bytes);
   std::vector<uint8_t> head(head_len);
   SLF_RETURN_IF_ERROR(file->read(0, head_len, head.data()));
+  if (head_len == 0) return FormatError(quoted(path) + ": empty file (expected a LIF1.0 header)");
   if (head_len >= 2 && head[0] == 0x1f && head[1] == 0x8b)
     return Unsupported(quoted(path) + ": gzip-compressed .lif (the original distribution form): gunzip it first");
   const uint8_t* nul = static_cast<const uint8_t*>(std::memchr(head.data(), 0, head.size()));

@@ -177,5 +177,15 @@ TEST(Lif, HostileFilesGiveClearErrors) {
   EXPECT_NE(lif_error(std::string("\x1f\x8b\x08", 3), {}).find("gzip"), std::string::npos);
 }
 
+TEST(Lif, EmptyFileIsAFormatErrorNamingIt) {
+  // Found by fuzz_lif: an empty file once reached memchr with a null pointer.
+  TempDir dir;
+  write_bytes(dir.file("empty.lif"), "", {});
+  auto r = read_lif(dir.file("empty.lif"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), ErrorCode::kFormatError);
+  EXPECT_NE(r.status().message().find("empty.lif"), std::string::npos) << r.status().message();
+}
+
 }  // namespace
 }  // namespace slf
