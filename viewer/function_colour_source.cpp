@@ -38,11 +38,19 @@ CellStencil FunctionColourSource::stencil_for(const glm::dvec3& direction,
 
 std::array<uint8_t, 4> FunctionColourSource::filtered(uint32_t vertex,
                                                       const CellStencil& stencil) const {
+  // Straight alpha: colours weighted by their alpha (as the reader blends, spec/slf.md), so a
+  // transparent sample adds no colour.
   double sum[4] = {0, 0, 0, 0};
+  double colour_weight = 0;
   for (int k = 0; k < stencil.count; ++k) {
     const std::array<uint8_t, 4> c = colour_(vertex, sphere_.centre(stencil.cells[k]));
-    for (int ch = 0; ch < 4; ++ch) sum[ch] += double(stencil.weights[k]) * c[ch];
+    const double w = double(stencil.weights[k]);
+    const double wc = has_alpha_ ? w * c[3] / 255.0 : w;
+    for (int ch = 0; ch < 3; ++ch) sum[ch] += wc * c[ch];
+    sum[3] += w * c[3];
+    colour_weight += wc;
   }
+  for (int ch = 0; ch < 3; ++ch) sum[ch] = colour_weight > 0 ? sum[ch] / colour_weight : 0.0;
   std::array<uint8_t, 4> out;
   for (int ch = 0; ch < 4; ++ch) out[ch] = channel(sum[ch] / 255.0);
   if (!has_alpha_) out[3] = 255;
