@@ -5,6 +5,7 @@
 // reading the whole file into memory.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <ctime>
 #include <cmath>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "format/codec/unit_codec.h"
 #include "format/codec/unit_layout.h"
 #include "format/container/field_writer.h"
+#include "format/core/crc32c.h"
 #include "format/core/file_io.h"
 #include "slf/field.h"
 
@@ -187,6 +189,42 @@ void BM_Open(benchmark::State& state) {
   state.counters["file_bytes"] = double(std::filesystem::file_size(f.path));
 }
 BENCHMARK(BM_Open)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+// The checksum that dominates opening a big file (every chunk's CRC-32C is verified): the
+// SSE4.2 instruction against slicing-by-8 on the same 4 MiB, ratio to software in this run.
+void BM_Crc32c(benchmark::State& state) {
+  static const std::vector<uint8_t> data = [] {
+    std::vector<uint8_t> d(4 << 20);
+    uint32_t x = 1;
+    for (auto& b : d) b = uint8_t((x = x * 1664525u + 1013904223u) >> 24);
+    return d;
+  }();
+  static const double software_ns = [] {
+    double best = 1e300;
+    for (int k = 0; k < 5; ++k) {
+      const double start = cpu_ns();
+      benchmark::DoNotOptimize(crc32c_software(data.data(), data.size()));
+      best = std::min(best, cpu_ns() - start);
+    }
+    return best;
+  }();
+  const bool hardware = state.range(0) != 0;
+  if (hardware && !crc32c_hardware_available()) {
+    state.SkipWithError("no SSE4.2 on this CPU");
+    return;
+  }
+  double ns = 0;
+  for (auto _ : state) {
+    const double start = cpu_ns();
+    benchmark::DoNotOptimize(hardware ? crc32c_hardware(data.data(), data.size())
+                                      : crc32c_software(data.data(), data.size()));
+    ns += cpu_ns() - start;
+  }
+  state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(data.size()));
+  state.counters["vs_software"] = ns / double(state.iterations()) / software_ns;
+  state.SetLabel(hardware ? "SSE4.2 crc32 instruction" : "slicing-by-8 (baseline)");
+}
+BENCHMARK(BM_Crc32c)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

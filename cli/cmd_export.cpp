@@ -13,6 +13,7 @@
 #include "converters/inputs.h"
 #include "converters/lif.h"
 #include "converters/text_tokens.h"
+#include "format/core/path.h"
 
 namespace slf::cli {
 namespace {
@@ -24,18 +25,12 @@ struct ExportArgs {
   int bits = 8, threads = 0;
 };
 
-std::string extension(const std::string& p) {
-  std::string e = std::filesystem::path(p).extension().string();
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
-
 int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
-  const std::string ext = extension(a.slab);
+  const std::string ext = lower_extension(a.slab);
   std::vector<SlabDescription> geometry;
   SlabConventions conv;
   std::optional<LightPack> reference;
-  if (ext == ".lid") {
+  if (ext == "lid") {
     auto slabs = parse_lid(a.slab);
     if (!slabs.ok()) return report_error("export", slabs.status());
     geometry = *slabs;
@@ -44,12 +39,12 @@ int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
       if (pack.ok()) reference = std::move(*pack);
       else std::fprintf(stderr, "slf export: no PSNR: %s\n", pack.status().to_string().c_str());
     }
-  } else if (ext == ".lif") {
+  } else if (ext == "lif") {
     auto pack = read_lif(a.slab);
     if (!pack.ok()) return report_error("export", pack.status());
     for (const auto& s : pack->slabs) geometry.push_back(s.description());
     if (!a.no_compare) reference = std::move(*pack);
-  } else if (ext == ".json") {
+  } else if (ext == "json") {
     std::string root;
     auto slabs = parse_slab_json(a.slab, &conv, &root);
     if (!slabs.ok()) return report_error("export", slabs.status());
@@ -61,11 +56,11 @@ int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
   CoverageMask covered;
   auto pack = resample_slabs(source, geometry, conv, {0, 0, 0, 0}, a.threads, &covered);
   if (!pack.ok()) return report_error("export", pack.status());
-  const std::string out_ext = extension(a.output);
+  const std::string out_ext = lower_extension(a.output);
   Status st;
-  if (out_ext == ".lif") {
+  if (out_ext == "lif") {
     st = write_lif(a.output, *pack);
-  } else if (out_ext == ".lid") {
+  } else if (out_ext == "lid") {
     LidWriteOptions w;
     w.extension = a.image_ext;
     w.bits = a.bits;
@@ -111,7 +106,7 @@ int run_export(const ExportArgs& a) {
   auto img = a.sphere >= 0 ? sphere_image(**field, uint64_t(a.sphere)) : unit_image(**field, uint64_t(a.unit));
   if (!img.ok()) return report_error("export", img.status());
   ImageWriteOptions w;
-  w.bits = extension(a.output) == ".exr" && a.bits == 8 ? 16 : a.bits;
+  w.bits = lower_extension(a.output) == "exr" && a.bits == 8 ? 16 : a.bits;
   Status st = write_image(a.output, *img, w);
   if (!st.ok()) return report_error("export", st);
   std::printf("wrote %s: %dx%d\n", a.output.c_str(), img->width, img->height);

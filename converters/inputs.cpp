@@ -12,6 +12,7 @@
 #include "converters/slab_geometry.h"
 #include "converters/text_tokens.h"
 #include "format/core/file_io.h"
+#include "format/core/path.h"
 
 namespace slf {
 namespace fs = std::filesystem;
@@ -512,11 +513,10 @@ StatusOr<InputKind> detect_input(const std::string& path) {
       if (std::regex_match(e.path().filename().string(), name)) return InputKind::kGantry;
     return InvalidArgument(quoted(path) + ": a folder with neither parameters.cfg (HCI) nor out_RR_CC_Y_X_.png views (gantry)");
   }
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext == ".lid") return InputKind::kLid;
-  if (ext == ".lif") return InputKind::kLif;
-  if (ext == ".json") return InputKind::kJson;
+  const std::string ext = lower_extension(path);
+  if (ext == "lid") return InputKind::kLid;
+  if (ext == "lif") return InputKind::kLif;
+  if (ext == "json") return InputKind::kJson;
   if (!fs::exists(path, ec)) return NotFound(quoted(path) + ": no such file or folder");
   return InvalidArgument(quoted(path) + ": unknown input type (expected .lid, .lif, .json, an HCI or a gantry folder)");
 }

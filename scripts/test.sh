@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The README's second command: every test. Builds what is missing first.
-#   scripts/test.sh           release suite, ASan+UBSan suite, fuzzers (about a minute each)
+#   scripts/test.sh           release suite, ASan+UBSan suite, fuzzers (scripts/fuzz.sh --ci)
 #   scripts/test.sh --quick   release suite only
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,6 +25,6 @@ ctest --preset asan -j"$jobs" -LE no-asan
 
 if [ -x scripts/fuzz.sh ]; then
   echo "== fuzzers =="
-  scripts/fuzz.sh "${SLF_FUZZ_SECONDS:-60}"
+  scripts/fuzz.sh --ci
 fi
 echo "all test stages passed"

@@ -17,3 +17,7 @@ foreach(area core geometry codec image mesh container reader converters scene va
     add_subdirectory(${area})
   endif()
 endforeach()
+# The fuzz targets' replay form (their libFuzzer form is the `fuzz` preset's).
+if(NOT SLF_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

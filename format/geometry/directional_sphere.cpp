@@ -9,20 +9,12 @@
 
 #include <glm/geometric.hpp>
 
+#include "format/geometry/direction.h"
 #include "format/geometry/octahedral_map.h"
 
 namespace slf {
 namespace geometry_detail {
 namespace {
-
-// Brings the largest component into [1, 2) by a power of two (exact), so the component sum
-// neither overflows nor loses the bits of denormal inputs. Only taken outside 2^+-500.
-glm::dvec3 rescaled(const glm::dvec3& d) {
-  const double m = std::max({std::fabs(d.x), std::fabs(d.y), std::fabs(d.z)});
-  if (m > 0x1p-500 && m < 0x1p500) return d;
-  const int e = std::ilogb(m);
-  return {std::ldexp(d.x, -e), std::ldexp(d.y, -e), std::ldexp(d.z, -e)};
-}
 
 int base_of(const glm::dvec3& d) {
   return (d.x >= 0 ? 1 : 0) | (d.y >= 0 ? 0 : 2) | (d.z >= 0 ? 0 : 4);
@@ -47,9 +39,12 @@ int local_of_cell(Cell cell, int level, int* lr, int* lc) {
 }
 
 FacePoint face_point(const glm::dvec3& direction, DirectionalMap map) {
-  const glm::dvec3 d = rescaled(direction);
+  // The rescale keeps the component sum from overflowing and denormal inputs from losing bits.
+  const glm::dvec3 d = direction_rescaled(direction);
   FacePoint p;
-  p.base = base_of(d);
+  // The octant comes from the input: the rescale can flush a tiny negative component to -0,
+  // which would move the direction into the positive octant.
+  p.base = base_of(is_direction(direction) ? direction : d);
   const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
   if (map == DirectionalMap::kOctahedral) {
     const double s = ax + ay + az;
@@ -162,11 +157,6 @@ namespace gd = geometry_detail;
 
 namespace {
 
-bool finite_nonzero(const glm::dvec3& d) {
-  return std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z) &&
-         (d.x != 0 || d.y != 0 || d.z != 0);
-}
-
 // Lattice corners (in units of 1/n) of a leaf, in an order that is counter-clockwise in the
 // (b, c) plane of the face; the face's orientation on the sphere is fixed up by the caller.
 std::array<std::array<int, 3>, 3> lattice_corners(const gd::LatticeCell& lc) {
@@ -192,10 +182,7 @@ StatusOr<DirectionalSphere> DirectionalSphere::Create(int level, DirectionalMap 
 }
 
 StatusOr<Cell> DirectionalSphere::locate(const glm::dvec3& direction) const {
-  if (!finite_nonzero(direction))
-    return InvalidArgument("direction (" + std::to_string(direction.x) + ", " +
-                           std::to_string(direction.y) + ", " + std::to_string(direction.z) +
-                           ") is zero, NaN or infinite");
+  if (!is_direction(direction)) return InvalidArgument(describe_bad_direction(direction));
   return locate_unchecked(direction);
 }
 
@@ -322,15 +309,16 @@ CellStencil finish(std::array<WeightedCell, 4> w, int count) {
     out.weights[slot] += wt;
     sum += wt;
   }
-  out.weights[out.count - 1] = std::max(0.0f, out.weights[out.count - 1] + (1.0f - sum));
+  // The float rounding goes to the largest weight (at least 1/4), so no weight becomes 0.
+  const int largest = int(std::max_element(out.weights.begin(), out.weights.begin() + out.count) - out.weights.begin());
+  out.weights[largest] += 1.0f - sum;
   return out;
 }
 
 }  // namespace
 
 CellStencil DirectionalSphere::stencil(const glm::dvec3& direction) const {
-  const glm::dvec3 d = finite_nonzero(direction) ? direction : glm::dvec3(0, 0, 1);
-  const gd::FacePoint fp = gd::face_point(d, map_);
+  const gd::FacePoint fp = gd::face_point(direction, map_);
   const int n = 1 << level_;
   const std::array<double, 3> p = {fp.a * n, fp.b * n, fp.c * n};
   const gd::LatticeCell lc = gd::lattice_cell(fp.a, fp.b, fp.c, level_);

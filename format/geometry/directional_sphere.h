@@ -49,7 +49,8 @@ class DirectionalSphere {
   // The leaf containing `direction` (any finite non-zero vector, normalised or not).
   // Zero, NaN or infinite input is kInvalidArgument. Ties on boundaries follow spec/geometry.md.
   StatusOr<Cell> locate(const glm::dvec3& direction) const;
-  // Hot-path form: the caller guarantees a finite non-zero direction.
+  // Hot-path form: the caller checks the direction; zero, NaN or infinite input gives the
+  // cell of +z rather than an error.
   Cell locate_unchecked(const glm::dvec3& direction) const;
 
   // Interpolation stencil over the samples neighbouring `direction`: 3 cells (4 next to the

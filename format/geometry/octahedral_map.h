@@ -27,7 +27,7 @@ inline double sign_x(int base) { return (base & 1) ? 1.0 : -1.0; }
 inline double sign_y(int base) { return (base & 2) ? -1.0 : 1.0; }
 inline double sign_z(int base) { return (base & 4) ? -1.0 : 1.0; }
 
-// Any finite non-zero vector. Exact for inputs whose component sum is exact.
+// Any vector (not a direction: +z, see direction.h). Exact for inputs whose component sum is exact.
 FacePoint face_point(const glm::dvec3& direction, DirectionalMap map);
 // Unit direction of a face point (a, b, c >= 0, summing to 1).
 glm::dvec3 direction_of(const FacePoint& p, DirectionalMap map);

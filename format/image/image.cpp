@@ -7,6 +7,7 @@
 
 #include "format/core/checked.h"
 #include "format/core/file_io.h"
+#include "format/core/path.h"
 #include "format/image/image_internal.h"
 
 namespace slf {
@@ -57,11 +58,7 @@ uint8_t to_u8(float v) {
 }
 
 ImageFileType image_type_from_path(const std::string& path) {
-  auto dot = path.find_last_of('.');
-  auto slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return ImageFileType::kAuto;
-  std::string ext = path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string ext = lower_extension(path);
   if (ext == "png") return ImageFileType::kPng;
   if (ext == "tif" || ext == "tiff") return ImageFileType::kTiff;
   if (ext == "exr") return ImageFileType::kExr;

@@ -193,6 +193,16 @@ int add_attribute(draco::Mesh* mesh, draco::GeometryAttribute::Type type, int co
   return id;
 }
 
+// Draco converts a DT_BOOL attribute by loading its bytes as C++ bool, which is undefined for
+// any byte but 0 and 1; such an attribute (or one of no type) is refused before conversion.
+Status check_numeric(const std::string& name, const draco::PointAttribute& att, const char* what) {
+  const draco::DataType t = att.data_type();
+  if (t == draco::DT_BOOL || t == draco::DT_INVALID || t >= draco::DT_TYPES_COUNT)
+    return FormatError(quoted(name) + ": Draco " + what + " attribute has data type " + std::to_string(int(t)) +
+                       " (an integer or float type is required)");
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<Mesh> decode_draco_named(const std::string& name, const uint8_t* data, size_t size,
@@ -226,6 +236,7 @@ StatusOr<Mesh> decode_draco_named(const std::string& name, const uint8_t* data, 
   const draco::PointAttribute* pos = cloud->GetNamedAttribute(draco::GeometryAttribute::POSITION);
   if (!pos || pos->num_components() != 3)
     return FormatError(quoted(name) + ": Draco mesh has no 3-component POSITION attribute");
+  SLF_RETURN_IF_ERROR(check_numeric(name, *pos, "POSITION"));
 
   // Point -> original vertex index; identity when the data carries no vertex ids.
   std::vector<uint32_t> vertex_of(points);
@@ -278,6 +289,7 @@ StatusOr<Mesh> decode_draco_named(const std::string& name, const uint8_t* data, 
   }
   if (const auto* att = cloud->GetNamedAttribute(draco::GeometryAttribute::NORMAL)) {
     if (att->num_components() == 3) {
+      SLF_RETURN_IF_ERROR(check_numeric(name, *att, "NORMAL"));
       mesh.normals.resize(vertices);
       for (uint64_t v = 0; v < vertices; ++v)
         att->ConvertValue<float>(att->mapped_index(draco::PointIndex(point_of[v])), 3, &mesh.normals[v].x);
@@ -285,6 +297,7 @@ StatusOr<Mesh> decode_draco_named(const std::string& name, const uint8_t* data, 
   }
   if (const auto* att = cloud->GetNamedAttribute(draco::GeometryAttribute::TEX_COORD)) {
     if (att->num_components() == 2) {
+      SLF_RETURN_IF_ERROR(check_numeric(name, *att, "TEX_COORD"));
       mesh.texcoords.resize(vertices);
       for (uint64_t v = 0; v < vertices; ++v)
         att->ConvertValue<float>(att->mapped_index(draco::PointIndex(point_of[v])), 2, &mesh.texcoords[v].x);

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "format/core/file_io.h"
+#include "format/core/path.h"
 #include "format/mesh/mesh_internal.h"
 
 namespace slf {
@@ -49,15 +50,6 @@ void canonicalize_triangles(Mesh* mesh) {
 }
 
 namespace {
-
-std::string lower_extension(const std::string& path) {
-  auto dot = path.find_last_of('.');
-  auto slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-  std::string ext = path.substr(dot + 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
-}
 
 // Bytes a mesh file may hold per vertex and triangle, generously: an ASCII PLY or OBJ line
 // of 4 KiB each. Caps the file size read into memory from the caller's limits.

@@ -14,6 +14,7 @@
 #include "format/core/checked.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
+#include "format/geometry/direction.h"
 #include "reader/src/triangle_locator.h"
 
 namespace slf {
@@ -22,15 +23,7 @@ using namespace container;
 
 namespace {
 
-bool finite_nonzero(const glm::dvec3& d) {
-  return std::isfinite(d.x) && std::isfinite(d.y) && std::isfinite(d.z) &&
-         (d.x != 0 || d.y != 0 || d.z != 0);
-}
-
-Status bad_direction(const glm::dvec3& d) {
-  return InvalidArgument("direction (" + std::to_string(d.x) + ", " + std::to_string(d.y) + ", " +
-                         std::to_string(d.z) + ") is zero, NaN or infinite");
-}
+Status bad_direction(const glm::dvec3& d) { return InvalidArgument(describe_bad_direction(d)); }
 
 uint8_t round_channel(float v) {
   return uint8_t(std::clamp(std::lround(v), 0l, 255l));
@@ -466,7 +459,7 @@ StatusOr<Rgba> Field::sample(uint64_t vertex, Cell cell, LookupCursor* cursor) c
 Status Field::lookup_vertices(const glm::dvec3& omega, uint64_t first, std::span<Rgba> out, Filter filter,
                               LookupCursor* cursor) const {
   Impl& m = *impl_;
-  if (!finite_nonzero(omega)) return bad_direction(omega);
+  if (!is_direction(omega)) return bad_direction(omega);
   if (first > m.desc.vertex_count || out.size() > m.desc.vertex_count - first)
     return OutOfRange("vertices " + std::to_string(first) + ".." + std::to_string(first + out.size()) +
                       " outside 0.." + std::to_string(m.desc.vertex_count));
@@ -486,7 +479,7 @@ Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const g
   for (size_t i = 0; i < vertices.size(); ++i) {
     if (vertices[i] >= m.desc.vertex_count)
       return OutOfRange("vertex " + std::to_string(vertices[i]) + " >= " + std::to_string(m.desc.vertex_count));
-    if (!finite_nonzero(omegas[i])) return bad_direction(omegas[i]);
+    if (!is_direction(omegas[i])) return bad_direction(omegas[i]);
     const Impl::Probe probe = m.probe(omegas[i], filter);
     SLF_RETURN_IF_ERROR(m.lookup_one(vertices[i], filter, cursor, probe, out[i]));
   }
@@ -495,9 +488,9 @@ Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const g
 
 StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter filter, LookupCursor* cursor) const {
   Impl& m = *impl_;
-  if (!finite_nonzero(omega)) return bad_direction(omega);
+  if (!is_direction(omega)) return bad_direction(omega);
   const glm::dvec3 q = p - m.desc.centre;
-  if (!finite_nonzero(q))
+  if (!is_direction(q))
     return InvalidArgument("ray: the point is the sphere's centre or not finite");
   if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
   SLF_RETURN_IF_ERROR(m.build_locator());

@@ -6,6 +6,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "format/geometry/direction.h"
+
 namespace slf::detail {
 
 namespace {
@@ -62,7 +64,7 @@ TriangleLocator::TriangleLocator(const TriangleMesh& mesh)
   uint32_t previous = 0;
   for (int r = 0; r < grid_.height(); ++r) {
     for (int c = 0; c < grid_.width(); ++c) {
-      const glm::dvec3 d = glm::normalize(grid_.centre({r, c}));
+      const glm::dvec3 d = unit_direction(grid_.centre({r, c}));
       uint32_t found = 0;
       if (!walk(previous, d, &found)) found = hit(kNone, d).triangle;
       start_[size_t(r) * size_t(grid_.width()) + size_t(c)] = found;
@@ -137,7 +139,7 @@ TriangleHit TriangleLocator::hit(uint32_t t, const glm::dvec3& d) const {
     int best = 0;
     double best_cos = -2;
     for (int i = 0; i < 3; ++i) {
-      const double cosine = glm::dot(glm::normalize(mesh_.vertices[h.vertices[i]]), glm::normalize(d));
+      const double cosine = glm::dot(unit_direction(mesh_.vertices[h.vertices[i]]), unit_direction(d));
       if (cosine > best_cos) { best_cos = cosine; best = i; }
     }
     h.weights = {0, 0, 0};
@@ -149,7 +151,7 @@ TriangleHit TriangleLocator::hit(uint32_t t, const glm::dvec3& d) const {
 }
 
 TriangleHit TriangleLocator::locate(const glm::dvec3& direction) const {
-  const glm::dvec3 d = glm::normalize(direction);
+  const glm::dvec3 d = unit_direction(direction);
   const Cell cell = grid_.locate_unchecked(d);
   uint32_t found = 0;
   if (walk(start_[size_t(cell.row) * size_t(grid_.width()) + size_t(cell.col)], d, &found))

@@ -35,6 +35,22 @@ TEST(Crc32c, IncrementalEqualsWhole) {
   }
 }
 
+// Both implementations give the same CRC for every length and alignment (the hardware path
+// treats a misaligned head, whole words and a tail separately), continued or not.
+TEST(Crc32c, HardwareAndSoftwareAgree) {
+  std::vector<uint8_t> data(600);
+  uint32_t x = 12345;
+  for (auto& b : data) b = uint8_t((x = x * 1103515245u + 12345u) >> 23);
+  EXPECT_EQ(crc32c_software("123456789", 9), 0xE3069283u);
+  if (!crc32c_hardware_available()) GTEST_SKIP() << "no SSE4.2 on this CPU: software only";
+  EXPECT_EQ(crc32c_hardware("123456789", 9), 0xE3069283u);
+  for (size_t offset = 0; offset < 8; ++offset)
+    for (size_t n = 0; n + offset <= data.size(); n += (n < 40 ? 1 : 37)) {
+      ASSERT_EQ(crc32c_hardware(data.data() + offset, n), crc32c_software(data.data() + offset, n)) << offset << " " << n;
+      ASSERT_EQ(crc32c_hardware(data.data() + offset, n, 0xDEADBEEF), crc32c_software(data.data() + offset, n, 0xDEADBEEF));
+    }
+}
+
 TEST(Checked, OverflowIsDetected) {
   EXPECT_FALSE(checked_add(UINT64_MAX, 1).has_value());
   EXPECT_FALSE(checked_mul(uint64_t(1) << 40, uint64_t(1) << 40).has_value());

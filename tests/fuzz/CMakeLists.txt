@@ -1,41 +1,54 @@
-# libFuzzer targets (configure with the `fuzz` preset: clang-14, SLF_BUILD_FUZZERS=ON).
-# The slf libraries get coverage instrumentation and ASan+UBSan here; each target links
-# -fsanitize=fuzzer. scripts/fuzz.sh runs them with the seeds in corpus/<target>/.
-if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  message(FATAL_ERROR "SLF_BUILD_FUZZERS needs clang (cmake --preset fuzz)")
+# The fuzz targets, in two forms:
+#  - with SLF_BUILD_FUZZERS (the `fuzz` preset: clang-14): libFuzzer executables, the slf
+#    libraries instrumented for coverage with ASan + UBSan; scripts/fuzz.sh runs them.
+#  - otherwise (from tests/): replay_<target>, the same target over its seeds and every input
+#    a fuzzer once failed on (corpus/<name>/, regressions/<name>/), registered with ctest, so
+#    each configuration (release, asan) keeps those inputs passing.
+set(SLF_FUZZ_TARGETS
+    "geometry:slf_geometry" "codec:slf_codec" "validator:slf_validator" "reader:slf"
+    "lid:slf_converters" "lif:slf_converters" "scene:slf_scene")
+
+if(SLF_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SLF_BUILD_FUZZERS needs clang (cmake --preset fuzz)")
+  endif()
+  set(SLF_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                     -fno-omit-frame-pointer)
+  foreach(lib slf_core slf_geometry slf_codec slf_image slf_mesh slf_container slf_reader_objects slf
+              slf_converters slf_scene slf_validator)
+    if(TARGET ${lib})
+      get_target_property(kind ${lib} TYPE)
+      if(NOT kind STREQUAL "INTERFACE_LIBRARY")
+        target_compile_options(${lib} PRIVATE ${SLF_FUZZ_FLAGS})
+      endif()
+    endif()
+  endforeach()
 endif()
 
-set(SLF_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                   -fno-omit-frame-pointer)
-foreach(lib slf_core slf_geometry slf_codec slf_image slf_mesh slf_container slf_reader_objects slf
-            slf_converters slf_scene slf_validator)
-  if(TARGET ${lib})
-    get_target_property(kind ${lib} TYPE)
-    if(NOT kind STREQUAL "INTERFACE_LIBRARY")
-      target_compile_options(${lib} PRIVATE ${SLF_FUZZ_FLAGS})
+foreach(entry ${SLF_FUZZ_TARGETS})
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 name)
+  list(GET parts 1 lib)
+  if(NOT TARGET ${lib})
+    continue()
+  endif()
+  if(SLF_BUILD_FUZZERS)
+    add_executable(fuzz_${name} fuzz_${name}.cpp)
+    target_link_libraries(fuzz_${name} PRIVATE ${lib})
+    target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined
+                           -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    set_target_properties(fuzz_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+    slf_target_defaults(fuzz_${name})
+  else()
+    add_executable(replay_${name} fuzz_${name}.cpp replay_main.cpp)
+    target_link_libraries(replay_${name} PRIVATE ${lib})
+    slf_target_defaults(replay_${name})
+    set(inputs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
+      list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name})
     endif()
+    add_test(NAME fuzz_replay.${name} COMMAND replay_${name} ${inputs})
+    set_tests_properties(fuzz_replay.${name} PROPERTIES LABELS fuzz)
   endif()
 endforeach()
-
-function(slf_add_fuzzer name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
-  add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS})
-  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
-                         -fno-omit-frame-pointer)
-  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
-  slf_target_defaults(${name})
-endfunction()
-
-slf_add_fuzzer(fuzz_validator LIBS slf_validator)
-if(TARGET slf)
-  slf_add_fuzzer(fuzz_reader LIBS slf)
-endif()
-if(TARGET slf_converters)
-  slf_add_fuzzer(fuzz_lid LIBS slf_converters)
-  slf_add_fuzzer(fuzz_lif LIBS slf_converters)
-endif()
-if(TARGET slf_scene)
-  slf_add_fuzzer(fuzz_scene LIBS slf_scene)
-endif()

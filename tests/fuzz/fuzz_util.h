@@ -6,8 +6,19 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
+
+// A fuzz target's invariant: on failure, says which one (file:line and the condition) and
+// aborts, which libFuzzer and the replay runner both report as a failing input.
+#define SLF_FUZZ_CHECK(condition)                                                            \
+  do {                                                                                       \
+    if (!(condition)) {                                                                      \
+      std::fprintf(stderr, "%s:%d: fuzz invariant failed: %s\n", __FILE__, __LINE__, #condition); \
+      std::abort();                                                                          \
+    }                                                                                        \
+  } while (false)
 
 namespace slf::fuzz {
 

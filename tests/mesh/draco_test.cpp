@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include <draco/compression/encode.h>
+#include <draco/mesh/mesh.h>
 #include <glm/geometric.hpp>
 
 #include "format/mesh/mesh.h"
@@ -175,6 +177,28 @@ TEST(Draco, CorruptedBodyIsAnErrorNotACrash) {
         for (uint32_t v : t) ASSERT_LT(v, r->positions.size());
     }
   }
+}
+
+// A Draco file is free to give POSITION the type bool; converting it would load arbitrary
+// bytes as C++ bool (undefined), so the decoder must refuse it first (a fuzzer found this).
+TEST(Draco, BoolPositionAttributeIsAFormatError) {
+  draco::Mesh dm;
+  dm.set_num_points(3);
+  draco::GeometryAttribute ga;
+  ga.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_BOOL, false, 3, 0);
+  const int id = dm.AddAttribute(ga, true, 3);
+  const uint8_t values[3][3] = {{117, 23, 0}, {1, 0, 200}, {0, 9, 1}};
+  for (uint32_t i = 0; i < 3; ++i)
+    dm.attribute(id)->SetAttributeValue(draco::AttributeValueIndex(i), values[i]);
+  dm.AddFace({draco::PointIndex(0), draco::PointIndex(1), draco::PointIndex(2)});
+  draco::Encoder encoder;
+  encoder.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
+  draco::EncoderBuffer buffer;
+  ASSERT_TRUE(encoder.EncodeMeshToBuffer(dm, &buffer).ok());
+  auto out = decode_draco(reinterpret_cast<const uint8_t*>(buffer.data()), buffer.size());
+  ASSERT_FALSE(out.ok());
+  EXPECT_EQ(out.status().code(), ErrorCode::kFormatError) << out.status().to_string();
+  EXPECT_NE(out.status().message().find("POSITION"), std::string::npos) << out.status().to_string();
 }
 
 TEST(Draco, DeclaredCountsOverLimitsAreRefusedBeforeDecoding) {

@@ -239,6 +239,15 @@ TEST(Reader, RayBlendsTheTriangleCorners) {
   for (const glm::dvec3 d : {glm::dvec3(0, 0, 1), glm::dvec3(0, 0, -1), glm::dvec3(1, 0, 0), glm::dvec3(1, 1, 0),
                              glm::dvec3(1e-310, 1e-310, 1)})
     EXPECT_TRUE(f->ray(f->description().centre + d, omega).ok());
+  // Points so far or so near that the squared distance overflows or underflows (a fuzzer found
+  // the far case) still name the triangle of their direction from the centre.
+  const glm::dvec3 c = f->description().centre;
+  const glm::dvec3 along = model[mesh.triangles[0][0]] - c;
+  const Rgba at_vertex = *f->ray(c + along, omega, Filter::kNearest);
+  for (double scale : {1e200, 1e300, 1e-160}) {
+    if (c + along * scale == c) continue;  // too near to be told from the centre
+    EXPECT_EQ(*f->ray(c + along * scale, omega, Filter::kNearest), at_vertex) << scale;
+  }
 }
 
 TEST(Reader, ConcurrentLookupsWithOwnCursors) {
