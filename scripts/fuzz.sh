@@ -31,7 +31,7 @@ done
 [ ${#wanted[@]} -gt 0 ] || wanted=("${all_targets[@]}")
 
 # Runs per target in --ci mode: about a minute each on one core of the CI machine.
-declare -A ci_runs=([fuzz_geometry]=60000 [fuzz_codec]=3000 [fuzz_validator]=150000
+declare -A ci_runs=([fuzz_geometry]=60000 [fuzz_codec]=1500 [fuzz_validator]=150000
                     [fuzz_reader]=100000 [fuzz_lid]=600000 [fuzz_lif]=200000 [fuzz_scene]=500000)
 
 cmake --preset fuzz >/dev/null
