@@ -493,17 +493,27 @@ class Checker {
     }
 
     const auto finite_at = [&](uint64_t rel) { return std::isfinite(load_f64le(b + rel)); };
-    field(c::kCentre, 32, finite_at(32) && finite_at(40) && finite_at(48), "centre is not finite");
+    // Bounds of spec/slf.md: every model- and world-frame distance and its square stay finite.
+    constexpr double kMaxCoordinate = 1e15, kMinRadius = 1e-15;
+    const auto bounded_at = [&](uint64_t rel) { return std::fabs(load_f64le(b + rel)) <= kMaxCoordinate; };
+    if (!(finite_at(32) && finite_at(40) && finite_at(48)))
+      field(c::kCentre, 32, false, "centre is not finite");
+    else
+      field(c::kCentre, 32, bounded_at(32) && bounded_at(40) && bounded_at(48), "centre has a component outside [-1e15, 1e15]");
     const double radius = load_f64le(b + 56);
-    field(c::kRadius, 56, std::isfinite(radius) && radius > 0, "radius is " + std::to_string(radius) + ", expected finite > 0");
+    field(c::kRadius, 56, radius >= kMinRadius && radius <= kMaxCoordinate,
+          "radius is " + std::to_string(radius) + ", expected in [1e-15, 1e15]");
     double m[16];
     bool finite = true;
     for (int i = 0; i < 16; ++i) {
       m[i] = load_f64le(b + 64 + 8 * i);
       finite = finite && std::isfinite(m[i]);
     }
+    const bool bounded = std::all_of(m, m + 16, [&](double v) { return std::fabs(v) <= kMaxCoordinate; });
     if (!finite) {
       field(c::kWorldTransform, 64, false, "world_transform has a non-finite element");
+    } else if (!bounded) {
+      field(c::kWorldTransform, 64, false, "world_transform has an element outside [-1e15, 1e15]");
     } else if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) {
       field(c::kWorldTransform, 160, false, "world_transform's last row is not 0 0 0 1 (not affine)");
     } else {

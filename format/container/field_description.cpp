@@ -45,8 +45,14 @@ Status validate_description(const FieldDescription& d) {
   if (d.vertex_count == 0) return bad("vertex_count must be at least 1");
   if (d.vertex_count > (uint64_t(1) << 32)) return bad("vertex_count must be at most 2^32");
   if (!is_finite_all(&d.centre[0], 3)) return bad("centre must be finite");
-  if (!std::isfinite(d.radius) || !(d.radius > 0)) return bad("radius must be finite and > 0");
+  for (int i = 0; i < 3; ++i)
+    if (std::fabs(d.centre[i]) > kMaxCoordinate)
+      return bad("centre component " + std::to_string(d.centre[i]) + " is outside [-1e15, 1e15]");
+  if (!(d.radius >= kMinRadius && d.radius <= kMaxCoordinate))
+    return bad("radius " + std::to_string(d.radius) + " is outside [1e-15, 1e15]");
   if (!is_finite_all(d.world_transform.data(), 16)) return bad("world_transform must be finite");
+  for (double v : d.world_transform)
+    if (std::fabs(v) > kMaxCoordinate) return bad("world_transform element " + std::to_string(v) + " is outside [-1e15, 1e15]");
   const auto& m = d.world_transform;
   if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
     return bad("world_transform must be affine (last row 0 0 0 1)");

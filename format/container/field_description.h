@@ -20,6 +20,11 @@ enum class AlphaMode : uint8_t { kNone = 0, kStraight = 1, kPremultiplied = 2 };
 inline constexpr std::array<double, 16> kIdentityTransform = {1, 0, 0, 0, 0, 1, 0, 0,
                                                               0, 0, 1, 0, 0, 0, 0, 1};
 
+// Bounds of spec/slf.md (field description): with them every model- and world-frame
+// coordinate, distance and squared distance is finite and normal in binary64.
+constexpr double kMaxCoordinate = 1e15;  // |centre_i|, radius and |world_transform_ij| at most
+constexpr double kMinRadius = 1e-15;
+
 struct FieldDescription {
   PositionalKind positional_kind = PositionalKind::kGenerated;
   PositionalBase positional_base = PositionalBase::kOctahedron;  // kGenerated only
@@ -33,8 +38,8 @@ struct FieldDescription {
   ColourSpace colour_space = ColourSpace::kSrgb;
   AlphaMode alpha_mode = AlphaMode::kNone;  // kNone iff channels == 3
   uint64_t vertex_count = 0;
-  glm::dvec3 centre{0.0, 0.0, 0.0};  // model frame, the source's world units
-  double radius = 1.0;
+  glm::dvec3 centre{0.0, 0.0, 0.0};  // model frame, the source's world units; |c_i| <= kMaxCoordinate
+  double radius = 1.0;               // kMinRadius..kMaxCoordinate
   std::array<double, 16> world_transform = kIdentityTransform;  // row-major, affine
 
   // Figures computed by the writer from the coded units (inputs to FieldWriter are ignored).

@@ -214,6 +214,24 @@ TEST(Writer, AtomicAndRefusesBadInput) {
   bad = ref.desc;
   bad.radius = std::nan("");
   EXPECT_EQ(FieldWriter::Create(temp_path("x.slf").string(), bad, {}).status().code(), ErrorCode::kInvalidArgument);
+  // Finite but outside the bounds that keep squared distances finite (spec/slf.md).
+  for (double r : {1e300, 2e15, 1e-300, 1e-16}) {
+    bad = ref.desc;
+    bad.radius = r;
+    const auto w = FieldWriter::Create(temp_path("x.slf").string(), bad, {});
+    EXPECT_EQ(w.status().code(), ErrorCode::kInvalidArgument) << r;
+    EXPECT_NE(w.status().message().find("radius"), std::string::npos) << w.status().to_string();
+  }
+  bad = ref.desc;
+  bad.centre.y = -1e16;
+  EXPECT_EQ(FieldWriter::Create(temp_path("x.slf").string(), bad, {}).status().code(), ErrorCode::kInvalidArgument);
+  bad = ref.desc;
+  bad.world_transform[5] = 1e16;
+  EXPECT_EQ(FieldWriter::Create(temp_path("x.slf").string(), bad, {}).status().code(), ErrorCode::kInvalidArgument);
+  bad = ref.desc;
+  bad.radius = 1e15;  // the bounds themselves are allowed
+  bad.centre = {-1e15, 1e15, 0};
+  EXPECT_TRUE(FieldWriter::Create(temp_path("x.slf").string(), bad, {}).ok());
 }
 
 TEST(Writer, ShortGroupOnlyAtTheEnd) {

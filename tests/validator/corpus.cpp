@@ -413,7 +413,12 @@ void description_cases(Maker& m) {
   m.add(c::kUnitCount, "unit_count_2_32", m.fdsc([](uint8_t* b) { store_u64le(b + 24, uint64_t(1) << 32); }));
   m.add(c::kCentre, "centre", m.fdsc([](uint8_t* b) { store_f64(b + 40, std::nan("")); }));
   m.add(c::kRadius, "radius", m.fdsc([](uint8_t* b) { store_f64(b + 56, 0.0); }));
+  // Finite but past the bounds that keep squared distances finite (spec/slf.md).
+  m.add(c::kCentre, "centre_far", m.fdsc([](uint8_t* b) { store_f64(b + 32, -2e15); }));
+  m.add(c::kRadius, "radius_huge", m.fdsc([](uint8_t* b) { store_f64(b + 56, 1e300); }));
+  m.add(c::kRadius, "radius_tiny", m.fdsc([](uint8_t* b) { store_f64(b + 56, 1e-300); }));
   m.add(c::kWorldTransform, "world_transform", m.fdsc([](uint8_t* b) { store_f64(b + 64 + 8 * 12, 1.0); }));
+  m.add(c::kWorldTransform, "world_transform_huge", m.fdsc([](uint8_t* b) { store_f64(b + 64, 1e20); }));
   m.add(c::kWorldTransform, "world_transform_singular", m.fdsc([](uint8_t* b) { store_f64(b + 64, 0.0); store_f64(b + 64 + 40, 0.0); }));
   m.add(c::kStatedNotFinite, "stated_not_finite", m.fdsc([](uint8_t* b) { store_f64(b + 192, INFINITY); }));
   validator::Limits few_units;
