@@ -31,15 +31,6 @@ bool origin_less(const glm::dvec3& a, const glm::dvec3& b) {
   return a.z < b.z;
 }
 
-CellStencil stencil_for(const DirectionalSphere& sphere, const glm::dvec3& direction, ColourFilter filter) {
-  if (filter == ColourFilter::kLinear) return sphere.stencil(direction);
-  CellStencil s;
-  s.cells[0] = sphere.locate_unchecked(direction);
-  s.weights[0] = 1.0f;
-  s.count = 1;
-  return s;
-}
-
 // RGB of one sphere (3 bytes per cell, row-major) filtered by `stencil`; alpha 255.
 void filter_sphere(const uint8_t* rgb, int width, const CellStencil& stencil, uint8_t* out) {
   float sum[3] = {0, 0, 0};

@@ -12,6 +12,7 @@
 #include <glm/vec3.hpp>
 
 #include "format/core/status.h"
+#include "format/geometry/directional_sphere.h"
 #include "viewer/render_backend.h"
 #include "scene/camera.h"
 
@@ -21,6 +22,10 @@ enum class ColourFilter : uint8_t {
   kNearest,  // the directional sample whose cell holds the direction
   kLinear,   // weighted over the neighbouring directional samples (DirectionalSphere::stencil)
 };
+
+// The cells (and weights) `filter` reads for `direction`: one cell with weight 1 for
+// kNearest, DirectionalSphere::stencil for kLinear. For in-memory colour sources.
+CellStencil stencil_for(const DirectionalSphere& sphere, const glm::dvec3& direction, ColourFilter filter);
 
 // Where vertex colours come from: the reader (viewer/reader_colour_source.h), or an
 // in-memory source in tests. Directions are unit vectors in FIELD space (before the field's

@@ -26,16 +26,6 @@ FunctionColourSource::FunctionColourSource(int64_t vertex_count, DirectionalSphe
       colour_(std::move(colour)),
       threads_(threads) {}
 
-CellStencil FunctionColourSource::stencil_for(const glm::dvec3& direction,
-                                              ColourFilter filter) const {
-  if (filter == ColourFilter::kLinear) return sphere_.stencil(direction);
-  CellStencil s;
-  s.cells[0] = sphere_.locate_unchecked(direction);
-  s.weights[0] = 1.f;
-  s.count = 1;
-  return s;
-}
-
 std::array<uint8_t, 4> FunctionColourSource::filtered(uint32_t vertex,
                                                       const CellStencil& stencil) const {
   // Straight alpha: colours weighted by their alpha (as the reader blends, spec/slf.md), so a
@@ -75,7 +65,7 @@ Status FunctionColourSource::colours_for_direction(const glm::dvec3& direction,
   SLF_RETURN_IF_ERROR(check(vertices, rgba_out));
   auto located = sphere_.locate(direction);
   if (!located.ok()) return located.status();
-  const CellStencil stencil = stencil_for(direction, filter);  // located once per frame
+  const CellStencil stencil = stencil_for(sphere_, direction, filter);  // located once per frame
   const int64_t n = int64_t(vertices.size());
   parallel_for(0, (n + kChunk - 1) / kChunk, [&](int64_t chunk) {
     const int64_t end = std::min(n, (chunk + 1) * kChunk);
@@ -105,7 +95,7 @@ Status FunctionColourSource::colours_for_directions(std::span<const glm::dvec3> 
   parallel_for(0, (n + kChunk - 1) / kChunk, [&](int64_t chunk) {
     const int64_t end = std::min(n, (chunk + 1) * kChunk);
     for (int64_t i = chunk * kChunk; i < end; ++i) {
-      const auto c = filtered(vertices[i], stencil_for(directions[i], filter));
+      const auto c = filtered(vertices[i], stencil_for(sphere_, directions[i], filter));
       std::copy(c.begin(), c.end(), rgba_out.begin() + i * 4);
     }
   }, threads_);

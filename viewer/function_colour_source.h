@@ -34,7 +34,6 @@ class FunctionColourSource final : public VertexColourSource {
 
  private:
   std::array<uint8_t, 4> filtered(uint32_t vertex, const CellStencil& stencil) const;
-  CellStencil stencil_for(const glm::dvec3& direction, ColourFilter filter) const;
   Status check(std::span<const uint32_t> vertices, std::span<uint8_t> rgba_out) const;
 
   int64_t vertex_count_;

@@ -138,8 +138,9 @@ TriangleHit TriangleLocator::hit(uint32_t t, const glm::dvec3& d) const {
     // Degenerate (d along an edge of a sliver): the nearest corner carries everything.
     int best = 0;
     double best_cos = -2;
+    const glm::dvec3 u = unit_direction(d);
     for (int i = 0; i < 3; ++i) {
-      const double cosine = glm::dot(unit_direction(mesh_.vertices[h.vertices[i]]), unit_direction(d));
+      const double cosine = glm::dot(unit_direction(mesh_.vertices[h.vertices[i]]), u);
       if (cosine > best_cos) { best_cos = cosine; best = i; }
     }
     h.weights = {0, 0, 0};
