@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/options.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "converters/slab_source.h"
@@ -171,7 +172,7 @@ std::function<int()> setup_convert(CLI::App& sub) {
   s.add_option("--radius", a->radius, "Positional sphere radius (default: half the diagonal of the st quads' box, "
                                       "which encloses it; parts of the object outside are seen only along lines "
                                       "that also cross the sphere); 1e-15 to 1e15, like each centre "
-                                      "component")->check(CLI::Range(1e-15, 1e15));
+                                      "component")->check(radius_range());
   s.add_option("--radius-scale", a->radius_scale, "Multiplies the derived radius")->check(CLI::PositiveNumber)
       ->capture_default_str();
   s.add_option("--background", a->background, "Colour of uncovered rays r,g,b[,a] in [0, 1] (default 0,0,0,0)");

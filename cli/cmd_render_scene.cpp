@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/options.h"
 #include "converters/field_builder.h"
 #include "scene/scene.h"
 
@@ -200,7 +201,7 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--alpha", o->alpha, "With --slf: fraction of wavelet coefficients kept")->capture_default_str();
   sub.add_option("--radius", o->radius,
                  "With --slf: positional sphere radius about the origin (default: from the scene's bounds); "
-                 "1e-15 to 1e15")->check(CLI::Range(1e-15, 1e15));
+                 "1e-15 to 1e15")->check(radius_range());
   sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub.add_flag("--quiet", o->quiet, "No progress output");
   return [o]() { return run(*o); };

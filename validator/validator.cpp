@@ -20,6 +20,7 @@
 #include "format/core/checked.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
+#include "format/core/text.h"
 #include "format/geometry/positional_sphere.h"
 #include "format/mesh/mesh.h"
 #include "validator/issue_codes.h"
@@ -502,7 +503,7 @@ class Checker {
       field(c::kCentre, 32, bounded_at(32) && bounded_at(40) && bounded_at(48), "centre has a component outside [-1e15, 1e15]");
     const double radius = load_f64le(b + 56);
     field(c::kRadius, 56, radius >= kMinRadius && radius <= kMaxCoordinate,
-          "radius is " + std::to_string(radius) + ", expected in [1e-15, 1e15]");
+          "radius is " + format_double(radius) + ", expected in [1e-15, 1e15]");
     double m[16];
     bool finite = true;
     for (int i = 0; i < 16; ++i) {
@@ -935,12 +936,6 @@ class Checker {
         add(c::kStatedRatio, at(fdsc, 208),
             where(fdsc, 208) + ": stated_ratio is " + format_double(d.ratio) + ", measured " + format_double(ratio));
     }
-  }
-
-  static std::string format_double(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
   }
 
   const uint8_t* file_;

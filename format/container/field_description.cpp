@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include "format/core/text.h"
+
 namespace slf {
 namespace {
 
@@ -47,12 +49,12 @@ Status validate_description(const FieldDescription& d) {
   if (!is_finite_all(&d.centre[0], 3)) return bad("centre must be finite");
   for (int i = 0; i < 3; ++i)
     if (std::fabs(d.centre[i]) > kMaxCoordinate)
-      return bad("centre component " + std::to_string(d.centre[i]) + " is outside [-1e15, 1e15]");
+      return bad("centre component " + format_double(d.centre[i]) + " is outside [-1e15, 1e15]");
   if (!(d.radius >= kMinRadius && d.radius <= kMaxCoordinate))
-    return bad("radius " + std::to_string(d.radius) + " is outside [1e-15, 1e15]");
+    return bad("radius " + format_double(d.radius) + " is outside [1e-15, 1e15]");
   if (!is_finite_all(d.world_transform.data(), 16)) return bad("world_transform must be finite");
   for (double v : d.world_transform)
-    if (std::fabs(v) > kMaxCoordinate) return bad("world_transform element " + std::to_string(v) + " is outside [-1e15, 1e15]");
+    if (std::fabs(v) > kMaxCoordinate) return bad("world_transform element " + format_double(v) + " is outside [-1e15, 1e15]");
   const auto& m = d.world_transform;
   if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
     return bad("world_transform must be affine (last row 0 0 0 1)");

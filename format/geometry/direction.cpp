@@ -5,6 +5,8 @@
 
 #include <glm/geometric.hpp>
 
+#include "format/core/text.h"
+
 namespace slf {
 
 bool is_direction(const glm::dvec3& d) {
@@ -27,8 +29,8 @@ glm::dvec3 unit_direction(const glm::dvec3& d) {
 }
 
 std::string describe_bad_direction(const glm::dvec3& d) {
-  return "direction (" + std::to_string(d.x) + ", " + std::to_string(d.y) + ", " +
-         std::to_string(d.z) + ") is zero, NaN or infinite";
+  return "direction (" + format_double(d.x) + ", " + format_double(d.y) + ", " + format_double(d.z) +
+         ") is zero, NaN or infinite";
 }
 
 }  // namespace slf

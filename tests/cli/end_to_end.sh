@@ -49,7 +49,11 @@ set +e
 [ $rc -eq 2 ] || fail "validate of a missing file exited $rc, want 2"
 grep -q nothing.slf "$work/err.txt" || fail "the error does not name the missing file"
 "$slf" convert "$work/missing.lid" -o "$work/x.slf" >/dev/null 2>"$work/err.txt"; rc=$?
+"$slf" convert "$work/cube/cube.lid" -o "$work/far.slf" --radius 1e300 >/dev/null 2>"$work/err_radius.txt"; rc_radius=$?
 set -e
+[ $rc_radius -eq 1 ] || fail "convert --radius 1e300 exited $rc_radius, want 1 (usage)"
+grep -q "radius 1e300 is outside" "$work/err_radius.txt" || fail "the --radius error does not say the bounds"
+[ ! -e "$work/far.slf" ] || fail "a refused --radius left an output file"
 [ $rc -ne 0 ] || fail "convert of a missing input succeeded"
 grep -q missing.lid "$work/err.txt" || fail "convert's error does not name the input"
 [ ! -e "$work/x.slf" ] || fail "a failed convert left an output file"
