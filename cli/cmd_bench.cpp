@@ -7,7 +7,6 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -20,6 +19,8 @@
 #include <vector>
 
 #include "bench/report/bench_sources.h"
+#include "cli/bench_fidelity.h"
+#include "cli/bench_truth.h"
 #include "cli/command.h"
 #include "converters/field_builder.h"
 #include "format/core/file_io.h"
@@ -35,8 +36,6 @@ namespace {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-constexpr double kPsnrCapDb = 100.0;  // identical images (JSON has no infinity)
 
 enum class RowKind { kSlf, kRaw, kZstd, kJpeg };
 
@@ -153,29 +152,6 @@ std::vector<RowSpec> sweep_rows(bool small) {
   return rows;
 }
 
-// ---------------------------------------------------------------- ground truth and PSNR
-struct Views {
-  std::vector<Camera> cameras;
-  std::vector<std::vector<uint8_t>> truth;  // RGB codes per view
-  std::vector<std::vector<uint8_t>> mask;   // 1 where the pixel's ray meets the scene's box
-  double seconds = 0;
-};
-
-bool ray_meets_box(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo, const glm::dvec3& hi) {
-  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return false;
-      continue;
-    }
-    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t0 <= t1;
-}
-
 // The turntable's cameras: the field's bounding sphere fills 90 % of the view (as `slf view`).
 Camera base_camera(const Settings& s, Projection projection, const bench::SampledField& f) {
   Camera c;
@@ -191,53 +167,7 @@ Camera base_camera(const Settings& s, Projection projection, const bench::Sample
 }
 
 StatusOr<Views> render_truth(const Scene& scene, const Camera& base, const Settings& s) {
-  const auto t0 = std::chrono::steady_clock::now();
-  Views v;
-  glm::dvec3 lo, hi;
-  scene.bounds(lo, hi);
-  Progress bar("ground truth (" + std::string(base.projection == Projection::kParallel ? "parallel" : "perspective") + ")",
-               uint64_t(s.views), "views", s.progress);
-  for (int k = 0; k < s.views; ++k) {
-    Camera c = base;
-    c.azimuth_deg = base.azimuth_deg + 360.0 * double(k) / double(s.views);
-    RenderOptions ro;
-    ro.threads = s.threads;
-    ro.progress = Progress::Mode::kQuiet;
-    SLF_ASSIGN_OR_RETURN(Image img, render_image(scene, c, ro));
-    const size_t n = size_t(c.width) * size_t(c.height);
-    std::vector<uint8_t> rgb(n * 3), mask(n);
-    for (size_t i = 0; i < n; ++i)
-      for (int ch = 0; ch < 3; ++ch) rgb[i * 3 + ch] = to_u8(img.data[i * size_t(img.channels) + size_t(ch)]);
-    for (int y = 0; y < c.height; ++y)
-      for (int x = 0; x < c.width; ++x) {
-        glm::dvec3 o, d;
-        c.ray(x + 0.5, y + 0.5, o, d);
-        mask[size_t(y) * c.width + x] = ray_meets_box(o, d, lo, hi) ? 1 : 0;
-      }
-    v.cameras.push_back(c);
-    v.truth.push_back(std::move(rgb));
-    v.mask.push_back(std::move(mask));
-    bar.advance();
-  }
-  bar.finish();
-  v.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return v;
-}
-
-// PSNR (dB) of the frame's RGB codes against the truth over the masked pixels.
-double masked_psnr(const RgbaImage& frame, const std::vector<uint8_t>& truth, const std::vector<uint8_t>& mask) {
-  double se = 0;
-  uint64_t n = 0;
-  for (size_t i = 0; i < mask.size(); ++i) {
-    if (!mask[i]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double e = double(frame.rgba[i * 4 + size_t(c)]) - double(truth[i * 3 + size_t(c)]);
-      se += e * e;
-    }
-    n += 3;
-  }
-  if (n == 0 || se == 0) return kPsnrCapDb;
-  return std::min(kPsnrCapDb, 10.0 * std::log10(255.0 * 255.0 / (se / double(n))));
+  return render_truth_views(scene, base, s.views, s.threads, s.progress);
 }
 
 // ---------------------------------------------------------------- one row
@@ -461,12 +391,6 @@ json row_json(const RowResult& r) {
   return j;
 }
 
-std::string fmt(const char* f, double v) {
-  char s[64];
-  std::snprintf(s, sizeof s, f, v);
-  return s;
-}
-
 std::string markdown(const json& report) {
   std::ostringstream md;
   const json& st = report["settings"];
@@ -576,9 +500,31 @@ struct Options {
   int image_side = 0;
   int threads = 0;
   bool quiet = false;
+  bool fidelity = false;
+  std::vector<std::string> scenes;
+  std::vector<int> cameras;
 };
 
 StatusOr<int> run_bench(const Options& o) {
+  if (o.fidelity) {
+    if (o.table1 || o.no_sweep || o.full) return InvalidArgument("--fidelity runs alone (no --table1, --full, --no-sweep)");
+    FidelityBenchOptions f;
+    f.small = o.small;
+    f.scenes = o.scenes;
+    f.cameras = o.cameras;
+    if (o.positional_level >= 0) f.positional_level = o.positional_level;
+    else if (o.small) f.positional_level = 5;
+    if (o.views > 0) f.views = o.views;
+    else if (o.small) f.views = 12;
+    f.image_side = o.image_side;
+    f.out_dir = o.out_dir;
+    if (f.out_dir.empty() && o.check.empty()) f.out_dir = o.small ? "bench/results/small" : "bench/results";
+    f.check = o.check;
+    f.psnr_tolerance = o.psnr_tolerance;
+    f.threads = o.threads;
+    f.progress = o.quiet ? Progress::Mode::kQuiet : Progress::Mode::kAuto;
+    return run_fidelity_bench(f);
+  }
   if (o.full && !o.table1) return InvalidArgument("--full applies to --table1");
   if (o.no_sweep && !o.table1) return InvalidArgument("--no-sweep leaves nothing to do without --table1");
   Settings s;
@@ -594,16 +540,8 @@ StatusOr<int> run_bench(const Options& o) {
   if (out_dir.empty() && o.check.empty()) out_dir = o.small ? "bench/results/small" : "bench/results";
 
   std::error_code ec;
-  const fs::path work = fs::temp_directory_path() / ("slf-bench-" + std::to_string(::getpid()));
-  fs::create_directories(work, ec);
-  if (ec) return IoError("'" + work.string() + "': " + ec.message());
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code e;
-      fs::remove_all(p, e);
-    }
-  } cleanup{work};
+  SLF_ASSIGN_OR_RETURN(ScratchDir scratch, ScratchDir::Create("slf-bench"));
+  const fs::path work = scratch.path();
 
   const std::unique_ptr<Scene> scene = make_phantom_scene();
   json report;
@@ -711,6 +649,12 @@ std::function<int()> setup_bench(CLI::App& sub) {
   sub.add_option("--threads", o->threads, "Threads for ray casting, encoding and lookup (0: all cores or SLF_THREADS)")
       ->capture_default_str();
   sub.add_flag("-q,--quiet", o->quiet, "No progress output");
+  sub.add_flag("--fidelity", o->fidelity,
+               "Conversion fidelity instead: scenes ray-cast into lumigraph cubes, converted with each fit and "
+               "resampling, scored by novel views against the ray caster and the exact-ray field (writes "
+               "fidelity.json/.md; --small: 4x4 and 8x8 cameras, level 5, 12 views of 128 px)");
+  sub.add_option("--scene", o->scenes, "With --fidelity: built-in scenes to run (repeatable; default all)");
+  sub.add_option("--cameras", o->cameras, "With --fidelity: cameras per cube side (repeatable; default 4, 8, 16)");
   return [o]() -> int {
     auto rc = run_bench(*o);
     if (!rc.ok()) return report_error("bench", rc.status());

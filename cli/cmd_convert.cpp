@@ -1,6 +1,8 @@
 // slf convert: light slabs, lumigraph cubes and camera grids -> a spherical light field.
 #include <CLI/CLI.hpp>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -8,10 +10,12 @@
 
 #include "cli/command.h"
 #include "cli/options.h"
+#include "converters/depth/conversion.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "converters/slab_source.h"
 #include "converters/text_tokens.h"
+#include "format/mesh/mesh.h"
 
 namespace slf::cli {
 namespace {
@@ -29,7 +33,23 @@ struct ConvertArgs {
   bool hci_rows_up = false, hci_cols_left = false;
   double scale = 1.0, plane_distance = 0, plane_width = 0;
   bool flip_y = false, lawnmower = false;
+  std::string fit = "auto", resample = "auto", key_colour, proxy;
+  double key_threshold = 0.06;
+  int cameras_per_ray = 4, refine_steps = 0, hull_resolution = 96;
+  bool no_occlusion = false;
+  std::vector<std::string> hold_out;
 };
+
+// "U,V" -> {U, V}.
+bool parse_camera(const std::string& text, std::array<int, 2>* out) {
+  std::vector<double> v;
+  if (!parse_number_list(text, &v) || v.size() != 2) return false;
+  for (int i = 0; i < 2; ++i) {
+    if (!(v[size_t(i)] >= 0 && v[size_t(i)] <= 65535) || v[size_t(i)] != std::floor(v[size_t(i)])) return false;
+    (*out)[size_t(i)] = int(v[size_t(i)]);
+  }
+  return true;
+}
 
 template <typename E>
 CLI::Option* choice(CLI::App& sub, const std::string& name, std::string& target, const std::map<std::string, E>& m,
@@ -106,14 +126,73 @@ int run_convert(const ConvertArgs& a) {
   }
   o.metadata = {{"converter", "slf convert"}, {"source", a.input}};
 
+  ConversionOptions co;
+  static const std::map<std::string, FitMode> fits = {
+      {"auto", FitMode::kAuto}, {"box", FitMode::kBox}, {"silhouette", FitMode::kSilhouette}};
+  static const std::map<std::string, ResampleMode> resamples = {
+      {"auto", ResampleMode::kAuto}, {"quadrilinear", ResampleMode::kQuadrilinear}, {"depth", ResampleMode::kDepth}};
+  co.fit = fits.at(a.fit);
+  co.resample = resamples.at(a.resample);
+  co.centre = o.centre;
+  co.radius = o.radius;
+  co.silhouette.threshold = a.key_threshold;
+  co.silhouette.proxy_resolution = a.hull_resolution;
+  co.silhouette.threads = a.threads;
+  co.silhouette.progress = o.progress;
+  if (!a.key_colour.empty()) {
+    if (!parse_number_list(a.key_colour, &v) || v.size() != 3)
+      return report_error("convert", InvalidArgument("--key-colour: expected r,g,b in [0, 1], got \"" + a.key_colour + "\""));
+    co.silhouette.key = BackgroundKey::kColour;
+    co.silhouette.key_colour = std::array<float, 3>{float(v[0]), float(v[1]), float(v[2])};
+  }
+  co.depth.cameras = a.cameras_per_ray;
+  co.depth.occlusion = !a.no_occlusion;
+  co.depth.refine_steps = a.refine_steps;
+  co.depth.threads = a.threads;
+  co.depth.progress = o.progress;
+  if (!a.proxy.empty()) {
+    auto mesh = read_mesh(a.proxy);
+    if (!mesh.ok()) return report_error("convert", mesh.status().with_context("--proxy"));
+    TriangleMesh proxy;
+    for (const auto& p : mesh->positions) proxy.vertices.emplace_back(p);
+    proxy.triangles = mesh->triangles;
+    co.proxy_mesh = std::move(proxy);
+  }
+  std::vector<std::array<int, 2>> held_out;
+  for (const auto& h : a.hold_out) {
+    std::array<int, 2> c;
+    if (!parse_camera(h, &c))
+      return report_error("convert", InvalidArgument("--hold-out: expected U,V (camera indices), got \"" + h + "\""));
+    held_out.push_back(c);
+  }
+
   auto pack = load_input(a.input, in);
   if (!pack.ok()) return report_error("convert", pack.status());
+  if (!held_out.empty()) {
+    if (Status st = hold_out_cameras(*pack, held_out); !st.ok()) return report_error("convert", st.with_context(a.input));
+  }
   SlabSourceOptions so;
   so.filter = a.filter == "nearest" ? SlabFilter::kNearest : SlabFilter::kLinear;
   so.blend = a.blend == "aligned" ? SlabBlend::kMostAligned : SlabBlend::kWeighted;
   auto source = SlabSource::Create(std::make_shared<LightPack>(std::move(*pack)), so);
   if (!source.ok()) return report_error("convert", source.status());
-  auto report = build_field(**source, o, a.output);
+  auto prepared = prepare_conversion(std::shared_ptr<const SlabSource>(std::move(*source)), co, o.radius_scale);
+  if (!prepared.ok()) return report_error("convert", prepared.status().with_context(a.input));
+  for (const auto& w : prepared->warnings) std::fprintf(stderr, "slf convert: warning: %s\n", w.c_str());
+  const HullFit& hull = prepared->hull;
+  if (hull.fitted)
+    std::printf("fit: silhouette hull (background %s) from %d cameras (%d closed), %llu of %llu voxels kept -> "
+                "centre (%g, %g, %g) radius %g%s\n",
+                hull.background.c_str(), hull.cameras_used, hull.cameras_closed, (unsigned long long)hull.voxels_kept,
+                (unsigned long long)hull.voxels_total, hull.centre.x, hull.centre.y, hull.centre.z, hull.radius,
+                prepared->fit == "silhouette" ? "" : " (not used for the sphere)");
+  std::printf("sphere: %s, resampling: %s\n", prepared->fit.c_str(), prepared->resample.c_str());
+  o.centre = prepared->centre;
+  o.radius = prepared->radius;
+  o.radius_scale = 1.0;
+  for (const auto& kv : prepared->metadata) o.metadata.push_back(kv);
+  for (const auto& h : held_out) o.metadata.emplace_back("held_out", std::to_string(h[0]) + "," + std::to_string(h[1]));
+  auto report = build_field(*prepared->source, o, a.output);
   if (!report.ok()) return report_error("convert", report.status());
   const BuildReport& r = *report;
   std::printf("wrote %s: %llu vertices, %llu units, groups %llu..%llu of %llu, sphere centre (%g, %g, %g) radius %g\n",
@@ -168,9 +247,34 @@ std::function<int()> setup_convert(CLI::App& sub) {
       ->check(CLI::IsMember({"nearest", "linear"}))->capture_default_str();
   s.add_option("--blend", a->blend, "Where several slabs see a ray: the most aligned slab, or all weighted by cos^4")
       ->check(CLI::IsMember({"aligned", "weighted"}))->capture_default_str();
-  s.add_option("--centre", a->centre, "Positional sphere centre x,y,z (default: centre of the st quads' box)");
-  s.add_option("--radius", a->radius, "Positional sphere radius (default: half the diagonal of the st quads' box, "
-                                      "which encloses it; parts of the object outside are seen only along lines "
+  s.add_option("--fit", a->fit, "Positional sphere: fitted to the silhouettes' visual hull (silhouette), the st "
+                                 "quads' box (box), or silhouette when the source has a background (auto: alpha, "
+                                 "--key-colour, or a uniform colour at the image borders), else box")
+      ->check(CLI::IsMember({"auto", "box", "silhouette"}))->capture_default_str();
+  s.add_option("--key-colour", a->key_colour, "Background colour r,g,b in [0, 1] that silhouettes are cut from "
+                                              "(default: alpha of RGBA slabs, else detected at the image borders)");
+  s.add_option("--key-threshold", a->key_threshold, "Largest channel difference from the background (or alpha) "
+                                                    "that still counts as background")
+      ->check(CLI::Range(0.0, 0.99))->capture_default_str();
+  s.add_option("--resample", a->resample, "Through a depth proxy (depth: blends the cameras nearest in angle where "
+                                          "they see the ray's surface point), in (u, v, s, t) (quadrilinear), or "
+                                          "depth whenever there is a proxy (auto)")
+      ->check(CLI::IsMember({"auto", "quadrilinear", "depth"}))->capture_default_str();
+  s.add_option("--proxy", a->proxy, "Depth proxy mesh (.ply, .obj, .drc) in the source's frame, instead of the "
+                                    "carved hull");
+  s.add_option("--hull-resolution", a->hull_resolution, "Voxels across the fitted sphere for the carved proxy")
+      ->check(CLI::Range(8, 512))->capture_default_str();
+  s.add_option("--cameras-per-ray", a->cameras_per_ray, "Depth resampling: cameras blended per ray")
+      ->check(CLI::Range(1, 16))->capture_default_str();
+  s.add_flag("--no-occlusion", a->no_occlusion, "Depth resampling: blend cameras even where the proxy hides the point");
+  s.add_option("--refine-steps", a->refine_steps, "Depth resampling: photo-consistency depths tried behind the "
+                                                  "proxy's surface per ray (0: the proxy's depth)")
+      ->check(CLI::Range(0, 256))->capture_default_str();
+  s.add_option("--hold-out", a->hold_out, "Leave camera U,V of every slab out (repeatable), to score the field "
+                                          "against it with 'slf export --slab ... --only U,V'");
+  s.add_option("--centre", a->centre, "Positional sphere centre x,y,z (default: from --fit)");
+  s.add_option("--radius", a->radius, "Positional sphere radius (default: from --fit; box: half the diagonal of the "
+                                      "st quads' box; parts of the object outside are seen only along lines "
                                       "that also cross the sphere); 1e-15 to 1e15, like each centre "
                                       "component")->check(radius_range());
   s.add_option("--radius-scale", a->radius_scale, "Multiplies the derived radius")->check(CLI::PositiveNumber)

@@ -358,3 +358,49 @@ Status write_lid(const std::string& path, const LightPack& pack, const LidWriteO
 }
 
 }  // namespace slf
+
+namespace slf {
+
+bool LightPack::is_held_out(int u, int v) const {
+  for (const auto& c : held_out)
+    if (c[0] == u && c[1] == v) return true;
+  return false;
+}
+
+Status hold_out_cameras(LightPack& pack, const std::vector<std::array<int, 2>>& cameras) {
+  for (const auto& c : cameras) {
+    for (const LightSlab& slab : pack.slabs) {
+      const SlabDescription& d = slab.description();
+      if (c[0] < 0 || c[1] < 0 || c[0] >= d.nu || c[1] >= d.nv)
+        return InvalidArgument("hold-out camera " + std::to_string(c[0]) + "," + std::to_string(c[1]) +
+                               " is outside slab " + std::to_string(d.id) + " (" + std::to_string(d.nu) + " x " +
+                               std::to_string(d.nv) + " cameras)");
+    }
+    if (!pack.is_held_out(c[0], c[1])) pack.held_out.push_back(c);
+  }
+  for (LightSlab& slab : pack.slabs) {
+    const SlabDescription& d = slab.description();
+    for (const auto& c : cameras) {
+      const int nb[4][2] = {{c[0] - 1, c[1]}, {c[0] + 1, c[1]}, {c[0], c[1] - 1}, {c[0], c[1] + 1}};
+      std::vector<std::array<int, 2>> use;
+      for (const auto& n : nb)
+        if (n[0] >= 0 && n[1] >= 0 && n[0] < d.nu && n[1] < d.nv && !pack.is_held_out(n[0], n[1]))
+          use.push_back({n[0], n[1]});
+      if (use.empty())
+        return InvalidArgument("hold-out camera " + std::to_string(c[0]) + "," + std::to_string(c[1]) + " of slab " +
+                               std::to_string(d.id) + " has no camera left beside it to fill its place");
+      const int channels = d.channels();
+      for (int t = 0; t < d.nt; ++t)
+        for (int s = 0; s < d.ns; ++s) {
+          float acc[4] = {0, 0, 0, 0};
+          for (const auto& n : use)
+            for (int k = 0; k < channels; ++k) acc[k] += slab.sample(n[0], n[1], s, t, k);
+          for (int k = 0; k < channels; ++k) acc[k] /= float(use.size());
+          slab.set_sample(c[0], c[1], s, t, acc);
+        }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace slf

@@ -111,7 +111,17 @@ struct LightPack {
   std::vector<LightSlab> slabs;
   SlabConventions conventions;
   std::string origin;  // file or folder it came from (for messages)
+  // Cameras (u, v) left out of every slab (hold_out_cameras): the depth-aware resampler and
+  // the silhouette fit never look at them, so a conversion can be scored against them.
+  std::vector<std::array<int, 2>> held_out;
+  bool is_held_out(int u, int v) const;
 };
+
+// Leaves camera (u, v) of every slab out of the conversion: records it in `held_out` and
+// replaces its image by the mean of its grid neighbours (u +- 1, v +- 1 that exist and are
+// not held out), which is what interpolating across the gap in (u, v) gives at the camera.
+// An index outside some slab's nu x nv is an error naming the slab.
+Status hold_out_cameras(LightPack& pack, const std::vector<std::array<int, 2>>& cameras);
 
 // ---- .lid text --------------------------------------------------------------------------
 

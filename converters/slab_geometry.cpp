@@ -203,6 +203,11 @@ double SlabGeometry::st_index(double a, int n) const {
   return a * n - 0.5;
 }
 
+double SlabGeometry::st_coordinate(double index, int n) const {
+  if (conventions_.st == StSampling::kEdges) return n <= 1 ? 0.5 : index / (n - 1);
+  return (index + 0.5) / n;
+}
+
 Ray SlabGeometry::ray(double u, double v, double s, double t) const {
   Ray r;
   if (st_.at_infinity()) {

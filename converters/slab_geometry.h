@@ -63,6 +63,7 @@ class SlabGeometry {
   // Unit direction of the slab's viewing axis: from the uv quad's centre towards the st
   // quad's centre.
   const glm::dvec3& axis() const { return axis_; }
+  const SlabConventions& conventions() const { return conventions_; }
 
   // Texture coordinate of sample index i along an axis with n samples (the conventions).
   double uv_position(int i, int n) const;
@@ -70,6 +71,8 @@ class SlabGeometry {
   // Continuous sample index of a texture coordinate (inverse of the above).
   double uv_index(double a, int n) const;
   double st_index(double a, int n) const;
+  // Texture coordinate of a continuous st sample index (the inverse of st_index).
+  double st_coordinate(double index, int n) const;
 
   // The viewing ray through texture coordinates (u, v) and (s, t). With the uv quad at
   // infinity (orthographic) the origin is put 1e4 * (1 + st extent) back along the ray.

@@ -1,0 +1,60 @@
+// The source cameras behind a set of light slabs: one camera per (slab, u, v), each an
+// image of the slab's st quad. Depth-aware resampling and silhouette carving both need to
+// ask where a point of space falls in a camera's image; slab coordinates alone cannot say.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "converters/slab_source.h"
+
+namespace slf {
+
+struct SourceCamera {
+  int slab = 0, u = 0, v = 0;
+  // A uv quad at infinity makes an orthographic camera: all its rays run along `axis`.
+  bool orthographic = false;
+  glm::dvec3 position{0.0};  // perspective cameras: the uv point
+  glm::dvec3 axis{0.0};      // unit viewing direction towards the st quad's centre
+};
+
+// Where a point falls in a camera's image: continuous sample indices (s across, t up; the
+// slab's own indexing, so (0, 0) is the centre of sample (0, 0)), the unit viewing
+// direction from the camera to the point, and the distance along it (orthographic: the
+// signed distance along the axis from the st plane, only comparable within one camera).
+struct ImagePoint {
+  double s = 0, t = 0;
+  glm::dvec3 direction{0.0};
+  double distance = 0;
+};
+
+class CameraRig {
+ public:
+  // Every camera of every slab of `source`, except the pack's held-out cameras.
+  explicit CameraRig(const SlabSource& source);
+
+  const SlabSource& source() const { return *source_; }
+  const std::vector<SourceCamera>& cameras() const { return cameras_; }
+  // Index into cameras() of camera (u, v) of slab `slab`, or -1 if held out.
+  int64_t index(int slab, int u, int v) const;
+
+  // False if the point is behind the camera, on its horizon, or outside its image by more
+  // than `margin` samples; never produces NaN.
+  bool project(const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out, double margin = 0.0) const;
+  // The camera's image bilinearly at continuous indices (clamped to the edge samples);
+  // rgba[3] = 1 for RGB slabs.
+  void fetch(const SourceCamera& camera, double s, double t, float rgba[4]) const;
+  // Sample size on the st quad of slab `slab` (the larger of the two axes), for footprints.
+  double pixel_size(int slab) const { return pixel_size_[size_t(slab)]; }
+
+ private:
+  const SlabSource* source_;
+  std::vector<SourceCamera> cameras_;
+  std::vector<int64_t> first_;  // per slab: index of its camera (0, 0) in a dense nu*nv table
+  std::vector<int64_t> dense_;  // dense (slab, u, v) -> cameras_ index or -1
+  std::vector<double> pixel_size_;
+};
+
+}  // namespace slf

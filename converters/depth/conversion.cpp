@@ -1,0 +1,138 @@
+#include "converters/depth/conversion.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <glm/geometric.hpp>
+
+#include "converters/field_builder.h"
+
+namespace slf {
+
+namespace {
+std::string vec_text(const glm::dvec3& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.6g,%.6g,%.6g", v.x, v.y, v.z);
+  return buf;
+}
+std::string num_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// Share of the cameras' foreground-looking rays (pixels not equal to the image's corner
+// colour) that miss the proxy: a proxy that does not enclose the object leaves those
+// rays to quadrilinear resampling.
+double proxy_miss_share(const CameraRig& rig, const VoxelGrid& proxy) {
+  const LightPack& pack = rig.source().pack();
+  uint64_t seen = 0, missed = 0;
+  const auto& cams = rig.cameras();
+  size_t stride = std::max<size_t>(1, cams.size() / 24);
+  for (size_t ci = 0; ci < cams.size(); ci += stride) {
+    const SourceCamera& c = cams[ci];
+    const SlabDescription& d = pack.slabs[size_t(c.slab)].description();
+    const SlabGeometry& g = rig.source().geometry()[size_t(c.slab)];
+    float corner[4];
+    rig.fetch(c, 0, 0, corner);
+    for (int t = 0; t < d.nt; t += 2)
+      for (int s = 0; s < d.ns; s += 2) {
+        float px[4];
+        rig.fetch(c, s, t, px);
+        float diff = std::fabs(px[3] - corner[3]);
+        for (int k = 0; k < 3; ++k) diff = std::max(diff, std::fabs(px[k] - corner[k]));
+        if (diff <= 0.1f) continue;
+        ++seen;
+        Ray r = g.ray(g.uv_position(c.u, d.nu), g.uv_position(c.v, d.nv), g.st_coordinate(s, d.ns),
+                      g.st_coordinate(t, d.nt));
+        double l;
+        if (!proxy.first_hit(r.origin, r.direction, 0.0, 1e300, &l)) ++missed;
+      }
+  }
+  return seen ? double(missed) / double(seen) : 0.0;
+}
+}  // namespace
+
+StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource> slabs, const ConversionOptions& o,
+                                                double radius_scale) {
+  if (!slabs) return InvalidArgument("conversion: no source");
+  PreparedConversion out;
+  glm::dvec3 box_centre;
+  double box_radius;
+  SLF_RETURN_IF_ERROR(derive_sphere(*slabs, BuildOptions{}, &box_centre, &box_radius));
+
+  const bool sphere_given = o.centre && o.radius;
+  const bool depth_wanted = o.resample != ResampleMode::kQuadrilinear && !o.proxy_mesh;
+  const bool carve = (o.fit != FitMode::kBox && !sphere_given) || depth_wanted;
+  CameraRig rig(*slabs);
+  if (carve) {
+    auto hull = fit_visual_hull(rig, box_centre - glm::dvec3(box_radius), box_centre + glm::dvec3(box_radius),
+                                o.silhouette);
+    if (!hull.ok()) return hull.status();
+    out.hull = std::move(*hull);
+    if (!out.hull.fitted) {
+      if (o.fit == FitMode::kSilhouette && !sphere_given)
+        return InvalidArgument("silhouette fit failed: " + out.hull.reason);
+      out.warnings.push_back("silhouette fit not used: " + out.hull.reason);
+    }
+  }
+
+  const bool fitted = out.hull.fitted && o.fit != FitMode::kBox;
+  out.fit = sphere_given ? "given" : fitted ? "silhouette" : "box";
+  glm::dvec3 derived_centre = fitted ? out.hull.centre : box_centre;
+  double derived_radius = fitted ? out.hull.radius : box_radius;
+  out.centre = o.centre ? *o.centre : derived_centre;
+  if (o.radius) {
+    out.radius = *o.radius;
+  } else {
+    // A given centre away from the fitted one still encloses the fitted sphere.
+    out.radius = (derived_radius + glm::length(out.centre - derived_centre)) * radius_scale;
+  }
+  out.metadata.emplace_back("fit", out.fit);
+  out.metadata.emplace_back("sphere_centre", vec_text(out.centre));
+  out.metadata.emplace_back("sphere_radius", num_text(out.radius));
+  if (out.hull.fitted) {
+    out.metadata.emplace_back("fit_background", out.hull.background);
+    out.metadata.emplace_back("fit_cameras", std::to_string(out.hull.cameras_used) + " (" +
+                                                 std::to_string(out.hull.cameras_closed) + " closed silhouettes)");
+    out.metadata.emplace_back("fit_voxels_kept", std::to_string(out.hull.voxels_kept) + " of " +
+                                                     std::to_string(out.hull.voxels_total));
+  }
+
+  VoxelGrid proxy;
+  if (o.proxy_mesh) {
+    SLF_ASSIGN_OR_RETURN(proxy, voxelise_mesh(*o.proxy_mesh, o.silhouette.proxy_resolution));
+    out.proxy = *o.proxy_mesh;
+  } else if (out.hull.fitted) {
+    proxy = out.hull.proxy;
+  }
+  bool depth = o.resample == ResampleMode::kDepth || (o.resample == ResampleMode::kAuto && !proxy.empty());
+  if (depth && proxy.empty())
+    return InvalidArgument("depth resampling needs a proxy: the silhouette fit gave none (" + out.hull.reason +
+                           ") and no --proxy mesh was given");
+  if (depth) {
+    if (!out.proxy) out.proxy = proxy.surface();
+    double miss = proxy_miss_share(rig, proxy);
+    if (miss > 0.02) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "the proxy misses %.1f %% of the rays that see the object: they are resampled "
+                    "quadrilinearly (does the proxy enclose the object?)",
+                    100 * miss);
+      out.warnings.push_back(buf);
+    }
+    SLF_ASSIGN_OR_RETURN(auto src, DepthSource::Create(slabs, std::move(proxy), o.depth));
+    out.source = std::shared_ptr<const RadianceSource>(std::move(src));
+    out.resample = "depth";
+    out.metadata.emplace_back("resample", "depth (" + std::to_string(o.depth.cameras) + " cameras per ray" +
+                                              (o.depth.occlusion ? ", occlusion" : "") + ")");
+  } else {
+    out.source = slabs;
+    out.resample = "quadrilinear";
+    out.proxy.reset();
+    out.metadata.emplace_back("resample", "quadrilinear");
+  }
+  return out;
+}
+
+}  // namespace slf

@@ -1,0 +1,59 @@
+// What a conversion samples and where its sphere sits: the positional sphere fitted to the
+// object's visual hull (or the st quads' box), and rays resampled through a depth proxy (or
+// quadrilinearly). `slf convert`, the demo and the fidelity benchmark all go through here,
+// so they make the same choices (spec/converters.md, sections 3 and 4).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "converters/depth/depth_source.h"
+#include "converters/depth/visual_hull.h"
+#include "converters/slab_source.h"
+
+namespace slf {
+
+enum class FitMode : uint8_t {
+  kAuto,        // silhouette when the source has a background (alpha, a colour given or detected)
+  kBox,         // the box of the st quads (the first wave's rule)
+  kSilhouette,  // silhouette, or fail
+};
+enum class ResampleMode : uint8_t {
+  kAuto,          // depth when there is a proxy (a fitted hull or a given mesh), else quadrilinear
+  kQuadrilinear,  // (u, v, s, t) interpolation: every surface assumed on the st plane
+  kDepth,         // through the proxy (ULR blending), quadrilinear where a ray misses it
+};
+
+struct ConversionOptions {
+  FitMode fit = FitMode::kAuto;
+  ResampleMode resample = ResampleMode::kAuto;
+  SilhouetteOptions silhouette;
+  DepthResampleOptions depth;
+  std::optional<TriangleMesh> proxy_mesh;  // --proxy: in the slabs' frame
+  // Given by the user: they win over the fit.
+  std::optional<glm::dvec3> centre;
+  std::optional<double> radius;
+};
+
+struct PreparedConversion {
+  std::shared_ptr<const RadianceSource> source;
+  glm::dvec3 centre{0.0};
+  double radius = 0;
+  std::string fit;       // "silhouette", "box" or "given"
+  std::string resample;  // "depth" or "quadrilinear"
+  HullFit hull;          // what the carve found (hull.fitted false if not run or failed)
+  std::vector<std::string> warnings;
+  // The proxy as a mesh (the hull's surface or the given mesh), for the file's proxy chunk.
+  std::optional<TriangleMesh> proxy;
+  // Key/value pairs that record the choices in the file's metadata.
+  std::vector<std::pair<std::string, std::string>> metadata;
+};
+
+// `radius_scale` multiplies a derived (box or silhouette) radius, as BuildOptions does.
+StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource> slabs,
+                                                const ConversionOptions& options, double radius_scale = 1.0);
+
+}  // namespace slf

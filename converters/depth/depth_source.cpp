@@ -1,0 +1,263 @@
+#include "converters/depth/depth_source.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <glm/geometric.hpp>
+
+#include "format/core/parallel.h"
+#include "format/geometry/direction.h"
+
+namespace slf {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr float kNoHit = std::numeric_limits<float>::infinity();
+
+double angle_between(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
+}
+}  // namespace
+
+DepthSource::DepthSource(std::shared_ptr<const SlabSource> slabs, VoxelGrid proxy, const DepthResampleOptions& o)
+    : slabs_(std::move(slabs)), rig_(*slabs_), proxy_(std::move(proxy)), options_(o) {}
+
+StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const SlabSource> slabs, VoxelGrid proxy,
+                                                           const DepthResampleOptions& o) {
+  if (!slabs) return InvalidArgument("depth resampling: no slab source");
+  if (proxy.empty() || proxy.occupied_count() == 0) return InvalidArgument("depth resampling: the proxy is empty");
+  if (o.cameras < 1 || o.cameras > 16) return InvalidArgument("depth resampling: cameras per ray must be in 1..16");
+  if (!(o.max_angle_deg > 0 && o.max_angle_deg <= 90))
+    return InvalidArgument("depth resampling: the largest camera angle must be in (0, 90] degrees");
+  if (o.refine_steps < 0 || o.refine_steps > 256) return InvalidArgument("depth resampling: refine steps in 0..256");
+  if (!(o.refine_depth >= 0) || !std::isfinite(o.refine_depth))
+    return InvalidArgument("depth resampling: refine depth must be finite and >= 0");
+  std::unique_ptr<DepthSource> src(new DepthSource(std::move(slabs), std::move(proxy), o));
+  src->max_angle_ = o.max_angle_deg * kPi / 180.0;
+  if (src->rig_.cameras().empty()) return InvalidArgument("depth resampling: no cameras (all held out?)");
+  if (o.occlusion) {
+    const auto& cams = src->rig_.cameras();
+    uint64_t per = std::max<uint64_t>(1, o.max_shadow_texels / cams.size());
+    int size = std::clamp(int(std::sqrt(double(per))), 8, 128);
+    src->shadow_size_ = size;
+    src->shadow_.assign(cams.size() * size_t(size) * size_t(size), kNoHit);
+    const LightPack& pack = src->slabs_->pack();
+    Progress progress("occlusion maps", cams.size(), "cameras", o.progress);
+    parallel_for(0, int64_t(cams.size()), [&](int64_t ci) {
+      const SourceCamera& c = cams[size_t(ci)];
+      const SlabGeometry& g = src->slabs_->geometry()[size_t(c.slab)];
+      const SlabDescription& d = pack.slabs[size_t(c.slab)].description();
+      const double a = g.uv_position(c.u, d.nu), b = g.uv_position(c.v, d.nv);
+      float* map = &src->shadow_[size_t(ci) * size_t(size) * size_t(size)];
+      for (int j = 0; j < size; ++j)
+        for (int i = 0; i < size; ++i) {
+          double s = (i + 0.5) * d.ns / size - 0.5, t = (j + 0.5) * d.nt / size - 0.5;
+          Ray r = g.ray(a, b, g.st_coordinate(s, d.ns), g.st_coordinate(t, d.nt));
+          double lambda;
+          if (!src->proxy_.first_hit(r.origin, r.direction, 0.0, std::numeric_limits<double>::infinity(), &lambda))
+            continue;
+          ImagePoint p;
+          if (src->rig_.project(c, r.origin + r.direction * lambda, &p, 1e9)) map[size_t(j) * size + i] = float(p.distance);
+        }
+      progress.advance();
+    }, o.threads);
+    progress.finish();
+  }
+  return src;
+}
+
+bool DepthSource::visible(int64_t camera, const ImagePoint& p) const {
+  if (shadow_.empty()) return true;
+  const SourceCamera& c = rig_.cameras()[size_t(camera)];
+  const SlabDescription& d = slabs_->pack().slabs[size_t(c.slab)].description();
+  const int n = shadow_size_;
+  double fi = (p.s + 0.5) * n / d.ns - 0.5, fj = (p.t + 0.5) * n / d.nt - 0.5;
+  int i0 = std::clamp(int(std::floor(fi)), 0, n - 1), j0 = std::clamp(int(std::floor(fj)), 0, n - 1);
+  int i1 = std::min(i0 + 1, n - 1), j1 = std::min(j0 + 1, n - 1);
+  const float* map = &shadow_[size_t(camera) * size_t(n) * size_t(n)];
+  // The farthest of the four nearest texels: lenient at the proxy's own silhouette edges,
+  // where one texel sees the surface behind and its neighbour the occluder.
+  float depth = std::max({map[size_t(j0) * n + i0], map[size_t(j0) * n + i1], map[size_t(j1) * n + i0],
+                          map[size_t(j1) * n + i1]});
+  return p.distance <= double(depth) + 2.5 * proxy_.voxel();
+}
+
+int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const {
+  const LightPack& pack = slabs_->pack();
+  int count = 0;
+  for (size_t k = 0; k < pack.slabs.size(); ++k) {
+    const SlabGeometry& g = slabs_->geometry()[k];
+    if (!(glm::dot(d, g.axis()) > 0)) continue;
+    const SlabDescription& desc = pack.slabs[k].description();
+    // The camera whose ray to x runs along d sits where the line back from x meets the uv
+    // quad; the grid cameras around that point are the nearest in angle.
+    double a, b;
+    if (g.uv().at_infinity()) {
+      glm::dvec3 corner = g.conventions().infinite_uv == InfiniteUv::kCameraDirection ? -d : d;
+      if (!g.uv().coordinates(corner, &a, &b)) continue;
+    } else {
+      double denom = glm::dot(g.uv().normal(), -d);
+      if (!(std::fabs(denom) > 1e-12)) continue;
+      double l = glm::dot(g.uv().normal(), g.uv().anchor() - x) / denom;
+      if (!(l > 0) || !std::isfinite(l)) continue;
+      if (!g.uv().coordinates(x - d * l, &a, &b)) continue;
+    }
+    double fu = g.uv_index(a, desc.nu), fv = g.uv_index(b, desc.nv);
+    if (!std::isfinite(fu) || !std::isfinite(fv)) continue;
+    fu = std::clamp(fu, -4.0, desc.nu + 3.0);
+    fv = std::clamp(fv, -4.0, desc.nv + 3.0);
+    int u0 = std::clamp(int(std::floor(fu)) - 1, 0, desc.nu - 1), u1 = std::clamp(int(std::floor(fu)) + 2, 0, desc.nu - 1);
+    int v0 = std::clamp(int(std::floor(fv)) - 1, 0, desc.nv - 1), v1 = std::clamp(int(std::floor(fv)) + 2, 0, desc.nv - 1);
+    for (int u = u0; u <= u1; ++u)
+      for (int v = v0; v <= v1; ++v) {
+        int64_t ci = rig_.index(int(k), u, v);
+        if (ci < 0) continue;
+        const SourceCamera& cam = rig_.cameras()[size_t(ci)];
+        ImagePoint p;
+        if (!rig_.project(cam, x, &p)) continue;
+        double angle = angle_between(p.direction, d);
+        if (!(angle <= max_angle_)) continue;
+        if (count == capacity && !(angle < out[count - 1].angle)) continue;
+        if (!visible(ci, p)) continue;
+        // Insertion into the sorted list; ties keep the earlier camera (deterministic).
+        int pos = count < capacity ? count++ : capacity - 1;
+        while (pos > 0 && out[pos - 1].angle > angle) {
+          out[pos] = out[pos - 1];
+          --pos;
+        }
+        out[pos] = Candidate{angle, ci, p.s, p.t};
+      }
+  }
+  return count;
+}
+
+RaySample DepthSource::sample_one(const Ray& ray) const {
+  glm::dvec3 d;
+  if (!is_direction(ray.direction)) return slabs_->sample_one(ray);
+  d = unit_direction(ray.direction);
+  double lambda;
+  if (!proxy_.first_hit(ray.origin, d, 0.0, std::numeric_limits<double>::infinity(), &lambda))
+    return slabs_->sample_one(ray);
+  glm::dvec3 x = ray.origin + d * lambda;
+  Candidate cand[17];
+  const int k = options_.cameras;
+  int n = nearest_cameras(x, d, cand, k + 1);
+  if (n == 0) return slabs_->sample_one(ray);
+
+  if (options_.refine_steps > 0) {
+    // Photo-consistency along the ray, with the cameras chosen at the proxy's surface.
+    const double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
+    const int m = std::min(n, k);
+    double best_cost = std::numeric_limits<double>::infinity(), best_lambda = lambda;
+    for (int step = 0; step <= options_.refine_steps && m >= 2; ++step) {
+      double l = lambda + range * step / options_.refine_steps;
+      glm::dvec3 y = ray.origin + d * l;
+      double sum[3] = {0, 0, 0}, sq = 0;
+      int seen = 0;
+      for (int i = 0; i < m; ++i) {
+        ImagePoint p;
+        if (!rig_.project(rig_.cameras()[size_t(cand[i].camera)], y, &p)) continue;
+        float c[4];
+        rig_.fetch(rig_.cameras()[size_t(cand[i].camera)], p.s, p.t, c);
+        for (int ch = 0; ch < 3; ++ch) {
+          sum[ch] += c[ch];
+          sq += double(c[ch]) * c[ch];
+        }
+        ++seen;
+      }
+      if (seen < 2) continue;
+      double var = sq / seen;
+      for (double s : sum) var -= (s / seen) * (s / seen);
+      // A small pull towards the proxy's surface decides flat (textureless) stretches.
+      double cost = var + 1e-5 * step;
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_lambda = l;
+      }
+    }
+    if (best_lambda != lambda) {
+      x = ray.origin + d * best_lambda;
+      for (int i = 0; i < n; ++i) {
+        ImagePoint p;
+        if (rig_.project(rig_.cameras()[size_t(cand[i].camera)], x, &p, 1.0)) {
+          cand[i].s = p.s;
+          cand[i].t = p.t;
+        }
+      }
+    }
+  }
+
+  // Unstructured Lumigraph weights: each of the k nearest falls to zero at the (k+1)-th
+  // camera's angle, so a weight never jumps as the ray moves.
+  const double threshold = n > k ? cand[k].angle : max_angle_;
+  const int m = std::min(n, k);
+  double w[16], wsum = 0;
+  for (int i = 0; i < m; ++i) {
+    w[i] = std::max(0.0, 1.0 - cand[i].angle / threshold) / std::max(cand[i].angle, 1e-6);
+    wsum += w[i];
+  }
+  if (!(wsum > 0) || !std::isfinite(wsum)) {
+    for (int i = 0; i < m; ++i) w[i] = i == 0 ? 1.0 : 0.0;
+    wsum = 1;
+  }
+  double acc[4] = {0, 0, 0, 0};
+  for (int i = 0; i < m; ++i) {
+    if (w[i] == 0) continue;
+    float c[4];
+    rig_.fetch(rig_.cameras()[size_t(cand[i].camera)], cand[i].s, cand[i].t, c);
+    for (int ch = 0; ch < 4; ++ch) acc[ch] += w[i] * c[ch];
+  }
+  RaySample out;
+  out.r = float(acc[0] / wsum);
+  out.g = float(acc[1] / wsum);
+  out.b = float(acc[2] / wsum);
+  out.a = float(acc[3] / wsum);
+  out.covered = true;
+  out.source = rig_.cameras()[size_t(cand[0].camera)].slab;
+  hits_.fetch_add(1, std::memory_order_relaxed);
+  return out;
+}
+
+void DepthSource::sample(std::span<const Ray> rays, std::span<RaySample> out) const {
+  size_t n = std::min(rays.size(), out.size());
+  for (size_t i = 0; i < n; ++i) out[i] = sample_one(rays[i]);
+}
+
+StatusOr<VoxelGrid> voxelise_mesh(const TriangleMesh& mesh, int resolution) {
+  if (mesh.vertices.empty() || mesh.triangles.empty()) return InvalidArgument("proxy mesh: no triangles");
+  if (resolution < 4 || resolution > 1024) return InvalidArgument("proxy mesh: resolution must be in 4..1024");
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+  for (const auto& v : mesh.vertices) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+      return InvalidArgument("proxy mesh: a vertex is not finite");
+    lo = glm::min(lo, v);
+    hi = glm::max(hi, v);
+  }
+  for (const auto& t : mesh.triangles)
+    for (uint32_t i : t)
+      if (i >= mesh.vertices.size()) return InvalidArgument("proxy mesh: a triangle index is out of range");
+  double side = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  if (!(side > 0) || !std::isfinite(side)) return InvalidArgument("proxy mesh: its box is empty or not finite");
+  double voxel = side / (resolution - 2);  // one free voxel around the mesh
+  glm::dvec3 origin = lo - glm::dvec3(voxel);
+  std::array<int, 3> n;
+  for (int a = 0; a < 3; ++a) n[size_t(a)] = std::clamp(int(std::ceil((hi[a] - lo[a]) / voxel)) + 2, 1, resolution);
+  VoxelGrid grid(origin, voxel, n);
+  for (const auto& t : mesh.triangles) {
+    const glm::dvec3 &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+    double longest = std::max({glm::length(b - a), glm::length(c - a), glm::length(c - b)});
+    int steps = std::clamp(int(std::ceil(2 * longest / voxel)), 1, 4096);
+    for (int i = 0; i <= steps; ++i)
+      for (int j = 0; i + j <= steps; ++j) {
+        glm::dvec3 p = a + (b - a) * (double(i) / steps) + (c - a) * (double(j) / steps);
+        int q[3];
+        for (int k = 0; k < 3; ++k) q[k] = std::clamp(int(std::floor((p[k] - origin[k]) / voxel)), 0, n[size_t(k)] - 1);
+        grid.set(q[0], q[1], q[2], true);
+      }
+  }
+  grid.prepare();
+  return grid;
+}
+
+}  // namespace slf

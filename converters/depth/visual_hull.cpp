@@ -1,0 +1,581 @@
+#include "converters/depth/visual_hull.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
+
+#include "format/core/parallel.h"
+
+namespace slf {
+
+// ---- voxel grid ------------------------------------------------------------------------------
+
+VoxelGrid::VoxelGrid(const glm::dvec3& lo, double voxel, std::array<int, 3> size)
+    : lo_(lo), voxel_(voxel), n_(size), cells_(size_t(size[0]) * size[1] * size[2], 0) {}
+
+uint64_t VoxelGrid::occupied_count() const {
+  return uint64_t(std::count(cells_.begin(), cells_.end(), uint8_t(1)));
+}
+
+void VoxelGrid::prepare() {
+  const size_t total = cells_.size();
+  distance_.assign(total, 255);
+  for (size_t i = 0; i < total; ++i)
+    if (cells_[i]) distance_[i] = 0;
+  // Chessboard distance: a forward and a backward pass over the 13 earlier (later) neighbours.
+  for (int pass = 0; pass < 2; ++pass) {
+    const int dir = pass == 0 ? 1 : -1;
+    for (int zi = 0; zi < n_[2]; ++zi)
+      for (int yi = 0; yi < n_[1]; ++yi)
+        for (int xi = 0; xi < n_[0]; ++xi) {
+          int x = pass == 0 ? xi : n_[0] - 1 - xi, y = pass == 0 ? yi : n_[1] - 1 - yi,
+              z = pass == 0 ? zi : n_[2] - 1 - zi;
+          uint8_t& d = distance_[offset(x, y, z)];
+          if (d == 0) continue;
+          int best = d;
+          for (int dz = -1; dz <= 0; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;  // not earlier in scan order
+                int qx = x + dir * dx, qy = y + dir * dy, qz = z + dir * dz;
+                if (qx < 0 || qy < 0 || qz < 0 || qx >= n_[0] || qy >= n_[1] || qz >= n_[2]) continue;
+                best = std::min(best, distance_[offset(qx, qy, qz)] + 1);
+              }
+          d = uint8_t(std::min(best, 255));
+        }
+  }
+}
+
+bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction, double lambda_min, double lambda_max,
+                          double* lambda) const {
+  if (empty()) return false;
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]) || !std::isfinite(direction[a])) return false;
+  if (direction == glm::dvec3(0.0) || !(lambda_min <= lambda_max)) return false;
+  const glm::dvec3 hi = lo_ + voxel_ * glm::dvec3(n_[0], n_[1], n_[2]);
+  double t0 = lambda_min, t1 = lambda_max;
+  for (int a = 0; a < 3; ++a) {
+    if (direction[a] == 0) {
+      if (origin[a] < lo_[a] || origin[a] > hi[a]) return false;
+      continue;
+    }
+    double ta = (lo_[a] - origin[a]) / direction[a], tb = (hi[a] - origin[a]) / direction[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 <= t1)) return false;
+  return first_hit_from(origin, direction, t0, t1, lambda);
+}
+
+bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
+                               double* lambda) const {
+  for (;;) {  // one pass per leap over free space
+    const glm::dvec3 p = origin + direction * t0;
+    int cell[3], step[3];
+    double t_max[3], t_delta[3];
+    for (int a = 0; a < 3; ++a) {
+      double f = (p[a] - lo_[a]) / voxel_;
+      cell[a] = std::clamp(int(std::floor(f)), 0, n_[a] - 1);
+      if (direction[a] > 0) {
+        step[a] = 1;
+        t_max[a] = t0 + (lo_[a] + (cell[a] + 1) * voxel_ - p[a]) / direction[a];
+        t_delta[a] = voxel_ / direction[a];
+      } else if (direction[a] < 0) {
+        step[a] = -1;
+        t_max[a] = t0 + (lo_[a] + cell[a] * voxel_ - p[a]) / direction[a];
+        t_delta[a] = -voxel_ / direction[a];
+      } else {
+        step[a] = 0;
+        t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
+      }
+    }
+    double t = t0;
+    bool leapt = false;
+    while (!leapt) {
+      if (at(cell[0], cell[1], cell[2])) {
+        *lambda = t;
+        return true;
+      }
+      if (!distance_.empty()) {
+        // Every voxel within chessboard distance d - 1 of this one is free, so a leap of
+        // d - 2 voxel lengths cannot pass an occupied one (one for the position in the cell).
+        int d = distance_[offset(cell[0], cell[1], cell[2])];
+        if (d >= 4) {
+          t0 = t + (d - 2) * voxel_;
+          if (!(t0 <= t1)) return false;
+          leapt = true;
+          continue;
+        }
+      }
+      int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      if (!(t_max[a] <= t1)) return false;
+      t = t_max[a];
+      cell[a] += step[a];
+      if (cell[a] < 0 || cell[a] >= n_[a]) return false;
+      t_max[a] += t_delta[a];
+    }
+  }
+}
+
+TriangleMesh VoxelGrid::surface() const {
+  TriangleMesh mesh;
+  std::unordered_map<uint64_t, uint32_t> ids;
+  const uint64_t sx = uint64_t(n_[0]) + 1, sy = uint64_t(n_[1]) + 1;
+  auto vertex = [&](int x, int y, int z) {
+    uint64_t key = (uint64_t(z) * sy + uint64_t(y)) * sx + uint64_t(x);
+    auto [it, fresh] = ids.try_emplace(key, uint32_t(mesh.vertices.size()));
+    if (fresh) mesh.vertices.push_back(lo_ + voxel_ * glm::dvec3(x, y, z));
+    return it->second;
+  };
+  auto occupied = [&](int x, int y, int z) {
+    return x >= 0 && y >= 0 && z >= 0 && x < n_[0] && y < n_[1] && z < n_[2] && at(x, y, z);
+  };
+  for (int z = 0; z < n_[2]; ++z)
+    for (int y = 0; y < n_[1]; ++y)
+      for (int x = 0; x < n_[0]; ++x) {
+        if (!at(x, y, z)) continue;
+        for (int axis = 0; axis < 3; ++axis)
+          for (int side = 0; side < 2; ++side) {
+            int q[3] = {x, y, z};
+            q[axis] += side ? 1 : -1;
+            if (occupied(q[0], q[1], q[2])) continue;
+            // The face's corners, counter-clockwise seen from outside (along +axis for side 1).
+            const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+            int c[4][3];
+            const int du[4] = {0, 1, 1, 0}, dv[4] = {0, 0, 1, 1};
+            for (int k = 0; k < 4; ++k) {
+              int kk = side ? k : 3 - k;
+              c[k][0] = x;
+              c[k][1] = y;
+              c[k][2] = z;
+              c[k][axis] += side;
+              c[k][u] += du[kk];
+              c[k][v] += dv[kk];
+            }
+            uint32_t id[4];
+            for (int k = 0; k < 4; ++k) id[k] = vertex(c[k][0], c[k][1], c[k][2]);
+            mesh.triangles.push_back({id[0], id[1], id[2]});
+            mesh.triangles.push_back({id[0], id[2], id[3]});
+          }
+      }
+  return mesh;
+}
+
+// ---- smallest enclosing sphere ----------------------------------------------------------------
+
+namespace {
+
+struct Ball {
+  glm::dvec3 c{0.0};
+  double r = 0;
+  bool holds(const glm::dvec3& p) const { return glm::length(p - c) <= r * (1 + 1e-12) + 1e-300; }
+};
+
+Ball ball2(const glm::dvec3& a, const glm::dvec3& b) { return {(a + b) * 0.5, glm::length(a - b) * 0.5}; }
+
+// The smallest ball with a, b, c on its boundary: the circumcircle in their plane (or, for
+// nearly collinear points, the ball of the farthest pair).
+Ball ball3(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  glm::dvec3 ab = b - a, ac = c - a, n = glm::cross(ab, ac);
+  double nn = glm::dot(n, n);
+  if (!(nn > 1e-24 * glm::dot(ab, ab) * glm::dot(ac, ac))) {
+    Ball best = ball2(a, b);
+    for (const Ball& x : {ball2(a, c), ball2(b, c)})
+      if (x.r > best.r) best = x;
+    return best;
+  }
+  glm::dvec3 o = (glm::cross(n, ab) * glm::dot(ac, ac) + glm::cross(ac, n) * glm::dot(ab, ab)) / (2 * nn);
+  return {a + o, glm::length(o)};
+}
+
+Ball ball4(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+  glm::dmat3 m(b - a, c - a, d - a);  // columns; solve m^T x = rhs
+  glm::dmat3 mt = glm::transpose(m);
+  glm::dvec3 rhs(glm::dot(b - a, b - a), glm::dot(c - a, c - a), glm::dot(d - a, d - a));
+  double det = glm::determinant(mt);
+  double scale = glm::length(b - a) * glm::length(c - a) * glm::length(d - a);
+  if (!(std::fabs(det) > 1e-12 * scale)) {
+    // Coplanar: the largest of the faces' balls holds all four.
+    Ball best = ball3(a, b, c);
+    for (const Ball& x : {ball3(a, b, d), ball3(a, c, d), ball3(b, c, d)})
+      if (x.r > best.r) best = x;
+    return best;
+  }
+  glm::dvec3 o = glm::inverse(mt) * rhs * 0.5;
+  return {a + o, glm::length(o)};
+}
+
+}  // namespace
+
+void enclosing_sphere(std::vector<glm::dvec3> p, glm::dvec3* centre, double* radius) {
+  if (p.empty()) {
+    *centre = glm::dvec3(0.0);
+    *radius = 0;
+    return;
+  }
+  // A fixed pseudo-random order gives Welzl's expected linear time, reproducibly.
+  uint64_t state = 0x9E3779B97F4A7C15ull;
+  for (size_t i = p.size() - 1; i > 0; --i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    std::swap(p[i], p[size_t((state >> 33) % (i + 1))]);
+  }
+  Ball b{p[0], 0};
+  for (size_t i = 1; i < p.size(); ++i) {
+    if (b.holds(p[i])) continue;
+    b = {p[i], 0};
+    for (size_t j = 0; j < i; ++j) {
+      if (b.holds(p[j])) continue;
+      b = ball2(p[i], p[j]);
+      for (size_t k = 0; k < j; ++k) {
+        if (b.holds(p[k])) continue;
+        b = ball3(p[i], p[j], p[k]);
+        for (size_t l = 0; l < k; ++l)
+          if (!b.holds(p[l])) b = ball4(p[i], p[j], p[k], p[l]);
+      }
+    }
+  }
+  // Rounding may leave a point a hair outside: the radius is the true farthest distance.
+  double r = 0;
+  for (const auto& q : p) r = std::max(r, glm::length(q - b.c));
+  *centre = b.c;
+  *radius = r;
+}
+
+// ---- silhouettes -------------------------------------------------------------------------------
+
+namespace {
+
+struct Silhouette {
+  const SourceCamera* camera = nullptr;
+  int ns = 0, nt = 0;
+  bool closed = true;           // no foreground on the image border
+  bool any_foreground = false;
+  std::vector<uint16_t> distance;  // chessboard distance (samples) to the nearest foreground
+  double footprint_scale = 0;   // samples per unit of length at unit distance (perspective) or flat
+};
+
+float channel_median(std::vector<float>& v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The cameras that carve: all of them, or an even spread over each slab's grid (edges
+// included: the most oblique views carve the most).
+std::vector<const SourceCamera*> carving_cameras(const CameraRig& rig, int max_cameras) {
+  std::vector<const SourceCamera*> all;
+  for (const auto& c : rig.cameras()) all.push_back(&c);
+  if (int64_t(all.size()) <= max_cameras) return all;
+  const LightPack& pack = rig.source().pack();
+  const int per_slab = std::max(1, max_cameras / int(pack.slabs.size()));
+  std::vector<const SourceCamera*> chosen;
+  for (size_t k = 0; k < pack.slabs.size(); ++k) {
+    const SlabDescription& d = pack.slabs[k].description();
+    int m = std::max(1, int(std::floor(std::sqrt(double(per_slab)))));
+    int mu = std::min(m, d.nu), mv = std::min(m, d.nv);
+    for (int i = 0; i < mu; ++i)
+      for (int j = 0; j < mv; ++j) {
+        int u = mu == 1 ? d.nu / 2 : int(std::lround(double(i) * (d.nu - 1) / (mu - 1)));
+        int v = mv == 1 ? d.nv / 2 : int(std::lround(double(j) * (d.nv - 1) / (mv - 1)));
+        // A held-out camera is skipped; its place in the spread stays empty.
+        int64_t idx = rig.index(int(k), u, v);
+        if (idx >= 0) chosen.push_back(&rig.cameras()[size_t(idx)]);
+      }
+  }
+  return chosen;
+}
+
+struct BackgroundModel {
+  BackgroundKey key = BackgroundKey::kAlpha;
+  std::vector<std::array<float, 3>> colour;  // per carving camera (kColour)
+  std::string description;
+};
+
+StatusOr<BackgroundModel> background_model(const CameraRig& rig, const std::vector<const SourceCamera*>& cams,
+                                           const SilhouetteOptions& o, std::string* why_not) {
+  BackgroundModel m;
+  const LightPack& pack = rig.source().pack();
+  bool all_rgba = true;
+  for (const auto& s : pack.slabs) all_rgba = all_rgba && s.description().channels() == 4;
+  m.key = o.key;
+  if (m.key == BackgroundKey::kAuto) m.key = all_rgba ? BackgroundKey::kAlpha : BackgroundKey::kColour;
+  if (m.key == BackgroundKey::kAlpha) {
+    if (!all_rgba) return InvalidArgument("silhouette fit: background by alpha needs RGBA slabs");
+    m.description = "alpha <= " + std::to_string(o.threshold);
+    return m;
+  }
+  if (o.key_colour) {
+    m.colour.assign(cams.size(), *o.key_colour);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "colour %.3g,%.3g,%.3g", (*o.key_colour)[0], (*o.key_colour)[1],
+                  (*o.key_colour)[2]);
+    m.description = buf;
+    return m;
+  }
+  // Detected: each image's border median, where most of the border agrees with it (so
+  // that exposure differences between cameras do not matter); other images take the
+  // median of those.
+  m.colour.resize(cams.size());
+  std::vector<bool> uniform(cams.size(), false);
+  std::vector<std::array<float, 3>> medians;
+  for (size_t i = 0; i < cams.size(); ++i) {
+    const SourceCamera& c = *cams[i];
+    const LightSlab& slab = pack.slabs[size_t(c.slab)];
+    const SlabDescription& d = slab.description();
+    std::vector<float> ch[3];
+    auto add = [&](int s, int t) {
+      for (int k = 0; k < 3; ++k) ch[k].push_back(slab.sample(c.u, c.v, s, t, k));
+    };
+    for (int s = 0; s < d.ns; ++s) {
+      add(s, 0);
+      if (d.nt > 1) add(s, d.nt - 1);
+    }
+    for (int t = 1; t + 1 < d.nt; ++t) {
+      add(0, t);
+      if (d.ns > 1) add(d.ns - 1, t);
+    }
+    std::vector<float> copy[3] = {ch[0], ch[1], ch[2]};
+    std::array<float, 3> med{channel_median(copy[0]), channel_median(copy[1]), channel_median(copy[2])};
+    size_t agree = 0;
+    for (size_t p = 0; p < ch[0].size(); ++p) {
+      float diff = 0;
+      for (int k = 0; k < 3; ++k) diff = std::max(diff, std::fabs(ch[k][p] - med[k]));
+      if (diff <= o.threshold) ++agree;
+    }
+    m.colour[i] = med;
+    if (agree >= 0.6 * double(ch[0].size())) {
+      uniform[i] = true;
+      medians.push_back(med);
+    }
+  }
+  if (medians.size() < 0.8 * double(cams.size())) {
+    *why_not = "no background colour found at the image borders (" + std::to_string(medians.size()) + " of " +
+               std::to_string(cams.size()) +
+               " images have a uniform border); give --key-colour or use an RGBA source";
+    return m;
+  }
+  std::array<float, 3> global{};
+  for (int k = 0; k < 3; ++k) {
+    std::vector<float> v;
+    for (const auto& c : medians) v.push_back(c[size_t(k)]);
+    global[size_t(k)] = channel_median(v);
+  }
+  for (size_t i = 0; i < cams.size(); ++i)
+    if (!uniform[i]) m.colour[i] = global;
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "detected at the image borders, colour %.3g,%.3g,%.3g", global[0], global[1],
+                global[2]);
+  m.description = buf;
+  return m;
+}
+
+Silhouette make_silhouette(const CameraRig& rig, const SourceCamera& c, const BackgroundModel& bg, size_t index,
+                           double threshold) {
+  const LightPack& pack = rig.source().pack();
+  const LightSlab& slab = pack.slabs[size_t(c.slab)];
+  const SlabDescription& d = slab.description();
+  const SlabGeometry& g = rig.source().geometry()[size_t(c.slab)];
+  Silhouette s;
+  s.camera = &c;
+  s.ns = d.ns;
+  s.nt = d.nt;
+  constexpr uint16_t kFar = 60000;
+  s.distance.assign(size_t(d.ns) * d.nt, kFar);
+  for (int t = 0; t < d.nt; ++t)
+    for (int x = 0; x < d.ns; ++x) {
+      bool fg;
+      if (bg.key == BackgroundKey::kAlpha) {
+        fg = slab.sample(c.u, c.v, x, t, 3) > threshold;
+      } else {
+        float diff = 0;
+        for (int k = 0; k < 3; ++k) diff = std::max(diff, std::fabs(slab.sample(c.u, c.v, x, t, k) - bg.colour[index][size_t(k)]));
+        fg = diff > threshold;
+      }
+      if (fg) {
+        s.distance[size_t(t) * d.ns + x] = 0;
+        s.any_foreground = true;
+        if (x == 0 || t == 0 || x == d.ns - 1 || t == d.nt - 1) s.closed = false;
+      }
+    }
+  // Chessboard distance transform, two passes.
+  auto at = [&](int x, int t) -> uint16_t& { return s.distance[size_t(t) * d.ns + x]; };
+  for (int t = 0; t < d.nt; ++t)
+    for (int x = 0; x < d.ns; ++x) {
+      uint16_t v = at(x, t);
+      if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t) + 1));
+      if (t > 0) {
+        v = std::min<uint16_t>(v, uint16_t(at(x, t - 1) + 1));
+        if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t - 1) + 1));
+        if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t - 1) + 1));
+      }
+      at(x, t) = std::min<uint16_t>(v, kFar);
+    }
+  for (int t = d.nt - 1; t >= 0; --t)
+    for (int x = d.ns - 1; x >= 0; --x) {
+      uint16_t v = at(x, t);
+      if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t) + 1));
+      if (t + 1 < d.nt) {
+        v = std::min<uint16_t>(v, uint16_t(at(x, t + 1) + 1));
+        if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t + 1) + 1));
+        if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t + 1) + 1));
+      }
+      at(x, t) = std::min<uint16_t>(v, kFar);
+    }
+  // Samples per unit length of a voxel seen from the camera: at distance r a length h covers
+  // h * D / (r * pixel) samples on the st quad at distance D (orthographic: h / pixel).
+  double pixel = rig.pixel_size(c.slab);
+  if (pixel > 0) {
+    double dst = c.orthographic ? 1.0 : glm::length(g.st().point(0.5, 0.5) - c.position);
+    s.footprint_scale = dst / pixel;
+  } else {
+    // st at infinity: angular samples.
+    double angle = std::acos(std::clamp(glm::dot(g.st().point(0, 0.5), g.st().point(1, 0.5)), -1.0, 1.0));
+    s.footprint_scale = angle > 0 ? d.ns / angle : 0;
+  }
+  return s;
+}
+
+struct CarveResult {
+  VoxelGrid grid;
+  bool touches_edge = false;
+};
+
+CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, const glm::dvec3& lo,
+                  const glm::dvec3& hi, int resolution, const SilhouetteOptions& o, const char* label) {
+  glm::dvec3 ext = hi - lo;
+  double side = std::max({ext.x, ext.y, ext.z});
+  double voxel = side / resolution;
+  std::array<int, 3> n;
+  for (int a = 0; a < 3; ++a) n[size_t(a)] = std::clamp(int(std::ceil(ext[a] / voxel - 1e-9)), 1, resolution);
+  CarveResult out;
+  out.grid = VoxelGrid(lo, voxel, n);
+  const double half_diag = voxel * std::sqrt(3.0) * 0.5;
+  Progress progress(label, uint64_t(n[2]), "slices", o.progress);
+  std::vector<uint8_t> edge(size_t(n[2]), 0);
+  parallel_for(0, n[2], [&](int64_t zi) {
+    int z = int(zi);
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x) {
+        glm::dvec3 q = out.grid.centre(x, y, z);
+        bool keep = true, seen_closed = false;
+        for (const Silhouette& s : sil) {
+          ImagePoint p;
+          if (!rig.project(*s.camera, q, &p, 0.0)) continue;
+          double r = s.camera->orthographic ? half_diag * s.footprint_scale
+                                            : half_diag * s.footprint_scale / std::max(p.distance, 1e-300);
+          // Oblique views stretch the footprint; 1.5 and one sample more keep the carve
+          // conservative at anti-aliased edges.
+          r = 1.5 * r + 1.0;
+          int is = std::clamp(int(std::lround(p.s)), 0, s.ns - 1), it = std::clamp(int(std::lround(p.t)), 0, s.nt - 1);
+          if (double(s.distance[size_t(it) * s.ns + is]) > r) {
+            keep = false;
+            break;
+          }
+          if (s.closed) seen_closed = true;
+        }
+        bool occupied = keep && seen_closed;
+        out.grid.set(x, y, z, occupied);
+        if (occupied && (x == 0 || y == 0 || z == 0 || x == n[0] - 1 || y == n[1] - 1 || z == n[2] - 1))
+          edge[size_t(z)] = 1;
+      }
+    progress.advance();
+  }, o.threads);
+  progress.finish();
+  out.touches_edge = std::find(edge.begin(), edge.end(), uint8_t(1)) != edge.end();
+  out.grid.prepare();
+  return out;
+}
+
+// Centres of occupied voxels with a free face neighbour: the sphere around them holds all.
+std::vector<glm::dvec3> boundary_centres(const VoxelGrid& g) {
+  std::vector<glm::dvec3> pts;
+  const auto& n = g.size();
+  auto occ = [&](int x, int y, int z) {
+    return x >= 0 && y >= 0 && z >= 0 && x < n[0] && y < n[1] && z < n[2] && g.at(x, y, z);
+  };
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y)
+      for (int x = 0; x < n[0]; ++x)
+        if (g.at(x, y, z) && !(occ(x - 1, y, z) && occ(x + 1, y, z) && occ(x, y - 1, z) && occ(x, y + 1, z) &&
+                               occ(x, y, z - 1) && occ(x, y, z + 1)))
+          pts.push_back(g.centre(x, y, z));
+  return pts;
+}
+
+}  // namespace
+
+StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo, const glm::dvec3& box_hi,
+                                  const SilhouetteOptions& o) {
+  if (!(o.threshold >= 0 && o.threshold < 1)) return InvalidArgument("silhouette threshold must be in [0, 1)");
+  if (o.resolution < 4 || o.resolution > 1024 || o.proxy_resolution < 4 || o.proxy_resolution > 1024)
+    return InvalidArgument("silhouette fit: resolutions must be in 4..1024");
+  for (int a = 0; a < 3; ++a)
+    if (!(box_hi[a] > box_lo[a]) || !std::isfinite(box_lo[a]) || !std::isfinite(box_hi[a]))
+      return InvalidArgument("silhouette fit: the search box is empty or not finite");
+  HullFit fit;
+  std::vector<const SourceCamera*> cams = carving_cameras(rig, std::max(1, o.max_cameras));
+  if (cams.empty()) return InvalidArgument("silhouette fit: no cameras (all held out?)");
+  std::string why_not;
+  SLF_ASSIGN_OR_RETURN(BackgroundModel bg, background_model(rig, cams, o, &why_not));
+  if (!why_not.empty()) {
+    fit.reason = why_not;
+    return fit;
+  }
+  fit.background = bg.description;
+  std::vector<Silhouette> sil(cams.size());
+  parallel_for(0, int64_t(cams.size()), [&](int64_t i) {
+    sil[size_t(i)] = make_silhouette(rig, *cams[size_t(i)], bg, size_t(i), o.threshold);
+  }, o.threads);
+  bool any = false;
+  for (const auto& s : sil) {
+    any = any || s.any_foreground;
+    fit.cameras_closed += s.closed && s.any_foreground ? 1 : 0;
+  }
+  if (!any)
+    return InvalidArgument("silhouette fit: every image is background (" + bg.description +
+                           "): there is no object to fit; check the source or the threshold");
+  // A camera that sees only background still carves; one whose silhouette touches the
+  // border cannot vouch for what lies beyond it.
+  for (auto& s : sil) s.closed = s.closed && s.any_foreground;
+  fit.cameras_used = int(sil.size());
+  if (fit.cameras_closed == 0) {
+    fit.reason = "the object is cut by the image border in every camera, so no silhouette bounds it";
+    return fit;
+  }
+  CarveResult coarse = carve(rig, sil, box_lo, box_hi, o.resolution, o, "fitting sphere");
+  fit.voxels_total = coarse.grid.voxel_count();
+  fit.voxels_kept = coarse.grid.occupied_count();
+  if (fit.voxels_kept == 0) {
+    fit.reason = "the silhouettes carved every voxel away (do the cameras agree on the object? try a larger "
+                 "--key-threshold)";
+    return fit;
+  }
+  if (coarse.touches_edge) {
+    fit.reason = "the carved hull reaches the edge of the search box: the silhouettes do not bound the object "
+                 "(e.g. every camera on one side)";
+    return fit;
+  }
+  enclosing_sphere(boundary_centres(coarse.grid), &fit.centre, &fit.radius);
+  // Each kept centre stands for a voxel: add its half diagonal, and one voxel of margin.
+  fit.radius += coarse.grid.voxel() * (std::sqrt(3.0) * 0.5 + 1.0);
+  fit.fitted = true;
+
+  CarveResult fine = carve(rig, sil, fit.centre - glm::dvec3(fit.radius), fit.centre + glm::dvec3(fit.radius),
+                           o.proxy_resolution, o, "carving proxy");
+  // The finer carve tightens the sphere (the coarse voxels of the search box are large).
+  if (!fine.touches_edge && fine.grid.occupied_count() > 0) {
+    enclosing_sphere(boundary_centres(fine.grid), &fit.centre, &fit.radius);
+    fit.radius += fine.grid.voxel() * (std::sqrt(3.0) * 0.5 + 1.0);
+  }
+  fit.proxy = std::move(fine.grid);
+  return fit;
+}
+
+}  // namespace slf
