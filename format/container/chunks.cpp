@@ -13,7 +13,7 @@ namespace slf::container {
 
 bool is_known_type(const ChunkType& t) {
   for (const ChunkType& k :
-       {kUnitData, kUnitIndex, kColourTables, kPositionalMesh, kFieldDesc, kMetadata})
+       {kUnitData, kUnitIndex, kColourTables, kPositionalMesh, kFieldDesc, kMetadata, kProxy})
     if (k == t) return true;
   return false;
 }
@@ -149,7 +149,7 @@ StatusOr<std::vector<ChunkEntry>> parse_chunk_table(std::span<const uint8_t> t, 
         return Unsupported(where + ": unsupported critical chunk " + name);
       for (const ChunkEntry& prev : out)
         if (prev.type == e.type) return FormatError(where + ": second critical chunk " + name);
-    } else if (e.type == kMetadata) {
+    } else if (e.type == kMetadata || e.type == kProxy) {
       for (const ChunkEntry& prev : out)
         if (prev.type == e.type) return FormatError(where + ": second " + name + " chunk");
     }

@@ -33,6 +33,7 @@ inline constexpr ChunkType kColourTables = {'C', 'T', 'A', 'B'};
 inline constexpr ChunkType kPositionalMesh = {'P', 'M', 'S', 'H'};
 inline constexpr ChunkType kFieldDesc = {'F', 'D', 'S', 'C'};
 inline constexpr ChunkType kMetadata = {'m', 'e', 't', 'a'};
+inline constexpr ChunkType kProxy = {'p', 'r', 'x', 'y'};
 
 inline bool is_critical(const ChunkType& t) { return (uint8_t(t[0]) & 0x20) == 0; }
 inline std::string type_name(const ChunkType& t) { return std::string(t.data(), 4); }
@@ -67,7 +68,8 @@ std::array<uint8_t, kHeaderSize> serialise_header(const Header& header);
 StatusOr<Header> parse_header(std::span<const uint8_t> bytes, uint64_t file_size);
 
 void serialise_chunk_entry(const ChunkEntry& entry, uint8_t* out);
-// Parses and checks the table (layout of section 2, codings, CRC, duplicate critical types).
+// Parses and checks the table (layout of section 2, codings, CRC, duplicate critical types
+// and a second meta or prxy).
 // Unknown critical types are kUnsupported; unknown ancillary ones are kept (callers skip them).
 StatusOr<std::vector<ChunkEntry>> parse_chunk_table(std::span<const uint8_t> table,
                                                     const Header& header);

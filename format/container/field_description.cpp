@@ -62,6 +62,11 @@ Status validate_description(const FieldDescription& d) {
   return Status::Ok();
 }
 
+glm::dvec3 model_to_world(const FieldDescription& d, const glm::dvec3& v) {
+  const auto& t = d.world_transform;
+  return {t[0] * v.x + t[1] * v.y + t[2] * v.z + t[3], t[4] * v.x + t[5] * v.y + t[6] * v.z + t[7],
+          t[8] * v.x + t[9] * v.y + t[10] * v.z + t[11]};
+}
 
 uint64_t sphere_samples(int directional_level) { return uint64_t(8) << (2 * directional_level); }
 

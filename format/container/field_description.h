@@ -55,6 +55,9 @@ struct FieldDescription {
 // the field.
 Status validate_description(const FieldDescription& desc);
 
+// A model-frame point in the world frame: world_transform applied to (x, 1) (spec/slf.md 5.2).
+glm::dvec3 model_to_world(const FieldDescription& desc, const glm::dvec3& x);
+
 // Samples per directional sphere (8 * 4^L).
 uint64_t sphere_samples(int directional_level);
 

@@ -22,6 +22,7 @@ struct FieldWriter::Impl {
   std::unique_ptr<ChunkSink> units;  // UDAT, open while groups arrive
   std::unique_ptr<SpoolFile> index, tables, mesh;
   std::map<std::string, std::string> metadata;
+  std::vector<uint8_t> proxy;  // the encoded prxy chunk; empty: none
   uint64_t units_written = 0;
   uint64_t data_bytes = 0;
   uint64_t colour_bytes = 0;
@@ -164,6 +165,16 @@ Status FieldWriter::set_metadata(std::string key, std::string value) {
   return Status::Ok();
 }
 
+Status FieldWriter::set_proxy(TriangleMesh mesh, ProxyOrigin origin) {
+  Impl& m = *impl_;
+  if (m.finished) return InvalidArgument("set_proxy after finish");
+  // Encoded now, so that a bad mesh is refused here and not at finish().
+  auto bytes = encode_proxy_chunk(mesh, origin, m.options.mesh_encoding);
+  if (!bytes.ok()) return bytes.status().with_context("'" + m.file->path() + "'");
+  m.proxy = std::move(*bytes);
+  return Status::Ok();
+}
+
 Status FieldWriter::Impl::write_spooled(ChunkType type, SpoolFile& spool, const ChunkCompression& c,
                                         std::vector<ChunkEntry>& entries) {
   SLF_ASSIGN_OR_RETURN(auto sink, ChunkSink::Create(file.get(), type, c.zstd, c.level, int64_t(spool.size())));
@@ -209,6 +220,7 @@ Status FieldWriter::finish() {
   d.stated_ratio = double(raw) / double(m.data_bytes + m.colour_bytes);
   const auto fdsc = serialise_field_description(d);
   SLF_RETURN_IF_ERROR(m.write_bytes(kFieldDesc, std::vector<uint8_t>(fdsc.begin(), fdsc.end()), {}, entries));
+  if (!m.proxy.empty()) SLF_RETURN_IF_ERROR(m.write_bytes(kProxy, m.proxy, m.options.proxy, entries));
   if (!m.metadata.empty())
     SLF_RETURN_IF_ERROR(m.write_bytes(kMetadata, serialise_metadata(m.metadata), m.options.metadata, entries));
 

@@ -1,4 +1,4 @@
-// The streaming .slf writer (spec/slf.md section 12): groups of coded units go to the file as
+// The streaming .slf writer (spec/slf.md section 13): groups of coded units go to the file as
 // they are produced; only running totals stay in memory (index records and colour tables are
 // spooled to an anonymous temporary file). Deterministic and atomic.
 #pragma once
@@ -11,6 +11,7 @@
 #include "format/codec/unit_codec.h"
 #include "format/container/field_description.h"
 #include "format/container/mesh_chunk.h"
+#include "format/container/proxy.h"
 #include "format/core/status.h"
 #include "format/geometry/positional_sphere.h"
 
@@ -27,12 +28,13 @@ struct WriterOptions {
   ChunkCompression tables;    // CTAB
   ChunkCompression mesh;      // PMSH
   ChunkCompression metadata;  // meta
-  MeshEncoding mesh_encoding = MeshEncoding::kDraco;
+  ChunkCompression proxy;     // prxy
+  MeshEncoding mesh_encoding = MeshEncoding::kDraco;  // PMSH and prxy
 
   // Every chunk but FDSC through zstd at `level`.
   static WriterOptions all_zstd(int level) {
     WriterOptions o;
-    o.units = o.index = o.tables = o.mesh = o.metadata = {true, level};
+    o.units = o.index = o.tables = o.mesh = o.metadata = o.proxy = {true, level};
     return o;
   }
 };
@@ -55,7 +57,11 @@ class FieldWriter {
   Status add_group(const EncodedGroup& group);
   // Replaces any earlier value for `key`. Keys/values: UTF-8 without NUL, keys non-empty.
   Status set_metadata(std::string key, std::string value);
-  // Writes index, tables, mesh, description, metadata, chunk table and header, then renames
+  // The depth proxy (spec/slf.md section 11), in the model frame; replaces an earlier one.
+  // Any time before finish(). InvalidArgument unless check_proxy_mesh accepts it and the
+  // origin is known. Without a call the file has no prxy chunk.
+  Status set_proxy(TriangleMesh mesh, ProxyOrigin origin);
+  // Writes index, tables, mesh, description, proxy, metadata, chunk table and header, then renames
   // the file into place. Fails (and leaves no file) unless every unit was added.
   Status finish();
 

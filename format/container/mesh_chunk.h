@@ -1,10 +1,13 @@
-// The PMSH chunk (spec/slf.md section 6): the positional mesh, raw or Draco with vertex ids.
+// The chunks that store a triangle mesh (spec/slf.md): PMSH, the positional mesh (section 6),
+// and prxy, the depth proxy (section 11). Both have the same head and the same raw or Draco
+// payload; they differ in what one head byte means and in the rules on counts and vertices.
 #pragma once
 
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "format/container/proxy.h"
 #include "format/core/status.h"
 #include "format/geometry/positional_sphere.h"
 
@@ -13,8 +16,17 @@ namespace slf {
 enum class MeshEncoding : uint8_t { kRaw = 0, kDraco = 1 };
 
 struct MeshChunkLimits {
-  uint64_t max_vertices = uint64_t(1) << 26;
+  uint64_t max_vertices = uint64_t(1) << 26;  // PMSH
   uint64_t max_triangles = uint64_t(1) << 27;
+  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // prxy
+  uint64_t max_proxy_triangles = uint64_t(1) << 25;
+};
+
+// A depth proxy as read from a file.
+struct ProxyMesh {
+  TriangleMesh mesh;  // model-frame vertices (the f32 values widened), triangles in canonical order
+  ProxyOrigin origin = ProxyOrigin::kUnspecified;
+  MeshEncoding encoding = MeshEncoding::kRaw;  // how the file stores it
 };
 
 namespace container {
@@ -26,6 +38,22 @@ StatusOr<std::vector<uint8_t>> encode_mesh_chunk(const TriangleMesh& mesh, MeshE
 // vertices (f32 values widened) in vertex order and the triangles in canonical order.
 StatusOr<TriangleMesh> decode_mesh_chunk(std::span<const uint8_t> bytes, uint64_t expected_vertices,
                                          const MeshChunkLimits& limits, MeshEncoding* encoding = nullptr);
+
+// InvalidArgument unless `mesh` can be stored as a depth proxy: at least 3 vertices and one
+// triangle, every vertex finite with |component| <= 1e15 once rounded to f32, indices < V
+// and distinct within each triangle.
+Status check_proxy_mesh(const TriangleMesh& mesh);
+StatusOr<std::vector<uint8_t>> encode_proxy_chunk(const TriangleMesh& mesh, ProxyOrigin origin,
+                                                  MeshEncoding encoding);
+
+struct MeshChunkCounts {
+  uint64_t vertices = 0;
+  uint64_t triangles = 0;
+};
+// Checks the 24-byte head of a prxy chunk (every head rule and the proxy limits) without
+// reading the payload: what a caller needs to account for the memory before decoding.
+StatusOr<MeshChunkCounts> parse_proxy_head(std::span<const uint8_t> bytes, const MeshChunkLimits& limits);
+StatusOr<ProxyMesh> decode_proxy_chunk(std::span<const uint8_t> bytes, const MeshChunkLimits& limits);
 
 // Each triangle rotated so its smallest index is first (winding kept), then sorted.
 void canonicalise_triangles(std::vector<std::array<uint32_t, 3>>& triangles);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct FieldParams {
   glm::dvec3 centre{0.5, -1.0, 2.0};
   double radius = 3.0;
   bool explicit_mesh = false;  // store the generated sphere as a caller's mesh (kind 1)
+  std::optional<TriangleMesh> proxy;  // a depth proxy (model frame) to store
+  ProxyOrigin proxy_origin = ProxyOrigin::kUser;
 };
 
 struct WrittenField {
@@ -125,10 +128,34 @@ inline WrittenField write_field(const std::string& path, const FieldParams& p,
   }
   if (writer) {
     for (const auto& [k, v] : meta) EXPECT_TRUE(writer->set_metadata(k, v).ok());
+    if (p.proxy) {
+      Status s = writer->set_proxy(*p.proxy, p.proxy_origin);
+      EXPECT_TRUE(s.ok()) << s.to_string();
+    }
     Status s = writer->finish();
     EXPECT_TRUE(s.ok()) << s.to_string();
   }
   return out;
+}
+
+// A depth proxy for tests: a grid of quads (nx x ny vertices, two triangles each) bent over
+// the field's centre, open at its rim, with vertex 0 used by no triangle: nothing a
+// positional mesh would allow, all of it allowed in a proxy.
+inline TriangleMesh test_proxy(const glm::dvec3& centre, double radius, int nx = 6, int ny = 5) {
+  TriangleMesh m;
+  m.vertices.push_back(centre + glm::dvec3(radius * 0.1, 0, 0));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double u = -0.6 + 1.2 * i / (nx - 1), v = -0.6 + 1.2 * j / (ny - 1);
+      m.vertices.push_back(centre + radius * glm::dvec3(u, v, 0.7 - 0.4 * (u * u + v * v)) + glm::dvec3(1e-3 * i, 0, 0));
+    }
+  const auto at = [&](int i, int j) { return uint32_t(1 + j * nx + i); };
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      m.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      m.triangles.push_back({at(i + 1, j + 1), at(i, j + 1), at(i, j)});
+    }
+  return m;
 }
 
 // The codec's own reconstruction of sample (row, col) of `vertex` from the in-memory groups.
