@@ -85,12 +85,16 @@ std::string fmt(const char* format, double value) {
 
 StatusOr<ScratchDir> ScratchDir::Create(const std::string& prefix) {
   std::error_code ec;
-  // (snprintf: g++ 12 warns falsely, -Wrestrict, on string concatenation here.)
   char name[256];
   std::snprintf(name, sizeof name, "%s-%ld", prefix.c_str(), long(::getpid()));
   std::filesystem::path p = std::filesystem::temp_directory_path(ec) / name;
   if (!ec) std::filesystem::create_directories(p, ec);
-  if (ec) return IoError("'" + p.string() + "': " + ec.message());
+  if (ec) {
+    // (appends: g++ 12 warns falsely, -Wrestrict, on a chain of + here.)
+    std::string message = "'";
+    message.append(p.string()).append("': ").append(ec.message());
+    return IoError(message);
+  }
   return ScratchDir(p);
 }
 
