@@ -12,6 +12,7 @@ install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/include/slf.h DESTINATION ${CMAKE_INST
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/slf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         COMPONENT slf_reader FILES_MATCHING PATTERN "*.h")
 foreach(header format/core/status.h format/codec/unit_codec.h format/container/field_description.h
+               format/container/mesh_chunk.h format/container/proxy.h
                format/geometry/directional_sphere.h format/geometry/positional_sphere.h)
   get_filename_component(dir ${header} DIRECTORY)
   install(FILES ${PROJECT_SOURCE_DIR}/${header} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/slf/${dir}

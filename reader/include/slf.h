@@ -33,6 +33,14 @@ typedef enum slf_error {
 typedef enum slf_open_mode { SLF_OPEN_MMAP = 0, SLF_OPEN_PREAD = 1 } slf_open_mode;
 typedef enum slf_filter { SLF_FILTER_NEAREST = 0, SLF_FILTER_INTERPOLATED = 1 } slf_filter;
 typedef enum slf_frame { SLF_FRAME_NORMALISED = 0, SLF_FRAME_MODEL = 1, SLF_FRAME_WORLD = 2 } slf_frame;
+/* Where a depth proxy came from (they equal slf::ProxyOrigin). */
+typedef enum slf_proxy_origin {
+  SLF_PROXY_UNSPECIFIED = 0,
+  SLF_PROXY_VISUAL_HULL = 1,           /* carved from silhouettes */
+  SLF_PROXY_PHOTO_CONSISTENT_HULL = 2, /* a visual hull refined by photo-consistency */
+  SLF_PROXY_USER = 3,                  /* given by the user */
+  SLF_PROXY_SCENE_SURFACE = 4          /* the scene's own surface */
+} slf_proxy_origin;
 
 typedef struct slf_field slf_field;   /* an open file */
 typedef struct slf_cursor slf_cursor; /* incremental-decoding state; one per thread */
@@ -49,6 +57,8 @@ typedef struct slf_open_options {
   uint64_t max_triangles;
   uint32_t max_chunks;
   uint32_t max_metadata_entries;
+  uint64_t max_proxy_vertices; /* of the depth proxy */
+  uint64_t max_proxy_triangles;
 } slf_open_options;
 
 /* Fills the defaults (and struct_size). */
@@ -112,6 +122,23 @@ slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64
  * clockwise seen from outside). Either pointer may be NULL; capacities are in elements. */
 slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity,
                    uint32_t* triangles, uint64_t triangle_capacity);
+
+typedef struct slf_proxy_info {
+  size_t struct_size; /* sizeof(slf_proxy_info); fields past it are not written */
+  int present;        /* 0: the file has no depth proxy (counts 0, nothing copied) */
+  int origin;         /* slf_proxy_origin */
+  int encoding;       /* as stored: 0 raw, 1 Draco */
+  uint64_t vertex_count;
+  uint64_t triangle_count;
+} slf_proxy_info;
+
+/* The depth proxy (spec/slf.md section 11), loaded and checked on the first call. Fills info
+ * (also when a capacity is too small), then copies the vertices (3 floats each, in `frame`;
+ * the stored vertices are SLF_FRAME_MODEL) and the triangles (3 indices each, counter-
+ * clockwise seen from outside). Either pointer may be NULL; capacities are in elements. Call
+ * with both NULL to learn the counts. */
+slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int frame, float* vertices,
+                          uint64_t vertex_capacity, uint32_t* triangles, uint64_t triangle_capacity);
 
 uint64_t slf_metadata_count(const slf_field* field);
 /* Entry i in key order; the strings live as long as the field. */

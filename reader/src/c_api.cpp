@@ -34,6 +34,29 @@ bool valid_filter(int f) { return f == SLF_FILTER_NEAREST || f == SLF_FILTER_INT
 
 slf::LookupCursor* cursor_of(const slf_field* field, slf_cursor* c) { return c && c->owner == field ? &c->cursor : nullptr; }
 
+bool valid_frame(int f) { return f >= SLF_FRAME_NORMALISED && f <= SLF_FRAME_WORLD; }
+
+// Copies a mesh into the caller's buffers (either may be NULL): vertex_at(i) is vertex i in
+// the frame asked for.
+template <typename VertexAt>
+slf_error copy_mesh(const char* fn, uint64_t vertex_count, VertexAt&& vertex_at,
+                    const std::vector<std::array<uint32_t, 3>>& tris, float* vertices, uint64_t vertex_capacity,
+                    uint32_t* triangles, uint64_t triangle_capacity) {
+  if (vertices && vertex_capacity < vertex_count)
+    return fail(SLF_ERROR_INVALID_ARGUMENT, (std::string(fn) + ": vertex capacity too small").c_str());
+  if (triangles && triangle_capacity < tris.size())
+    return fail(SLF_ERROR_INVALID_ARGUMENT, (std::string(fn) + ": triangle capacity too small").c_str());
+  if (vertices)
+    for (uint64_t i = 0; i < vertex_count; ++i) {
+      const glm::dvec3 v = vertex_at(i);
+      for (int k = 0; k < 3; ++k) vertices[3 * i + uint64_t(k)] = float(v[k]);
+    }
+  if (triangles)
+    for (size_t i = 0; i < tris.size(); ++i)
+      for (int k = 0; k < 3; ++k) triangles[3 * i + size_t(k)] = tris[i][size_t(k)];
+  return SLF_OK;
+}
+
 template <typename F>
 slf_error guarded(F&& body) {
   try {
@@ -64,6 +87,8 @@ void slf_open_options_init(slf_open_options* o) {
   o->max_triangles = l.max_triangles;
   o->max_chunks = l.max_chunks;
   o->max_metadata_entries = uint32_t(l.max_metadata_entries);
+  o->max_proxy_vertices = l.max_proxy_vertices;
+  o->max_proxy_triangles = l.max_proxy_triangles;
 }
 
 slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out) {
@@ -91,6 +116,8 @@ slf_error slf_open(const char* path, const slf_open_options* options, slf_field*
     opts.limits.max_triangles = o.max_triangles;
     opts.limits.max_chunks = o.max_chunks;
     opts.limits.max_metadata_entries = o.max_metadata_entries;
+    opts.limits.max_proxy_vertices = o.max_proxy_vertices;
+    opts.limits.max_proxy_triangles = o.max_proxy_triangles;
     auto f = slf::Field::Open(path, opts);
     if (!f.ok()) return fail(f.status());
     *out = new slf_field{std::move(*f)};
@@ -213,30 +240,56 @@ slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64
 slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity, uint32_t* triangles,
                    uint64_t triangle_capacity) {
   if (!field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: NULL field");
-  if (frame < SLF_FRAME_NORMALISED || frame > SLF_FRAME_WORLD) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: unknown frame");
+  if (!valid_frame(frame)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: unknown frame");
   return guarded([&] {
     auto m = field->field->mesh();
     if (!m.ok()) return fail(m.status());
     const slf::TriangleMesh& mesh = **m;
-    if (vertices) {
-      if (vertex_capacity < mesh.vertices.size()) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: vertex capacity too small");
-      std::vector<glm::dvec3> v;
-      if (frame == SLF_FRAME_NORMALISED) {
-        v = mesh.vertices;
-      } else {
-        auto r = frame == SLF_FRAME_MODEL ? field->field->model_vertices() : field->field->world_vertices();
-        if (!r.ok()) return fail(r.status());
-        v = std::move(*r);
-      }
-      for (size_t i = 0; i < v.size(); ++i)
-        for (int k = 0; k < 3; ++k) vertices[3 * i + size_t(k)] = float(v[i][k]);
+    const slf::FieldDescription& d = field->field->description();
+    const auto vertex_at = [&](uint64_t i) {
+      const glm::dvec3 model = d.centre + d.radius * mesh.vertices[i];
+      return frame == SLF_FRAME_NORMALISED ? mesh.vertices[i]
+             : frame == SLF_FRAME_MODEL    ? model
+                                           : slf::model_to_world(d, model);
+    };
+    return copy_mesh("slf_mesh", mesh.vertices.size(), vertex_at, mesh.triangles, vertices, vertex_capacity,
+                     triangles, triangle_capacity);
+  });
+}
+
+slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int frame, float* vertices,
+                          uint64_t vertex_capacity, uint32_t* triangles, uint64_t triangle_capacity) {
+  if (!field || !info) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_proxy: NULL argument");
+  if (info->struct_size < sizeof(size_t) || info->struct_size > (1u << 16))
+    return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_proxy: info->struct_size is wrong");
+  if (!valid_frame(frame)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_proxy: unknown frame");
+  return guarded([&] {
+    auto p = field->field->proxy();
+    if (!p.ok()) return fail(p.status());
+    const slf::ProxyMesh* proxy = *p;
+    slf_proxy_info o;
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    if (proxy) {
+      o.present = 1;
+      o.origin = int(proxy->origin);
+      o.encoding = int(proxy->encoding);
+      o.vertex_count = proxy->mesh.vertices.size();
+      o.triangle_count = proxy->mesh.triangles.size();
     }
-    if (triangles) {
-      if (triangle_capacity < mesh.triangles.size()) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_mesh: triangle capacity too small");
-      for (size_t i = 0; i < mesh.triangles.size(); ++i)
-        for (int k = 0; k < 3; ++k) triangles[3 * i + size_t(k)] = mesh.triangles[i][size_t(k)];
-    }
-    return SLF_OK;
+    const size_t caller_size = info->struct_size;
+    std::memcpy(info, &o, std::min(caller_size, sizeof o));
+    info->struct_size = std::min(caller_size, sizeof o);
+    if (!proxy) return SLF_OK;
+    const slf::FieldDescription& d = field->field->description();
+    const auto vertex_at = [&](uint64_t i) {
+      const glm::dvec3& model = proxy->mesh.vertices[i];
+      return frame == SLF_FRAME_NORMALISED ? (model - d.centre) / d.radius
+             : frame == SLF_FRAME_MODEL    ? model
+                                           : slf::model_to_world(d, model);
+    };
+    return copy_mesh("slf_field_proxy", proxy->mesh.vertices.size(), vertex_at, proxy->mesh.triangles, vertices,
+                     vertex_capacity, triangles, triangle_capacity);
   });
 }
 

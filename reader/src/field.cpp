@@ -54,7 +54,7 @@ struct Field::Impl {
   uint64_t group_count = 0;
   uint64_t payload_bytes_per_coefficient = 1;
 
-  LazyChunk udat, uidx, ctab, pmsh;
+  LazyChunk udat, uidx, ctab, pmsh, prxy;
   std::atomic<uint64_t> memory{0};
   std::unique_ptr<std::atomic<uint8_t>[]> unit_state;
   std::once_flag bulk_once;
@@ -64,6 +64,9 @@ struct Field::Impl {
   TriangleMesh mesh;
   std::once_flag locator_once;
   std::unique_ptr<detail::TriangleLocator> locator;
+  std::once_flag proxy_once;
+  Status proxy_status;
+  std::optional<ProxyMesh> proxy;
 
   std::string quoted_path() const { return "'" + info.path + "'"; }
   std::string where() const { return quoted_path() + ": "; }
@@ -129,6 +132,8 @@ struct Field::Impl {
   Status check_index();
   Status load_bulk();
   Status load_mesh();
+  Status load_proxy();
+  Status decode_proxy();  // load_proxy's work once the chunk's bytes are loaded
   Status build_locator();
 
   UnitRecord record(uint64_t u) const { return load_unit_record(uidx.data + u * kUnitRecordSize); }
@@ -246,6 +251,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     if (e.type == kUnitIndex) uidx.entry = &e;
     if (e.type == kColourTables) ctab.entry = &e;
     if (e.type == kPositionalMesh) pmsh.entry = &e;
+    if (e.type == kProxy) prxy.entry = &e;
   }
   for (auto [entry, name] : {std::pair{fdsc, "FDSC"}, {udat.entry, "UDAT"}, {uidx.entry, "UIDX"},
                              {pmsh.entry, "PMSH"}})
@@ -292,6 +298,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   if (opts.eager) {
     for (uint64_t u = 0; u < desc.unit_count; ++u) SLF_RETURN_IF_ERROR(unit_ready(u));
     SLF_RETURN_IF_ERROR(load_mesh());
+    SLF_RETURN_IF_ERROR(load_proxy());
   }
   return Status::Ok();
 }
@@ -381,6 +388,50 @@ Status Field::Impl::load_mesh() {
     }();
   });
   return mesh_status;
+}
+
+Status Field::Impl::load_proxy() {
+  if (!prxy.entry) return Status::Ok();
+  std::call_once(proxy_once, [&] {
+    proxy_status = [&]() -> Status {
+      if (prxy.entry->raw_length < kMeshHeaderSize)
+        return FormatError(where() + "'prxy' at offset " + std::to_string(prxy.entry->offset) +
+                           " is shorter than its 24-byte head");
+      SLF_RETURN_IF_ERROR(load_chunk(prxy));
+      const Status s = decode_proxy();
+      // The chunk's bytes are not needed after decoding, whether it succeeded or not.
+      release(prxy);
+      prxy.owned = {};
+      return s;
+    }();
+  });
+  return proxy_status;
+}
+
+Status Field::Impl::decode_proxy() {
+  const std::span<const uint8_t> bytes(prxy.data, size_t(prxy.entry->raw_length));
+  MeshChunkLimits ml;
+  ml.max_proxy_vertices = options.limits.max_proxy_vertices;
+  ml.max_proxy_triangles = options.limits.max_proxy_triangles;
+  auto counts = parse_proxy_head(bytes, ml);
+  if (!counts.ok()) return counts.status().with_context(quoted_path());
+  // The decoded mesh stays for the field's life, unlike the chunk's bytes: it is reserved
+  // before decoding, from counts the limits have bounded (but not so far that 24 V + 12 T
+  // cannot overflow: the limits are the caller's).
+  const auto vertex_bytes = checked_mul(counts->vertices, sizeof(glm::dvec3));
+  const auto triangle_bytes = checked_mul(counts->triangles, sizeof(std::array<uint32_t, 3>));
+  const auto decoded = vertex_bytes && triangle_bytes ? checked_add(*vertex_bytes, *triangle_bytes) : std::nullopt;
+  if (!decoded)
+    return LimitExceeded(where() + "'prxy': " + std::to_string(counts->vertices) + " vertices and " +
+                         std::to_string(counts->triangles) + " triangles need more than 2^64 bytes");
+  SLF_RETURN_IF_ERROR(reserve_memory(*decoded, "the depth proxy (decoded)"));
+  auto p = decode_proxy_chunk(bytes, ml);
+  if (!p.ok()) {
+    memory.fetch_sub(*decoded);
+    return p.status().with_context(quoted_path());
+  }
+  proxy = std::move(*p);
+  return Status::Ok();
 }
 
 Status Field::Impl::build_locator() {
@@ -603,16 +654,19 @@ StatusOr<std::vector<glm::dvec3>> Field::model_vertices() const {
 
 StatusOr<std::vector<glm::dvec3>> Field::world_vertices() const {
   SLF_ASSIGN_OR_RETURN(std::vector<glm::dvec3> out, model_vertices());
-  const auto& t = impl_->desc.world_transform;
-  for (glm::dvec3& v : out)
-    v = {t[0] * v.x + t[1] * v.y + t[2] * v.z + t[3], t[4] * v.x + t[5] * v.y + t[6] * v.z + t[7],
-         t[8] * v.x + t[9] * v.y + t[10] * v.z + t[11]};
+  for (glm::dvec3& v : out) v = model_to_world(impl_->desc, v);
   return out;
+}
+
+StatusOr<const ProxyMesh*> Field::proxy() const {
+  SLF_RETURN_IF_ERROR(impl_->load_proxy());
+  return impl_->proxy ? &*impl_->proxy : nullptr;
 }
 
 Status Field::verify_all() const {
   for (uint64_t u = 0; u < impl_->desc.unit_count; ++u) SLF_RETURN_IF_ERROR(impl_->unit_ready(u));
-  return impl_->load_mesh();
+  SLF_RETURN_IF_ERROR(impl_->load_mesh());
+  return impl_->load_proxy();
 }
 
 }  // namespace slf

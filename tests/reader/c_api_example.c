@@ -29,6 +29,9 @@ static int read_with(const char* path, int mode) {
   float* positions;
   uint32_t* indices;
   const char* value = NULL;
+  slf_proxy_info proxy;
+  float* proxy_vertices;
+  uint32_t* proxy_triangles;
 
   slf_open_options_init(&options);
   options.mode = mode;
@@ -62,6 +65,21 @@ static int read_with(const char* path, int mode) {
   CHECK(positions && indices);
   CHECK(slf_mesh(field, SLF_FRAME_WORLD, positions, vertices, indices, triangles) == SLF_OK);
   CHECK(slf_mesh(field, SLF_FRAME_WORLD, positions, vertices - 1, NULL, 0) == SLF_ERROR_INVALID_ARGUMENT);
+
+  /* The sample's depth proxy: ask for the counts, then copy. */
+  memset(&proxy, 0, sizeof proxy);
+  proxy.struct_size = sizeof proxy;
+  CHECK(slf_field_proxy(field, &proxy, SLF_FRAME_WORLD, NULL, 0, NULL, 0) == SLF_OK);
+  CHECK(proxy.present == 1 && proxy.origin == SLF_PROXY_USER && proxy.vertex_count == 4 && proxy.triangle_count == 4);
+  proxy_vertices = (float*)malloc(sizeof(float) * 3 * proxy.vertex_count);
+  proxy_triangles = (uint32_t*)malloc(sizeof(uint32_t) * 3 * proxy.triangle_count);
+  CHECK(proxy_vertices && proxy_triangles);
+  CHECK(slf_field_proxy(field, &proxy, SLF_FRAME_MODEL, proxy_vertices, proxy.vertex_count, proxy_triangles,
+                        proxy.triangle_count) == SLF_OK);
+  CHECK(proxy_vertices[0] == 1.0f && proxy_vertices[11] == 1.2f && proxy_triangles[0] == 0);
+  CHECK(slf_field_proxy(field, &proxy, SLF_FRAME_MODEL, proxy_vertices, 3, NULL, 0) == SLF_ERROR_INVALID_ARGUMENT);
+  free(proxy_vertices);
+  free(proxy_triangles);
 
   CHECK(slf_metadata_count(field) >= 1);
   CHECK(slf_metadata_get(field, "creator", &value) == SLF_OK && value && strlen(value) > 0);

@@ -40,6 +40,11 @@ int main(int argc, char** argv) {
     }
   }
   slf::Status s = (*writer)->set_metadata("creator", "slf_make_sample_field");
+  // A tetrahedron inside the positional sphere as the depth proxy, so the C API reads one.
+  slf::TriangleMesh proxy;
+  proxy.vertices = {{1, 0, 0}, {-0.5, 0.8, 0}, {-0.5, -0.8, 0}, {0, 0, 1.2}};
+  proxy.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+  if (s.ok()) s = (*writer)->set_proxy(std::move(proxy), slf::ProxyOrigin::kUser);
   if (s.ok()) s = (*writer)->finish();
   if (!s.ok()) {
     std::fprintf(stderr, "%s\n", s.to_string().c_str());

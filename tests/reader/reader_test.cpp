@@ -1,13 +1,18 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstddef>
 #include <cstdlib>
+#include <cstring>
+#include <functional>
 #include <new>
 #include <thread>
 
 #include <zstd.h>
 
 #include "format/container/chunks.h"
+#include "format/container/mesh_chunk.h"
+#include "slf.h"
 #include "slf/field.h"
 #include "tests/container/field_fixture.h"
 #include "tests/container/file_surgery.h"
@@ -460,6 +465,257 @@ TEST(Reader, EagerOpenChecksEverything) {
   OpenOptions eager;
   eager.eager = true;
   EXPECT_EQ(Field::Open(path.string(), eager).status().code(), ErrorCode::kChecksumMismatch);
+}
+
+// ---- The depth proxy (spec/slf.md section 11).
+
+FieldParams proxy_params(const WriterOptions& w = {}) {
+  FieldParams p;
+  p.writer = w;
+  p.proxy = testing::test_proxy(p.centre, p.radius);
+  p.proxy_origin = ProxyOrigin::kVisualHull;
+  return p;
+}
+
+std::string proxy_file(const WriterOptions& w = {}) {
+  const auto path = temp_path("proxy.slf");
+  write_field(path.string(), proxy_params(w));
+  return path.string();
+}
+
+TEST(ReaderProxy, RoundTripsInEveryModeEncodingAndCoding) {
+  const TriangleMesh want = *proxy_params().proxy;
+  auto canonical = want.triangles;
+  canonicalise_triangles(canonical);
+  for (bool zstd : {false, true}) {
+    for (MeshEncoding encoding : {MeshEncoding::kRaw, MeshEncoding::kDraco}) {
+      WriterOptions w = zstd ? WriterOptions::all_zstd(3) : WriterOptions{};
+      w.mesh_encoding = encoding;
+      const std::string path = proxy_file(w);
+      for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+        SCOPED_TRACE(std::to_string(zstd) + " " + std::to_string(int(encoding)) + " " + std::to_string(int(mode)));
+        OpenOptions o;
+        o.mode = mode;
+        auto f = open_ok(path, o);
+        ASSERT_TRUE(f);
+        const uint64_t before = f->memory_in_use();
+        auto p = f->proxy();
+        ASSERT_TRUE(p.ok()) << p.status().to_string();
+        ASSERT_NE(*p, nullptr);
+        EXPECT_EQ((*p)->origin, ProxyOrigin::kVisualHull);
+        EXPECT_EQ((*p)->encoding, encoding);
+        ASSERT_EQ((*p)->mesh.vertices.size(), want.vertices.size());
+        for (size_t i = 0; i < want.vertices.size(); ++i)
+          for (int k = 0; k < 3; ++k) EXPECT_EQ((*p)->mesh.vertices[i][k], double(float(want.vertices[i][k])));
+        EXPECT_EQ((*p)->mesh.triangles, canonical);
+        // The decoded mesh is counted for as long as the field holds it.
+        EXPECT_GE(f->memory_in_use(), before + want.vertices.size() * sizeof(glm::dvec3));
+        EXPECT_EQ(*f->proxy(), *p);  // loaded once
+        EXPECT_TRUE(f->verify_all().ok());
+      }
+    }
+  }
+}
+
+TEST(ReaderProxy, AbsentIsNullAndChangesNothingElse) {
+  auto without = open_ok(small_file());
+  auto with = open_ok(proxy_file());
+  ASSERT_TRUE(without && with);
+  auto p = without->proxy();
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(*p, nullptr);
+  EXPECT_EQ(all_reads(*with), all_reads(*without));
+  OpenOptions eager;
+  eager.eager = true;
+  EXPECT_TRUE(open_ok(small_file(), eager));
+  EXPECT_TRUE(open_ok(proxy_file(), eager));
+}
+
+TEST(ReaderProxy, ConcurrentFirstCallsLoadOnce) {
+  OpenOptions pread;
+  pread.mode = OpenMode::kPread;
+  auto f = open_ok(proxy_file(WriterOptions::all_zstd(3)), pread);
+  ASSERT_TRUE(f);
+  std::vector<const ProxyMesh*> seen(4, nullptr);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < seen.size(); ++t)
+    threads.emplace_back([&, t] {
+      auto p = f->proxy();
+      if (p.ok()) seen[t] = *p;
+    });
+  for (auto& t : threads) t.join();
+  ASSERT_NE(seen[0], nullptr);
+  for (const ProxyMesh* p : seen) EXPECT_EQ(p, seen[0]);
+}
+
+TEST(ReaderProxy, DamageIsReportedWhenTheProxyIsUsedNotAtOpen) {
+  WriterOptions raw;
+  raw.mesh_encoding = MeshEncoding::kRaw;
+  const auto bytes = read_bytes(proxy_file(raw));
+  const LooseFile loose = testing::take_apart(bytes);
+  const auto crafted = [&](const std::function<void(LooseFile&)>& edit, bool keep_crc = false) {
+    LooseFile f = loose;
+    edit(f);
+    const auto path = temp_path("bad-proxy.slf");
+    write_bytes(path, testing::assemble(f, keep_crc));
+    return path.string();
+  };
+  // A flipped stored byte: the CRC is checked before the proxy is interpreted.
+  const std::string crc = crafted([](LooseFile& f) { testing::find_chunk(f, kProxy)->stored[30] ^= 1; }, true);
+  auto f = open_ok(crc);
+  ASSERT_TRUE(f);
+  EXPECT_TRUE(f->lookup(0, {0, 0, 1}).ok());  // ancillary: the field reads without it
+  EXPECT_EQ(f->proxy().status().code(), ErrorCode::kChecksumMismatch);
+  EXPECT_NE(f->proxy().status().message().find("'prxy'"), std::string::npos) << f->proxy().status().to_string();
+  EXPECT_EQ(f->verify_all().code(), ErrorCode::kChecksumMismatch);
+  OpenOptions eager;
+  eager.eager = true;
+  EXPECT_EQ(Field::Open(crc, eager).status().code(), ErrorCode::kChecksumMismatch);
+  // Bad contents with a matching CRC: a format error naming the file, the chunk and the byte.
+  const std::string index = crafted([](LooseFile& f) {
+    auto& b = testing::find_chunk(f, kProxy)->stored;
+    const uint64_t v = load_u64le(&b[8]);
+    store_u32le(&b[24 + 12 * v + 12 * 2 + 8], uint32_t(v));
+  });
+  f = open_ok(index);
+  ASSERT_TRUE(f);
+  const Status s = f->proxy().status();
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find(index), std::string::npos) << s.to_string();
+  EXPECT_NE(s.message().find("'prxy' byte "), std::string::npos) << s.to_string();
+  EXPECT_NE(s.message().find("triangle 2"), std::string::npos) << s.to_string();
+  EXPECT_EQ(f->memory_in_use(), open_ok(index)->memory_in_use()) << "a failed proxy keeps no memory reserved";
+  const std::string shorter = crafted([](LooseFile& f) { testing::find_chunk(f, kProxy)->stored.resize(20); });
+  EXPECT_EQ(open_ok(shorter)->proxy().status().code(), ErrorCode::kFormatError);
+  // A second prxy makes the table invalid.
+  const std::string twice = crafted([](LooseFile& f) { f.chunks.push_back(*testing::find_chunk(f, kProxy)); });
+  EXPECT_EQ(Field::Open(twice).status().code(), ErrorCode::kFormatError);
+}
+
+TEST(ReaderProxy, LimitsBindBeforeAllocation) {
+  const std::string path = proxy_file(WriterOptions::all_zstd(3));
+  const uint64_t v = proxy_params().proxy->vertices.size();
+  OpenOptions few;
+  few.limits.max_proxy_vertices = v - 1;
+  auto f = open_ok(path, few);
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->proxy().status().code(), ErrorCode::kLimitExceeded);
+  few = {};
+  few.limits.max_proxy_triangles = 3;
+  EXPECT_EQ(open_ok(path, few)->proxy().status().code(), ErrorCode::kLimitExceeded);
+  // The decoded mesh counts against the memory limit like the chunk bytes do.
+  auto probe = open_ok(path);
+  ASSERT_TRUE(probe);
+  const uint64_t at_open = probe->memory_in_use();
+  ASSERT_TRUE(probe->proxy().ok());
+  OpenOptions tight;
+  tight.limits.max_memory_bytes = probe->memory_in_use() - 1;
+  ASSERT_GE(tight.limits.max_memory_bytes, at_open);
+  EXPECT_EQ(open_ok(path, tight)->proxy().status().code(), ErrorCode::kLimitExceeded);
+  // A declared raw_length of 2^40, and a declared triangle count of 2^40: nothing allocated.
+  LooseFile huge = testing::take_apart(read_bytes(path));
+  testing::find_chunk(huge, kProxy)->entry.raw_length = uint64_t(1) << 40;
+  const auto crafted = temp_path("huge-proxy.slf");
+  write_bytes(crafted, testing::assemble(huge));
+  g_largest_allocation = 0;
+  auto h = open_ok(crafted.string());
+  ASSERT_TRUE(h);
+  EXPECT_FALSE(h->proxy().ok());
+  if (kCountsAllocations) {
+    EXPECT_LT(g_largest_allocation.load(), size_t(1) << 24);
+  }
+  LooseFile counts = testing::take_apart(read_bytes(proxy_file()));
+  auto& raw = testing::find_chunk(counts, kProxy)->stored;
+  store_u64le(&raw[16], uint64_t(1) << 40);
+  write_bytes(crafted, testing::assemble(counts));
+  g_largest_allocation = 0;
+  OpenOptions lifted;
+  lifted.limits.max_proxy_triangles = ~uint64_t(0);
+  EXPECT_EQ(open_ok(crafted.string(), lifted)->proxy().status().code(), ErrorCode::kLimitExceeded);
+  if (kCountsAllocations) {
+    EXPECT_LT(g_largest_allocation.load(), size_t(1) << 24);
+  }
+}
+
+TEST(ReaderProxy, CApiCountsCopiesAndFrames) {
+  const std::string path = proxy_file();
+  slf_field* field = nullptr;
+  ASSERT_EQ(slf_open(path.c_str(), nullptr, &field), SLF_OK) << slf_last_error_message();
+  auto cxx = open_ok(path);
+  ASSERT_TRUE(cxx);
+  const ProxyMesh& want = **cxx->proxy();
+  slf_proxy_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  ASSERT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, nullptr, 0, nullptr, 0), SLF_OK);
+  EXPECT_EQ(info.struct_size, sizeof info);
+  EXPECT_EQ(info.present, 1);
+  EXPECT_EQ(info.origin, SLF_PROXY_VISUAL_HULL);
+  EXPECT_EQ(info.encoding, int(MeshEncoding::kDraco));  // the writer's default
+  ASSERT_EQ(info.vertex_count, want.mesh.vertices.size());
+  ASSERT_EQ(info.triangle_count, want.mesh.triangles.size());
+  std::vector<float> vertices(3 * info.vertex_count);
+  std::vector<uint32_t> triangles(3 * info.triangle_count);
+  const FieldDescription& d = cxx->description();
+  for (int frame : {SLF_FRAME_NORMALISED, SLF_FRAME_MODEL, SLF_FRAME_WORLD}) {
+    ASSERT_EQ(slf_field_proxy(field, &info, frame, vertices.data(), info.vertex_count, triangles.data(),
+                              info.triangle_count),
+              SLF_OK)
+        << slf_last_error_message();
+    for (size_t i = 0; i < want.mesh.vertices.size(); ++i) {
+      const glm::dvec3 x = want.mesh.vertices[i];
+      const glm::dvec3 expect = frame == SLF_FRAME_NORMALISED ? (x - d.centre) / d.radius
+                                : frame == SLF_FRAME_MODEL    ? x
+                                                              : model_to_world(d, x);
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(vertices[3 * i + size_t(k)], float(expect[k])) << frame << " " << i;
+    }
+  }
+  for (size_t i = 0; i < want.mesh.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(triangles[3 * i + size_t(k)], want.mesh.triangles[i][size_t(k)]);
+  // Counts are filled even when a buffer is too small; errors are values with messages.
+  info.vertex_count = 0;
+  EXPECT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, vertices.data(), want.mesh.vertices.size() - 1, nullptr, 0),
+            SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(info.vertex_count, want.mesh.vertices.size());
+  EXPECT_NE(std::string(slf_last_error_message()).find("slf_field_proxy"), std::string::npos);
+  EXPECT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, nullptr, 0, triangles.data(), 1), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_field_proxy(field, &info, 7, nullptr, 0, nullptr, 0), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_field_proxy(field, nullptr, SLF_FRAME_MODEL, nullptr, 0, nullptr, 0), SLF_ERROR_INVALID_ARGUMENT);
+  info.struct_size = 0;
+  EXPECT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, nullptr, 0, nullptr, 0), SLF_ERROR_INVALID_ARGUMENT);
+  // An older, shorter struct gets only the fields it has.
+  struct {
+    size_t struct_size;
+    int present;
+  } old{offsetof(slf_proxy_info, origin), 0};
+  ASSERT_EQ(slf_field_proxy(field, reinterpret_cast<slf_proxy_info*>(&old), SLF_FRAME_MODEL, nullptr, 0, nullptr, 0),
+            SLF_OK);
+  EXPECT_EQ(old.present, 1);
+  EXPECT_EQ(old.struct_size, offsetof(slf_proxy_info, origin));
+  slf_close(field);
+
+  // No proxy: present 0, counts 0, nothing copied.
+  ASSERT_EQ(slf_open(small_file().c_str(), nullptr, &field), SLF_OK);
+  info.struct_size = sizeof info;
+  info.present = 7;
+  info.vertex_count = 9;
+  vertices.assign(vertices.size(), -1.0f);
+  ASSERT_EQ(slf_field_proxy(field, &info, SLF_FRAME_WORLD, vertices.data(), vertices.size() / 3, nullptr, 0), SLF_OK);
+  EXPECT_EQ(info.present, 0);
+  EXPECT_EQ(info.vertex_count, 0u);
+  EXPECT_EQ(vertices[0], -1.0f);
+  slf_close(field);
+
+  // The proxy limits pass through slf_open_options.
+  slf_open_options options;
+  slf_open_options_init(&options);
+  EXPECT_EQ(options.max_proxy_vertices, Limits{}.max_proxy_vertices);
+  EXPECT_EQ(options.max_proxy_triangles, Limits{}.max_proxy_triangles);
+  options.max_proxy_vertices = 3;
+  ASSERT_EQ(slf_open(path.c_str(), &options, &field), SLF_OK);
+  info.struct_size = sizeof info;
+  EXPECT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, nullptr, 0, nullptr, 0), SLF_ERROR_LIMIT_EXCEEDED);
+  slf_close(field);
 }
 
 }  // namespace

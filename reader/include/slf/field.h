@@ -17,6 +17,8 @@
 
 #include "format/codec/unit_codec.h"
 #include "format/container/field_description.h"
+#include "format/container/mesh_chunk.h"
+#include "format/container/proxy.h"
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
 #include "format/geometry/positional_sphere.h"
@@ -33,6 +35,8 @@ struct Limits {
   uint64_t max_units = uint64_t(1) << 26;
   uint64_t max_triangles = uint64_t(1) << 27;
   uint64_t max_metadata_entries = 4096;
+  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
+  uint64_t max_proxy_triangles = uint64_t(1) << 25;
 };
 
 enum class OpenMode : uint8_t { kMmap = 0, kPread = 1 };
@@ -141,12 +145,16 @@ class Field {
   // Model-frame vertices c + r * v, and world-frame ones (then the world transform).
   StatusOr<std::vector<glm::dvec3>> model_vertices() const;
   StatusOr<std::vector<glm::dvec3>> world_vertices() const;
+  // The depth proxy (spec/slf.md section 11): model-frame vertices (world = world_transform
+  // applied to them), triangles in canonical order. nullptr when the file has none. Loaded
+  // and checked on the first call; its bytes count against the limits.
+  StatusOr<const ProxyMesh*> proxy() const;
 
   // --- Metadata, sorted by key.
   const std::vector<std::pair<std::string, std::string>>& metadata() const;
   std::optional<std::string_view> metadata_value(std::string_view key) const;
 
-  // Loads and checks everything not checked yet (CRCs, every unit, tables, mesh).
+  // Loads and checks everything not checked yet (CRCs, every unit, tables, mesh, proxy).
   Status verify_all() const;
   // Bytes the reader currently holds for decoded or read chunks.
   uint64_t memory_in_use() const;

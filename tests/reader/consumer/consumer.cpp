@@ -13,7 +13,10 @@ int main(int argc, char** argv) {
   slf::LookupCursor cursor(**field);
   auto c = (*field)->lookup(0, {0, 0, -1}, slf::Filter::kInterpolated, &cursor);
   if (!c.ok()) return 1;
-  std::printf("C++ consumer: %llu vertices, vertex 0: %u %u %u\n",
-              (unsigned long long)(*field)->vertex_count(), (*c)[0], (*c)[1], (*c)[2]);
+  auto proxy = (*field)->proxy();
+  if (!proxy.ok()) return 1;
+  std::printf("C++ consumer: %llu vertices, vertex 0: %u %u %u; proxy: %s\n",
+              (unsigned long long)(*field)->vertex_count(), (*c)[0], (*c)[1], (*c)[2],
+              *proxy ? slf::proxy_origin_name((*proxy)->origin) : "none");
   return 0;
 }
