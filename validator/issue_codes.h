@@ -121,4 +121,18 @@ constexpr int kStatedAlpha = 8003;
 constexpr int kStatedBeta = 8004;
 constexpr int kStatedRatio = 8005;
 
+// 9xxx: prxy depth proxy (section 11)
+constexpr int kProxyTruncated = 9001;
+constexpr int kProxyEncoding = 9002;
+constexpr int kProxyOrigin = 9003;
+constexpr int kProxyReserved = 9004;
+constexpr int kProxyVertexCount = 9005;
+constexpr int kProxyTriangleCount = 9006;
+constexpr int kProxyRawLength = 9007;
+constexpr int kProxyDracoDecode = 9008;
+constexpr int kProxyDracoCounts = 9009;
+constexpr int kProxyVertex = 9010;
+constexpr int kProxyIndex = 9011;
+constexpr int kProxyLimit = 9012;
+
 }  // namespace slf::validator::code

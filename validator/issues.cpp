@@ -120,6 +120,19 @@ constexpr IssueKind kCatalogue[] = {
     {c::kStatedAlpha, S::kError, "stated_alpha", "stated_alpha is not coefficient_total / (16384 U)"},
     {c::kStatedBeta, S::kError, "stated_beta", "stated_beta is not nonnull_total / (256 U)"},
     {c::kStatedRatio, S::kError, "stated_ratio", "stated_ratio is not raw sample bytes / coded bytes"},
+
+    {c::kProxyTruncated, S::kError, "proxy_truncated", "prxy is shorter than its 24-byte header"},
+    {c::kProxyEncoding, S::kError, "proxy_encoding", "prxy encoding is not 0 (raw) or 1 (Draco)"},
+    {c::kProxyOrigin, S::kError, "proxy_origin", "prxy origin is not 0..4"},
+    {c::kProxyReserved, S::kError, "proxy_reserved", "prxy reserved bytes are not 0"},
+    {c::kProxyVertexCount, S::kError, "proxy_vertex_count", "prxy vertex_count below 3"},
+    {c::kProxyTriangleCount, S::kError, "proxy_triangle_count", "prxy triangle_count below 1"},
+    {c::kProxyRawLength, S::kError, "proxy_raw_length", "raw prxy length is not 24 + 12 V + 12 T"},
+    {c::kProxyDracoDecode, S::kError, "proxy_draco_decode", "the prxy Draco bitstream does not decode"},
+    {c::kProxyDracoCounts, S::kError, "proxy_draco_counts", "the decoded prxy Draco mesh has other counts than declared"},
+    {c::kProxyVertex, S::kError, "proxy_vertex", "a prxy vertex is not finite or has a component beyond 10^15 in magnitude"},
+    {c::kProxyIndex, S::kError, "proxy_index", "a prxy triangle index is >= V or repeats within its triangle"},
+    {c::kProxyLimit, S::kError, "proxy_limit", "prxy counts exceed the validator's limits: not decoded"},
 };
 
 }  // namespace

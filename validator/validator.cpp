@@ -62,12 +62,12 @@ std::string type_string(const uint8_t* t) {
 
 bool is_letter(uint8_t ch) { return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z'); }
 
-enum class Kind { kUdat, kUidx, kCtab, kPmsh, kFdsc, kMeta, kUnknown };
+enum class Kind { kUdat, kUidx, kCtab, kPmsh, kFdsc, kMeta, kPrxy, kUnknown };
 
 Kind kind_of(const uint8_t* t) {
   static constexpr std::pair<const char*, Kind> kKnown[] = {
       {"UDAT", Kind::kUdat}, {"UIDX", Kind::kUidx}, {"CTAB", Kind::kCtab},
-      {"PMSH", Kind::kPmsh}, {"FDSC", Kind::kFdsc}, {"meta", Kind::kMeta}};
+      {"PMSH", Kind::kPmsh}, {"FDSC", Kind::kFdsc}, {"meta", Kind::kMeta}, {"prxy", Kind::kPrxy}};
   for (const auto& [name, kind] : kKnown)
     if (std::memcmp(t, name, 4) == 0) return kind;
   return Kind::kUnknown;
@@ -288,7 +288,7 @@ class Checker {
         else
           add(c::kUnknownAncillary, e.entry_offset, label + ": unknown ancillary chunk, skipped");
       }
-      if (critical || e.kind == Kind::kMeta) {
+      if (critical || e.kind == Kind::kMeta || e.kind == Kind::kPrxy) {
         if (++seen[e.type] > 1) add(c::kDuplicateChunk, e.entry_offset, label + ": type appears more than once");
       }
     }
@@ -376,6 +376,7 @@ class Checker {
     const Entry* ctab = find(Kind::kCtab);
     const Entry* pmsh = find(Kind::kPmsh);
     const Entry* meta = find(Kind::kMeta);
+    const Entry* prxy = find(Kind::kPrxy);
     const auto missing = [&](const char* name) {
       add(c::kMissingChunk, 48, std::string("required chunk '") + name + "' is absent");
     };
@@ -392,6 +393,7 @@ class Checker {
     }
     if (meta) check_metadata(*meta);
     if (pmsh && d.present) check_mesh(*pmsh, d);
+    if (prxy) check_proxy(*prxy);
     if (!d.usable) return;
 
     std::vector<int> table_entries;  // per group; 0 = unusable table
@@ -692,27 +694,160 @@ class Checker {
     }
   }
 
+  // PMSH and prxy (sections 6 and 11) store a mesh the same way; each reports under its own codes.
+  struct MeshCodes {
+    int raw_length, draco_decode, draco_counts, limit;
+    uint64_t max_vertices, max_triangles;
+  };
+  struct MeshPayload {
+    std::vector<std::array<float, 3>> vertices;
+    std::vector<std::array<uint32_t, 3>> triangles;
+  };
+  // File offsets of vertex i and triangle i: their record when raw, the Draco bitstream's start.
+  uint64_t vertex_at(const Entry& e, bool raw, uint64_t i) const { return raw ? at(e, 24 + 12 * i) : at(e, 24); }
+  uint64_t triangle_at(const Entry& e, bool raw, uint64_t v, uint64_t i) const {
+    return raw ? at(e, 24 + 12 * v + 12 * i) : at(e, 24);
+  }
+
+  // The payload after a 24-byte head whose fields passed their checks; nothing when it cannot
+  // be read (reported).
+  std::optional<MeshPayload> read_mesh_payload(const Entry& e, std::span<const uint8_t> bytes, uint8_t encoding,
+                                               uint64_t v, uint64_t t, const MeshCodes& codes) {
+    if (v > codes.max_vertices || t > codes.max_triangles) {
+      add(codes.limit, at(e, 8),
+          where(e, 8) + ": " + to_string(v) + " vertices, " + to_string(t) + " triangles exceed the limits (" +
+              to_string(codes.max_vertices) + ", " + to_string(codes.max_triangles) + "): not checked");
+      return std::nullopt;
+    }
+    const uint8_t* b = bytes.data();
+    MeshPayload out;
+    if (encoding == 0) {
+      // The limits are the caller's: they need not keep 24 + 12 (V + T) from overflowing.
+      const auto sum = checked_add(v, t);
+      const auto payload = sum ? checked_mul(12, *sum) : std::nullopt;
+      const auto expected = payload ? checked_add(24, *payload) : std::nullopt;
+      if (!expected || bytes.size() != *expected) {
+        add(codes.raw_length, e.entry_offset + 32,
+            e.name() + " raw_length is " + to_string(bytes.size()) + ", a raw mesh of " + to_string(v) +
+                " vertices and " + to_string(t) + " triangles needs " +
+                (expected ? to_string(*expected) : std::string("more than 2^64")));
+        return std::nullopt;
+      }
+      out.vertices.resize(size_t(v));
+      out.triangles.resize(size_t(t));
+      for (uint64_t i = 0; i < v; ++i)
+        for (int k = 0; k < 3; ++k) out.vertices[i][k] = load_f32le(b + 24 + 12 * i + 4 * k);
+      for (uint64_t i = 0; i < t; ++i)
+        for (int k = 0; k < 3; ++k) out.triangles[i][k] = load_u32le(b + 24 + 12 * v + 12 * i + 4 * k);
+      return out;
+    }
+    MeshLimits ml;
+    ml.max_vertices = codes.max_vertices;
+    ml.max_triangles = codes.max_triangles;
+    StatusOr<Mesh> mesh = decode_draco(b + 24, bytes.size() - 24, ml);
+    if (!mesh.ok()) {
+      add(codes.draco_decode, at(e, 24), where(e, 24) + ": Draco mesh does not decode: " + mesh.status().message());
+      return std::nullopt;
+    }
+    if (mesh->positions.size() != v || mesh->triangles.size() != t) {
+      add(codes.draco_counts, at(e, 24),
+          where(e, 24) + ": Draco mesh has " + to_string(mesh->positions.size()) + " vertices and " +
+              to_string(mesh->triangles.size()) + " triangles, the header says " + to_string(v) + " and " + to_string(t));
+      return std::nullopt;
+    }
+    out.vertices.resize(size_t(v));
+    for (uint64_t i = 0; i < v; ++i) out.vertices[i] = {mesh->positions[i].x, mesh->positions[i].y, mesh->positions[i].z};
+    out.triangles = std::move(mesh->triangles);
+    return out;
+  }
+
+  struct MeshHead {
+    uint8_t encoding = 0;
+    uint64_t vertices = 0, triangles = 0;
+    bool encoding_ok = true;
+  };
+  // The 24-byte head both chunks share: encoding (byte 0), reserved bytes from
+  // `first_reserved` to 7, counts at 8 and 16. Nothing when the chunk is shorter (reported).
+  std::optional<MeshHead> read_mesh_head(const Entry& e, std::span<const uint8_t> bytes, int truncated_code,
+                                         int encoding_code, int reserved_code, int first_reserved) {
+    if (bytes.size() < 24) {
+      add(truncated_code, e.entry_offset + 32, e.name() + " raw_length is " + to_string(bytes.size()) + ", below 24");
+      return std::nullopt;
+    }
+    const uint8_t* b = bytes.data();
+    MeshHead h;
+    h.encoding = b[0];
+    h.vertices = load_u64le(b + 8);
+    h.triangles = load_u64le(b + 16);
+    if (h.encoding > 1) {
+      add(encoding_code, at(e, 0), where(e, 0) + ": encoding is " + to_string(h.encoding) + ", expected 0 or 1");
+      h.encoding_ok = false;
+    }
+    for (int k = first_reserved; k < 8; ++k)
+      if (b[k]) {
+        add(reserved_code, at(e, uint64_t(k)), where(e, uint64_t(k)) + ": reserved byte is not 0");
+        break;
+      }
+    return h;
+  }
+
+  // Reports each triangle with an index >= V or a repeated index; false when there was one.
+  bool check_indices(const Entry& e, int code, bool raw, uint64_t v, const std::vector<std::array<uint32_t, 3>>& ts) {
+    bool ok = true;
+    for (uint64_t i = 0; i < ts.size(); ++i) {
+      const auto& tri = ts[i];
+      if (tri[0] >= v || tri[1] >= v || tri[2] >= v || tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
+        add(code, triangle_at(e, raw, v, i),
+            e.name() + " triangle " + to_string(i) + " (" + to_string(tri[0]) + ", " + to_string(tri[1]) + ", " +
+                to_string(tri[2]) + ") has an index >= " + to_string(v) + " or a repeated index");
+        ok = false;
+      }
+    }
+    return ok;
+  }
+
+  void check_proxy(const Entry& e) {
+    auto bytes = content(e);
+    if (!bytes) return;
+    const auto head = read_mesh_head(e, *bytes, c::kProxyTruncated, c::kProxyEncoding, c::kProxyReserved, 2);
+    if (!head) return;
+    const uint8_t encoding = head->encoding, origin = (*bytes)[1];
+    const uint64_t v = head->vertices, t = head->triangles;
+    bool ok = head->encoding_ok;
+    if (origin > 4) add(c::kProxyOrigin, at(e, 1), where(e, 1) + ": origin is " + to_string(origin) + ", expected 0..4");
+    if (v < 3) {
+      add(c::kProxyVertexCount, at(e, 8), where(e, 8) + ": vertex_count is " + to_string(v) + ", at least 3");
+      ok = false;
+    }
+    if (t < 1) {
+      add(c::kProxyTriangleCount, at(e, 16), where(e, 16) + ": triangle_count is 0, at least 1");
+      ok = false;
+    }
+    if (!ok) return;
+    const MeshCodes codes{c::kProxyRawLength, c::kProxyDracoDecode, c::kProxyDracoCounts, c::kProxyLimit,
+                          limits_.max_proxy_vertices, limits_.max_proxy_triangles};
+    std::optional<MeshPayload> mesh = read_mesh_payload(e, *bytes, encoding, v, t, codes);
+    if (!mesh) return;
+    const bool raw = encoding == 0;
+    // Model-frame points, bounded like FDSC's centre (section 5.1).
+    constexpr double kMaxCoordinate = 1e15;
+    for (uint64_t i = 0; i < v; ++i) {
+      const auto& p = mesh->vertices[i];
+      if (!std::all_of(p.begin(), p.end(), [](float x) { return std::isfinite(x) && std::fabs(x) <= kMaxCoordinate; }))
+        add(c::kProxyVertex, vertex_at(e, raw, i),
+            "prxy vertex " + to_string(i) + " is not finite or has a component beyond 1e15 in magnitude");
+    }
+    check_indices(e, c::kProxyIndex, raw, v, mesh->triangles);
+  }
+
   void check_mesh(const Entry& e, const Description& d) {
     auto bytes = content(e);
     if (!bytes) return;
-    if (bytes->size() < 24) {
-      add(c::kMeshTruncated, e.entry_offset + 32, "PMSH raw_length is " + to_string(bytes->size()) + ", below 24");
-      return;
-    }
-    const uint8_t* b = bytes->data();
-    const uint8_t encoding = b[0];
-    const uint64_t v = load_u64le(b + 8);
-    const uint64_t t = load_u64le(b + 16);
-    bool ok = true;
-    if (encoding > 1) {
-      add(c::kMeshEncoding, at(e, 0), where(e, 0) + ": encoding is " + to_string(encoding) + ", expected 0 or 1");
-      ok = false;
-    }
-    for (int k = 1; k < 8; ++k)
-      if (b[k]) {
-        add(c::kMeshReserved, at(e, uint64_t(k)), where(e, uint64_t(k)) + ": reserved byte is not 0");
-        break;
-      }
+    const auto head = read_mesh_head(e, *bytes, c::kMeshTruncated, c::kMeshEncoding, c::kMeshReserved, 1);
+    if (!head) return;
+    const uint8_t encoding = head->encoding;
+    const uint64_t v = head->vertices, t = head->triangles;
+    bool ok = head->encoding_ok;
     if (v != d.vertices) {
       add(c::kMeshVertexCount, at(e, 8),
           where(e, 8) + ": vertex_count is " + to_string(v) + ", FDSC says " + to_string(d.vertices));
@@ -723,55 +858,18 @@ class Checker {
       ok = false;
     }
     if (!ok) return;
-    if (v > limits_.max_vertices || t > limits_.max_triangles) {
-      add(c::kMeshLimit, at(e, 8),
-          where(e, 8) + ": " + to_string(v) + " vertices, " + to_string(t) + " triangles exceed the limits (" +
-              to_string(limits_.max_vertices) + ", " + to_string(limits_.max_triangles) + "): not checked");
-      return;
-    }
-    std::vector<std::array<float, 3>> vertices;
-    std::vector<std::array<uint32_t, 3>> triangles;
-    if (encoding == 0) {
-      const uint64_t expected = 24 + 12 * v + 12 * t;  // bounded by the limits above
-      if (bytes->size() != expected) {
-        add(c::kMeshRawLength, e.entry_offset + 32,
-            "PMSH raw_length is " + to_string(bytes->size()) + ", a raw mesh of " + to_string(v) + " vertices and " +
-                to_string(t) + " triangles needs " + to_string(expected));
-        return;
-      }
-      vertices.resize(size_t(v));
-      triangles.resize(size_t(t));
-      for (uint64_t i = 0; i < v; ++i)
-        for (int k = 0; k < 3; ++k) vertices[i][k] = load_f32le(b + 24 + 12 * i + 4 * k);
-      for (uint64_t i = 0; i < t; ++i)
-        for (int k = 0; k < 3; ++k) triangles[i][k] = load_u32le(b + 24 + 12 * v + 12 * i + 4 * k);
-    } else {
-      MeshLimits ml;
-      ml.max_vertices = limits_.max_vertices;
-      ml.max_triangles = limits_.max_triangles;
-      StatusOr<Mesh> mesh = decode_draco(b + 24, bytes->size() - 24, ml);
-      if (!mesh.ok()) {
-        add(c::kDracoDecode, at(e, 24), where(e, 24) + ": Draco mesh does not decode: " + mesh.status().message());
-        return;
-      }
-      if (mesh->positions.size() != v || mesh->triangles.size() != t) {
-        add(c::kDracoCounts, at(e, 24),
-            where(e, 24) + ": Draco mesh has " + to_string(mesh->positions.size()) + " vertices and " +
-                to_string(mesh->triangles.size()) + " triangles, the header says " + to_string(v) + " and " + to_string(t));
-        return;
-      }
-      vertices.resize(size_t(v));
-      for (uint64_t i = 0; i < v; ++i) vertices[i] = {mesh->positions[i].x, mesh->positions[i].y, mesh->positions[i].z};
-      triangles = std::move(mesh->triangles);
-    }
-    check_mesh_geometry(e, d, encoding == 0, vertices, triangles);
+    const MeshCodes codes{c::kMeshRawLength, c::kDracoDecode, c::kDracoCounts, c::kMeshLimit,
+                          limits_.max_vertices, limits_.max_triangles};
+    std::optional<MeshPayload> mesh = read_mesh_payload(e, *bytes, encoding, v, t, codes);
+    if (!mesh) return;
+    check_mesh_geometry(e, d, encoding == 0, mesh->vertices, mesh->triangles);
   }
 
   void check_mesh_geometry(const Entry& e, const Description& d, bool raw, const std::vector<std::array<float, 3>>& vs,
                            const std::vector<std::array<uint32_t, 3>>& ts) {
     const uint64_t v = vs.size();
-    const auto vertex_at = [&](uint64_t i) { return raw ? at(e, 24 + 12 * i) : at(e, 24); };
-    const auto triangle_at = [&](uint64_t i) { return raw ? at(e, 24 + 12 * v + 12 * i) : at(e, 24); };
+    const auto vertex_at = [&](uint64_t i) { return this->vertex_at(e, raw, i); };
+    const auto triangle_at = [&](uint64_t i) { return this->triangle_at(e, raw, v, i); };
     bool vertices_ok = true;
     for (uint64_t i = 0; i < v; ++i) {
       const auto& p = vs[i];
@@ -781,16 +879,7 @@ class Checker {
         vertices_ok = false;
       }
     }
-    bool indices_ok = true;
-    for (uint64_t i = 0; i < ts.size(); ++i) {
-      const auto& tri = ts[i];
-      if (tri[0] >= v || tri[1] >= v || tri[2] >= v || tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) {
-        add(c::kMeshIndex, triangle_at(i),
-            "PMSH triangle " + to_string(i) + " (" + to_string(tri[0]) + ", " + to_string(tri[1]) + ", " +
-                to_string(tri[2]) + ") has an index >= " + to_string(v) + " or a repeated index");
-        indices_ok = false;
-      }
-    }
+    const bool indices_ok = check_indices(e, c::kMeshIndex, raw, v, ts);
     if (d.generated_valid && vertices_ok) {
       StatusOr<TriangleMesh> generated = make_positional_sphere(PositionalBase(d.base), d.level);
       if (generated.ok() && generated->vertices.size() == v) {

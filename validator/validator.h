@@ -45,6 +45,8 @@ struct Limits {
   uint64_t max_units = uint64_t(1) << 26;
   uint64_t max_triangles = uint64_t(1) << 27;
   uint64_t max_metadata_entries = 4096;
+  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
+  uint64_t max_proxy_triangles = uint64_t(1) << 25;
   size_t max_issues_per_code = 16;  // further occurrences are counted, not listed
 };
 

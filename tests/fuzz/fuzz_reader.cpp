@@ -18,6 +18,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   options.limits.max_vertices = 1 << 16;
   options.limits.max_units = 1 << 16;
   options.limits.max_triangles = 1 << 17;
+  options.limits.max_proxy_vertices = 1 << 16;
+  options.limits.max_proxy_triangles = 1 << 17;
   auto field = slf::Field::Open(path, options);
   if (!field.ok()) return 0;
   const slf::Field& f = **field;
@@ -37,6 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   (void)f.decode_unit(0);
   (void)f.encoded_group(0);
   (void)f.mesh();
+  (void)f.proxy();
   (void)f.metadata_value("creator");
   (void)f.verify_all();
   return 0;

@@ -22,12 +22,15 @@ void expect_readable(const uint8_t* data, size_t size, const slf::validator::Lim
   options.limits.max_vertices = limits.max_vertices;
   options.limits.max_units = limits.max_units;
   options.limits.max_triangles = limits.max_triangles;
+  options.limits.max_proxy_vertices = limits.max_proxy_vertices;
+  options.limits.max_proxy_triangles = limits.max_proxy_triangles;
   auto field = slf::Field::Open(path, options);
   if (!field.ok()) std::fprintf(stderr, "reader: %s\n", field.status().to_string().c_str());
   SLF_FUZZ_CHECK(field.ok());
   const slf::Status verified = (*field)->verify_all();
   if (!verified.ok()) std::fprintf(stderr, "reader: %s\n", verified.to_string().c_str());
   SLF_FUZZ_CHECK(verified.ok());
+  SLF_FUZZ_CHECK((*field)->proxy().ok());
   const uint64_t last = (*field)->vertex_count() - 1;
   for (const glm::dvec3 d : {glm::dvec3(0, 0, 1), glm::dvec3(-0.3, 0.8, -0.1)}) {
     SLF_FUZZ_CHECK((*field)->lookup(0, d).ok());
@@ -44,6 +47,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   limits.max_vertices = 1 << 16;
   limits.max_units = 1 << 16;
   limits.max_triangles = 1 << 17;
+  limits.max_proxy_vertices = 1 << 16;
+  limits.max_proxy_triangles = 1 << 17;
   const slf::validator::Report report =
       slf::validator::validate_bytes(std::span<const uint8_t>(data, size), limits, "fuzz");
   std::ostringstream out;

@@ -16,6 +16,8 @@ expect() {  # expect STATUS ARGS...
 }
 expect 0 "$dir/valid.slf"
 expect 0 "$dir/1008_compatible_features.slf"       # a warning only
+expect 0 "$dir/valid_proxy.slf"
+expect 3 "$dir/9010_proxy_vertex_nan.slf"
 expect 3 "$dir/4010_subblock_offset.slf"
 expect 3 "$dir/valid.slf" "$dir/1003_header_crc.slf"
 expect 2 "$dir/does_not_exist.slf"

@@ -46,6 +46,14 @@ UnitImage make_unit(int u) {
   return img;
 }
 
+// A triangular bipyramid inside the unit sphere, counter-clockwise seen from outside.
+TriangleMesh proxy_mesh() {
+  TriangleMesh m;
+  m.vertices = {{0, 0, 0.8}, {0, 0, -0.8}, {0.5, 0, 0}, {-0.25, 0.433, 0}, {-0.25, -0.433, 0}};
+  m.triangles = {{0, 2, 3}, {0, 3, 4}, {0, 4, 2}, {1, 3, 2}, {1, 4, 3}, {1, 2, 4}};
+  return m;
+}
+
 }  // namespace
 
 StatusOr<Bytes> make_base_file(const BaseOptions& options) {
@@ -61,6 +69,7 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
   WriterOptions wo;
   wo.mesh_encoding = options.draco_mesh ? MeshEncoding::kDraco : MeshEncoding::kRaw;
   wo.units.zstd = options.zstd_units;
+  wo.proxy.zstd = options.zstd_proxy;
   const auto path = temp_path("slf_corpus");
   {
     SLF_ASSIGN_OR_RETURN(auto writer, FieldWriter::Create(path.string(), d, wo));
@@ -79,6 +88,7 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
     }
     SLF_RETURN_IF_ERROR(writer->set_metadata("creator", "slf validator corpus"));
     SLF_RETURN_IF_ERROR(writer->set_metadata("source", "synthetic"));
+    if (options.proxy) SLF_RETURN_IF_ERROR(writer->set_proxy(proxy_mesh(), ProxyOrigin::kVisualHull));
     SLF_RETURN_IF_ERROR(writer->finish());
   }
   auto bytes = read_file(path.string(), uint64_t(1) << 20);
@@ -199,7 +209,9 @@ UnitAt unit_at(RawFile& f, uint64_t u) {
 
 class Maker {
  public:
-  Maker(Bytes base, Bytes vq0, Bytes draco) : base_(std::move(base)), vq0_(std::move(vq0)), draco_(std::move(draco)) {}
+  Maker(Bytes base, Bytes vq0, Bytes draco, Bytes proxy, Bytes proxy_draco)
+      : base_(std::move(base)), vq0_(std::move(vq0)), draco_(std::move(draco)), proxy_(std::move(proxy)),
+        proxy_draco_(std::move(proxy_draco)) {}
   std::vector<Case> cases;
 
   void add(int code, std::string what, Bytes bytes, std::set<int> also = {}, validator::Limits limits = {}) {
@@ -269,9 +281,11 @@ class Maker {
   const Bytes& base() const { return base_; }
   const Bytes& vq0() const { return vq0_; }
   const Bytes& draco() const { return draco_; }
+  const Bytes& proxy() const { return proxy_; }  // with a raw prxy
+  const Bytes& proxy_draco() const { return proxy_draco_; }
 
  private:
-  Bytes base_, vq0_, draco_;
+  Bytes base_, vq0_, draco_, proxy_, proxy_draco_;
 };
 
 void store_f64(uint8_t* p, double v) {
@@ -571,13 +585,56 @@ void cross_cases(Maker& m) {
   m.add(c::kStatedRatio, "stated_ratio", m.fdsc([&](uint8_t* b) { nudge(b + 208); }));
 }
 
+void proxy_cases(Maker& m) {
+  const Bytes* raw = &m.proxy();
+  const Bytes* draco = &m.proxy_draco();
+  const auto proxy = [&](const std::function<void(Bytes&)>& fn, const Bytes* from) {
+    return m.edit_content("prxy", fn, from);
+  };
+  m.add(c::kProxyTruncated, "proxy_truncated", m.edit([](RawFile& f) {
+          f.content("prxy").resize(16);
+          f.find("prxy")->raw_length = 16;
+        }, raw));
+  m.add(c::kProxyEncoding, "proxy_encoding", proxy([](Bytes& b) { b[0] = 2; }, raw));
+  m.add(c::kProxyOrigin, "proxy_origin", proxy([](Bytes& b) { b[1] = 5; }, raw));
+  m.add(c::kProxyReserved, "proxy_reserved", proxy([](Bytes& b) { b[5] = 1; }, raw));
+  m.add(c::kProxyVertexCount, "proxy_vertex_count", proxy([](Bytes& b) { store_u64le(&b[8], 2); }, raw));
+  m.add(c::kProxyTriangleCount, "proxy_triangle_count", proxy([](Bytes& b) { store_u64le(&b[16], 0); }, raw));
+  m.add(c::kProxyRawLength, "proxy_raw_length", m.edit([](RawFile& f) {
+          f.content("prxy").resize(f.content("prxy").size() + 4, 0);
+          f.find("prxy")->raw_length += 4;
+        }, raw));
+  m.add(c::kProxyDracoDecode, "proxy_draco_decode", m.edit([](RawFile& f) {
+          Bytes& b = f.content("prxy");
+          b.resize(24 + (b.size() - 24) / 2);
+          f.find("prxy")->raw_length = b.size();
+        }, draco));
+  m.add(c::kProxyDracoCounts, "proxy_draco_counts",
+        proxy([](Bytes& b) { store_u64le(&b[16], load_u64le(&b[16]) + 1); }, draco));
+  m.add(c::kProxyVertex, "proxy_vertex_nan", proxy([](Bytes& b) { store_u32le(&b[28], 0x7FC00000u); }, raw));
+  m.add(c::kProxyVertex, "proxy_vertex_far", proxy([](Bytes& b) {
+          const float far = 2e15f;  // finite, but past the bound that keeps squared distances finite
+          uint32_t u;
+          std::memcpy(&u, &far, 4);
+          store_u32le(&b[24], u);
+        }, raw));
+  const uint64_t tri = 24 + 12 * 5;
+  m.add(c::kProxyIndex, "proxy_index", proxy([&](Bytes& b) { store_u32le(&b[tri], 5); }, raw));
+  m.add(c::kProxyIndex, "proxy_index_repeated",
+        proxy([&](Bytes& b) { store_u32le(&b[tri], load_u32le(&b[tri + 4])); }, raw));
+  m.add(c::kProxyLimit, "proxy_triangles_2_40", proxy([](Bytes& b) { store_u64le(&b[16], uint64_t(1) << 40); }, raw));
+  m.add(c::kDuplicateChunk, "duplicate_prxy", m.edit([](RawFile& f) { f.chunks.push_back(*f.find("prxy")); }, raw));
+}
+
 }  // namespace
 
 StatusOr<std::vector<Case>> make_corpus() {
   SLF_ASSIGN_OR_RETURN(Bytes base, make_base_file());
   SLF_ASSIGN_OR_RETURN(Bytes vq0, make_base_file({.vq = false}));
   SLF_ASSIGN_OR_RETURN(Bytes draco, make_base_file({.draco_mesh = true}));
-  Maker m(std::move(base), std::move(vq0), std::move(draco));
+  SLF_ASSIGN_OR_RETURN(Bytes proxy, make_base_file({.proxy = true}));
+  SLF_ASSIGN_OR_RETURN(Bytes proxy_draco, make_base_file({.draco_mesh = true, .proxy = true}));
+  Maker m(std::move(base), std::move(vq0), std::move(draco), std::move(proxy), std::move(proxy_draco));
   header_cases(m);
   table_cases(m);
   description_cases(m);
@@ -586,6 +643,7 @@ StatusOr<std::vector<Case>> make_corpus() {
   mesh_cases(m);
   metadata_cases(m);
   cross_cases(m);
+  proxy_cases(m);
   return std::move(m.cases);
 }
 

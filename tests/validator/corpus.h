@@ -21,8 +21,10 @@ using Bytes = std::vector<uint8_t>;
 
 struct BaseOptions {
   bool vq = true;
-  bool draco_mesh = false;  // PMSH as Draco (else raw)
+  bool draco_mesh = false;  // PMSH (and prxy) as Draco (else raw)
   bool zstd_units = false;  // UDAT through zstd
+  bool proxy = false;       // with a depth proxy: a bipyramid of 5 vertices and 6 triangles
+  bool zstd_proxy = false;  // prxy through zstd
 };
 // A small valid file (octahedron level 0, directional level 5: 6 vertices, 3 units, 2 groups),
 // written by FieldWriter into a temporary folder and read back. A few KB.

@@ -178,6 +178,25 @@ TEST(ValidatorLimits, TriangleCount2To40IsNotDecoded) {
   expect_refused_cheaply(corpus::build(f), c::kMeshLimit);
 }
 
+const Bytes& proxy_base() {
+  static const Bytes b = [] {
+    auto made = corpus::make_base_file({.proxy = true});
+    return made.ok() ? std::move(made).value() : Bytes{};
+  }();
+  return b;
+}
+
+Bytes proxy_triangles_2_40() {
+  corpus::RawFile f = corpus::split(proxy_base());
+  store_u64le(&f.content("prxy")[16], uint64_t(1) << 40);
+  return corpus::build(f);
+}
+
+TEST(ValidatorLimits, ProxyTriangleCount2To40IsNotDecoded) {
+  ASSERT_FALSE(proxy_base().empty());
+  expect_refused_cheaply(proxy_triangles_2_40(), c::kProxyLimit);
+}
+
 TEST(ValidatorLimits, MetadataCount2To30IsNotRead) {
   corpus::RawFile f = corpus::split(base());
   store_u32le(&f.content("meta")[0], 1u << 30);
@@ -191,7 +210,8 @@ TEST(ReaderLimits, HostileFilesFailCheaply) {
   store_u64le(&units.content("FDSC")[24], uint64_t(1) << 32);
   const std::vector<Bytes> files = {with_meta(zero_bomb(4096, false), uint64_t(1) << 40),
                                     with_meta(gib_bomb(), 64),
-                                    corpus::build(units)};
+                                    corpus::build(units),
+                                    proxy_triangles_2_40()};
   for (size_t i = 0; i < files.size(); ++i) {
     const auto path = std::filesystem::temp_directory_path() /
                       ("slf_reader_limits_" + std::to_string(getpid()) + "_" + std::to_string(i) + ".slf");

@@ -1,5 +1,6 @@
 // Writes the validator's crafted corpus into a folder: one <code>_<what>.slf per case, plus
-// valid.slf (the file every case was made from).
+// valid.slf (the file every case was made from) and valid_proxy.slf (the same with a depth
+// proxy, the base of the 9xxx cases).
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -17,12 +18,14 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(dir, ec);
   auto cases = slf::corpus::make_corpus();
   auto base = slf::corpus::make_base_file();
-  if (!cases.ok() || !base.ok()) {
+  auto with_proxy = slf::corpus::make_base_file({.proxy = true});
+  if (!cases.ok() || !base.ok() || !with_proxy.ok()) {
     std::fprintf(stderr, "make_validator_corpus: %s\n",
-                 (cases.ok() ? base.status() : cases.status()).to_string().c_str());
+                 (!cases.ok() ? cases.status() : !base.ok() ? base.status() : with_proxy.status()).to_string().c_str());
     return 2;
   }
   slf::Status s = slf::write_file_atomic((dir / "valid.slf").string(), base->data(), base->size());
+  if (s.ok()) s = slf::write_file_atomic((dir / "valid_proxy.slf").string(), with_proxy->data(), with_proxy->size());
   for (const auto& c : *cases) {
     if (!s.ok()) break;
     s = slf::write_file_atomic((dir / (c.name + ".slf")).string(), c.bytes.data(), c.bytes.size());
@@ -31,6 +34,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "make_validator_corpus: %s\n", s.to_string().c_str());
     return 2;
   }
-  std::printf("%zu files in %s\n", cases->size() + 1, dir.c_str());
+  std::printf("%zu files in %s\n", cases->size() + 2, dir.c_str());
   return 0;
 }

@@ -55,7 +55,9 @@ std::string describe(const Report& r) {
 
 TEST(ValidatorBase, WriterFilesAreValidWithoutAnyIssue) {
   const std::vector<corpus::BaseOptions> variants = {
-      {}, {.vq = false}, {.draco_mesh = true}, {.zstd_units = true}, {.vq = false, .draco_mesh = true, .zstd_units = true}};
+      {}, {.vq = false}, {.draco_mesh = true}, {.zstd_units = true}, {.vq = false, .draco_mesh = true, .zstd_units = true},
+      {.proxy = true}, {.draco_mesh = true, .proxy = true}, {.vq = false, .zstd_units = true, .proxy = true, .zstd_proxy = true},
+      {.draco_mesh = true, .proxy = true, .zstd_proxy = true}};
   for (const auto& options : variants) {
     auto file = corpus::make_base_file(options);
     ASSERT_TRUE(file.ok()) << file.status().to_string();
@@ -83,7 +85,7 @@ TEST(ValidatorCorpus, CodesAreUniqueAndGroupedByArea) {
   for (const auto& kind : validator::issue_catalogue()) {
     EXPECT_TRUE(seen.insert(kind.code).second) << kind.code;
     EXPECT_GE(kind.code, 1000);
-    EXPECT_LT(kind.code, 9000);
+    EXPECT_LT(kind.code, 10000);
   }
 }
 
