@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -22,6 +24,19 @@ const char* alpha_mode_name(AlphaMode a) {
     case AlphaMode::kPremultiplied: return "premultiplied";
   }
   return "?";
+}
+
+const char* encoding_name(MeshEncoding e) { return e == MeshEncoding::kDraco ? "Draco" : "raw"; }
+
+// The proxy's model-frame bounding box: lower corner, upper corner.
+std::array<glm::dvec3, 2> bounds(const TriangleMesh& m) {
+  std::array<glm::dvec3, 2> b{m.vertices.at(0), m.vertices.at(0)};
+  for (const glm::dvec3& v : m.vertices)
+    for (int k = 0; k < 3; ++k) {
+      b[0][k] = std::min(b[0][k], v[k]);
+      b[1][k] = std::max(b[1][k], v[k]);
+    }
+  return b;
 }
 
 struct Figures {
@@ -85,6 +100,21 @@ nlohmann::ordered_json to_json(const Field& f) {
   field["radius"] = d.radius;
   field["world_transform"] = d.world_transform;
   j["field"] = field;
+  // A damaged proxy is described, not fatal: `slf validate` is the judge of the file.
+  auto proxy = f.proxy();
+  if (!proxy.ok()) {
+    j["proxy"] = {{"error", proxy.status().to_string()}};
+  } else if (!*proxy) {
+    j["proxy"] = nullptr;
+  } else {
+    const ProxyMesh& p = **proxy;
+    const auto box = bounds(p.mesh);
+    j["proxy"] = {{"origin", proxy_origin_name(p.origin)},
+                  {"vertices", p.mesh.vertices.size()},
+                  {"triangles", p.mesh.triangles.size()},
+                  {"encoding", encoding_name(p.encoding)},
+                  {"bounds", {{box[0].x, box[0].y, box[0].z}, {box[1].x, box[1].y, box[1].z}}}};
+  }
   j["figures"] = {{"alpha", d.stated_alpha},
                   {"beta", d.stated_beta},
                   {"coefficients", d.coefficient_total},
@@ -138,6 +168,20 @@ void write_text(std::ostream& out, const Field& f) {
       out << line;
     }
   }
+  auto proxy = f.proxy();
+  if (!proxy.ok()) {
+    out << "proxy: unreadable: " << proxy.status().to_string() << "\n";
+  } else if (!*proxy) {
+    out << "proxy: none\n";
+  } else {
+    const ProxyMesh& p = **proxy;
+    const auto box = bounds(p.mesh);
+    out << "proxy: " << proxy_origin_name(p.origin) << ", " << p.mesh.vertices.size() << " vertices, "
+        << p.mesh.triangles.size() << " triangles, " << encoding_name(p.encoding) << "\n";
+    std::snprintf(line, sizeof line, "  model-frame bounds (%g, %g, %g) .. (%g, %g, %g)\n", box[0].x, box[0].y,
+                  box[0].z, box[1].x, box[1].y, box[1].z);
+    out << line;
+  }
   std::snprintf(line, sizeof line,
                 "figures:\n  alpha %.6f (%llu coefficients), beta %.6f (%llu non-null subblocks)\n"
                 "  raw %llu bytes; ratio %.3f:1 stated (units + tables), %.3f:1 measured (whole file)\n",
@@ -189,6 +233,6 @@ std::function<int()> setup_info(CLI::App& sub) {
 }  // namespace slf::cli
 
 SLF_REGISTER_COMMAND(info, "info",
-                     "Describe a .slf file (header, chunks, field, alpha, beta, ratios, metadata), or print "
+                     "Describe a .slf file (header, chunks, field, depth proxy, alpha, beta, ratios, metadata), or print "
                      "the sphere geometry tables",
                      slf::cli::setup_info)

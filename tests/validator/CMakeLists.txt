@@ -23,4 +23,9 @@ if(TARGET slf_tool)
                    $<TARGET_FILE:make_validator_corpus>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(validator_cli_exit_status PROPERTIES LABELS validator)
+  add_test(NAME cli_info_proxy
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_info_proxy_test.sh $<TARGET_FILE:slf_tool>
+                   $<TARGET_FILE:make_validator_corpus>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_info_proxy PROPERTIES LABELS "validator;cli")
 endif()
