@@ -285,28 +285,14 @@ StatusOr<scene_detail::VoxelGrid> read_raw_volume(const Fields& f, const json& v
   if (!range_within(uint64_t(header), payload, bytes.size()))
     return Truncated("'" + file + "': expected " + std::to_string(payload) + " bytes of voxels after " +
                      std::to_string(header) + " header bytes, the file has " + std::to_string(bytes.size()));
-  scene_detail::VoxelGrid g;
-  g.nx = dims[0];
-  g.ny = dims[1];
-  g.nz = dims[2];
-  g.values.resize(size_t(*voxels));
-  const uint8_t* p = bytes.data() + header;
-  for (size_t i = 0; i < g.values.size(); ++i) {
-    if (bits == 8) {
-      g.values[i] = is_signed ? float(int8_t(p[i])) : float(p[i]);
-    } else {
-      const uint16_t u = endian == "little" ? uint16_t(p[2 * i] | (p[2 * i + 1] << 8))
-                                            : uint16_t((p[2 * i] << 8) | p[2 * i + 1]);
-      g.values[i] = is_signed ? float(int16_t(u)) : float(u);
-    }
-  }
-  // Centred on the origin; "fit" > 0 scales the largest half extent to it (0 keeps the
-  // spacing's own units).
-  const glm::dvec3 extent = spacing * glm::dvec3(g.nx - 1, g.ny - 1, g.nz - 1);
-  const double scale = fit > 0.0 ? fit / (0.5 * std::max({extent.x, extent.y, extent.z})) : 1.0;
-  g.spacing = spacing * scale;
-  g.origin = -0.5 * extent * scale;
-  return g;
+  scene_detail::RawVoxelLayout layout;
+  for (int k = 0; k < 3; ++k) layout.dims[k] = dims[k];
+  layout.spacing = spacing;
+  layout.bits = int(bits);
+  layout.big_endian = endian == "big";
+  layout.is_signed = is_signed;
+  layout.fit = fit;
+  return scene_detail::decode_raw_voxels(bytes.data() + header, layout);
 }
 
 StatusOr<std::vector<scene_detail::MeshPart>> parse_meshes(const Fields& f, const json& root,

@@ -28,6 +28,33 @@ EllipsoidModel::EllipsoidModel(const std::vector<Ellipsoid>& ellipsoids, Transfe
 }
 
 // ---------------------------------------------------------------- sampled volumes
+VoxelGrid raw_grid_frame(const RawVoxelLayout& layout) {
+  VoxelGrid g;
+  g.nx = layout.dims[0];
+  g.ny = layout.dims[1];
+  g.nz = layout.dims[2];
+  const glm::dvec3 extent = layout.spacing * glm::dvec3(g.nx - 1, g.ny - 1, g.nz - 1);
+  const double scale = layout.fit > 0.0 ? layout.fit / (0.5 * std::max({extent.x, extent.y, extent.z})) : 1.0;
+  g.spacing = layout.spacing * scale;
+  g.origin = -0.5 * extent * scale;
+  return g;
+}
+
+VoxelGrid decode_raw_voxels(const uint8_t* p, const RawVoxelLayout& layout) {
+  VoxelGrid g = raw_grid_frame(layout);
+  g.values.resize(size_t(g.nx) * size_t(g.ny) * size_t(g.nz));
+  for (size_t i = 0; i < g.values.size(); ++i) {
+    if (layout.bits == 8) {
+      g.values[i] = layout.is_signed ? float(int8_t(p[i])) : float(p[i]);
+    } else {
+      const uint16_t u = layout.big_endian ? uint16_t((p[2 * i] << 8) | p[2 * i + 1])
+                                           : uint16_t(p[2 * i] | (p[2 * i + 1] << 8));
+      g.values[i] = layout.is_signed ? float(int16_t(u)) : float(u);
+    }
+  }
+  return g;
+}
+
 VoxelModel::VoxelModel(VoxelGrid grid, TransferFunction tf, double step, bool skipping)
     : g_(std::move(grid)), tf_(std::move(tf)), skipping_(skipping) {
   dt_ = step * std::min({g_.spacing.x, g_.spacing.y, g_.spacing.z});

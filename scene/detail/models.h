@@ -208,6 +208,22 @@ struct VoxelGrid {
   glm::dvec3 spacing{1.0};    // world distance between voxel centres
 };
 
+// How the voxels of a `raw` volume are stored and placed (spec/scene.md 1.1). The JSON
+// loader and the built-in CT scene share it, so both go through one decode and one fit.
+struct RawVoxelLayout {
+  int dims[3] = {2, 2, 2};
+  glm::dvec3 spacing{1.0};
+  int bits = 8;  // 8 or 16
+  bool big_endian = false;
+  bool is_signed = false;
+  double fit = 1.0;  // > 0: largest half extent; 0: the spacing's own units
+};
+// The grid's size, origin and spacing (centred on the origin, scaled by `fit`), no values.
+VoxelGrid raw_grid_frame(const RawVoxelLayout& layout);
+// The grid with its values read from `payload`, which holds dims[0] * dims[1] * dims[2]
+// voxels of bits / 8 bytes (the caller has checked the size).
+VoxelGrid decode_raw_voxels(const uint8_t* payload, const RawVoxelLayout& layout);
+
 class VoxelModel {
  public:
   static constexpr int kBlock = 8;
