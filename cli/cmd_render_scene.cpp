@@ -1,5 +1,6 @@
-// slf render-scene: ray-cast a scene (JSON, or the embedded phantom) into ground-truth
-// images, light slabs, lumigraph cubes or a .slf field sampled from exact rays.
+// slf render-scene: ray-cast a scene (JSON, or a built-in: the phantom, the textured mesh,
+// the CT volume) into ground-truth images, light slabs, lumigraph cubes or a .slf field
+// sampled from exact rays.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -18,6 +19,7 @@ namespace {
 
 struct RenderSceneOptions {
   std::string scene_path;
+  std::string builtin;
   bool phantom = false;
   bool no_skin = false;
   bool describe = false;
@@ -34,6 +36,7 @@ struct RenderSceneOptions {
   std::string positional = "octahedron";
   int positional_level = 5, directional_level = 4;
   double alpha = 0.10, radius = 0.0;
+  bool rgba = false;
   int threads = 0;
   bool quiet = false;
 };
@@ -74,8 +77,17 @@ StatusOr<PositionalBase> parse_base(const std::string& s) {
 
 int run(const RenderSceneOptions& o) {
   const char* cmd = "render-scene";
-  if (o.phantom == !o.scene_path.empty()) {
-    std::cerr << "slf render-scene: give a SCENE.json or --phantom (not both)\n";
+  if (o.phantom && !o.builtin.empty() && o.builtin != "phantom") {
+    std::cerr << "slf render-scene: --phantom is --builtin phantom: give one of them\n";
+    return kExitUsage;
+  }
+  const std::string builtin = o.phantom ? std::string("phantom") : o.builtin;
+  if (builtin.empty() == o.scene_path.empty()) {
+    std::cerr << "slf render-scene: give a SCENE.json or --builtin NAME (--phantom), not both\n";
+    return kExitUsage;
+  }
+  if (o.no_skin && builtin != "phantom") {
+    std::cerr << "slf render-scene: --no-skin is for the phantom only\n";
     return kExitUsage;
   }
   if (o.image.empty() && o.cube_dir.empty() && o.slab_dir.empty() && o.slf_path.empty() && !o.describe) {
@@ -85,10 +97,14 @@ int run(const RenderSceneOptions& o) {
   if (!o.image.empty())
     if (Status s = check_render_path(o.image); !s.ok()) return report_error(cmd, s);
   std::unique_ptr<Scene> scene;
-  if (o.phantom) {
+  if (builtin == "phantom") {
     PhantomOptions po;
     po.skin = !o.no_skin;
     scene = make_phantom_scene(po);
+  } else if (!builtin.empty()) {
+    auto made = make_builtin_scene(builtin);
+    if (!made.ok()) return report_error(cmd, made.status().with_context("--builtin"));
+    scene = std::move(made).value();
   } else {
     auto loaded = load_scene(o.scene_path);
     if (!loaded.ok()) return report_error(cmd, loaded.status());
@@ -148,9 +164,13 @@ int run(const RenderSceneOptions& o) {
       bo.centre = glm::dvec3(0.0);
       bo.radius = o.radius;
     }
-    bo.metadata.push_back({"source", o.phantom ? std::string("embedded phantom") : o.scene_path});
+    bo.rgba = o.rgba;
+    bo.metadata.push_back({"source", builtin.empty() ? o.scene_path : "built-in scene " + builtin});
     bo.metadata.push_back({"sampling", "exact rays from slf render-scene"});
-    auto report = build_field(*scene, bo, o.slf_path);
+    // The scene's samples are premultiplied; a 4-channel field holds straight alpha.
+    const StraightAlphaSource straight(*scene);
+    const RadianceSource& source = o.rgba ? static_cast<const RadianceSource&>(straight) : *scene;
+    auto report = build_field(source, bo, o.slf_path);
     if (!report.ok()) return report_error(cmd, report.status());
     if (!o.quiet)
       std::cerr << "wrote " << o.slf_path << ": " << report->vertex_count << " vertices, coverage "
@@ -162,9 +182,12 @@ int run(const RenderSceneOptions& o) {
 std::function<int()> setup_render_scene(CLI::App& sub) {
   auto o = std::make_shared<RenderSceneOptions>();
   sub.add_option("scene", o->scene_path, "Scene description (JSON, spec/scene.md)");
-  sub.add_flag("--phantom", o->phantom,
-               "Use the embedded default: the Kak-Slaney 3-D Shepp-Logan head phantom in [-1,1]^3");
-  sub.add_flag("--no-skin", o->no_skin, "With --phantom: leave out the semi-transparent skin ellipsoid");
+  sub.add_option("--builtin", o->builtin,
+                 "A built-in scene (spec/scene.md 1.4): phantom (the Kak-Slaney 3-D Shepp-Logan head), "
+                 "textured-mesh (an opaque textured torus and post), ct-volume (a 16-bit raw CT head)")
+      ->check(CLI::IsMember(builtin_scene_names()));
+  sub.add_flag("--phantom", o->phantom, "The same as --builtin phantom (the embedded default)");
+  sub.add_flag("--no-skin", o->no_skin, "With the phantom: leave out the semi-transparent skin ellipsoid");
   sub.add_flag("--describe", o->describe, "Print what the scene holds and which effects it computes");
   sub.add_option("--image", o->image,
                  "Ground-truth image: .png (8-bit RGB), .exr (float RGBA, premultiplied), .tif (16-bit RGB)");
@@ -202,6 +225,9 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--radius", o->radius,
                  "With --slf: positional sphere radius about the origin (default: from the scene's bounds); "
                  "1e-15 to 1e15")->check(radius_range());
+  sub.add_flag("--rgba", o->rgba,
+               "With --slf: 4 channels, straight alpha (rays that see nothing have alpha 0), so the field "
+               "composites over other geometry in hybrid views");
   sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub.add_flag("--quiet", o->quiet, "No progress output");
   return [o]() { return run(*o); };
@@ -211,5 +237,5 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
 }  // namespace slf::cli
 
 SLF_REGISTER_COMMAND(render_scene, "render-scene",
-                     "Ray-cast a scene (or the embedded phantom) into images, slabs, cubes or a .slf",
+                     "Ray-cast a scene (or a built-in one) into images, slabs, cubes or a .slf",
                      slf::cli::setup_render_scene)

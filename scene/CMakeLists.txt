@@ -1,6 +1,7 @@
 # slf_scene: ray-cast scenes (volumes, meshes), ground-truth images, slabs and cubes.
 # See spec/scene.md.
 add_library(slf_scene STATIC
+  builtin.cpp
   detail/models.cpp
   phantom.cpp
   render.cpp

@@ -174,4 +174,19 @@ std::string Scene::describe() const {
   return s.str();
 }
 
+void StraightAlphaSource::sample(std::span<const Ray> rays, std::span<RaySample> out) const {
+  source_.sample(rays, out);
+  for (size_t i = 0; i < std::min(rays.size(), out.size()); ++i) {
+    RaySample& s = out[i];
+    if (!s.covered || !(s.a > 0.0f)) {
+      s.r = s.g = s.b = s.a = 0.0f;
+      continue;
+    }
+    // Lights that add up to more than 1 can put a channel above alpha: clamp as Scene does.
+    s.r = std::min(1.0f, s.r / s.a);
+    s.g = std::min(1.0f, s.g / s.a);
+    s.b = std::min(1.0f, s.b / s.a);
+  }
+}
+
 }  // namespace slf

@@ -77,6 +77,30 @@ std::unique_ptr<Scene> make_phantom_scene(const PhantomOptions& options = {});
 // The JSON text of that default scene (what scene/examples/phantom.json holds).
 std::string phantom_scene_json();
 
+// Built-in scenes for fidelity benchmarks, generated in code (spec/scene.md 1.4).
+// An opaque textured mesh: a torus tilted 45 degrees with a square post through its hole,
+// a checker-and-stripe texture, Lambert with one light; alpha is 0 or 1 on every ray.
+std::unique_ptr<Scene> make_textured_mesh_scene();
+// A CT-style 16-bit raw voxel volume (72 x 88 x 88, trilinear): a synthetic head whose
+// opaque contrast-filled structures show through a semi-transparent bone shell.
+std::unique_ptr<Scene> make_ct_volume_scene();
+// The names `slf render-scene --builtin` takes: "phantom", "textured-mesh", "ct-volume".
+std::vector<std::string> builtin_scene_names();
+StatusOr<std::unique_ptr<Scene>> make_builtin_scene(const std::string& name);
+
+// A source's samples with straight alpha, what a 4-channel field stores: Scene::sample is
+// premultiplied, so colour is divided by alpha (alpha-0 rays keep no colour).
+class StraightAlphaSource final : public RadianceSource {
+ public:
+  explicit StraightAlphaSource(const RadianceSource& premultiplied) : source_(premultiplied) {}
+  void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
+  std::vector<std::string> part_names() const override { return source_.part_names(); }
+  bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override { return source_.bounds(lo, hi); }
+
+ private:
+  const RadianceSource& source_;
+};
+
 // ---------------------------------------------------------------- outputs
 struct RenderOptions {
   int threads = 0;  // 0: resolve_thread_count()
