@@ -2,6 +2,8 @@
 // images, or as the positional mesh coloured for one view (PLY, Draco).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,12 +22,34 @@ namespace {
 
 struct ExportArgs {
   std::string field, output, slab, view, filter = "interpolated", image_ext = "png";
+  std::vector<std::string> only;
   int64_t sphere = -1, unit = -1;
   bool mesh = false, no_compare = false;
   int bits = 8, threads = 0;
 };
 
+// "U,V" (camera indices) into a camera of the filter.
+Status parse_cameras(const std::vector<std::string>& texts, CameraFilter* cameras) {
+  for (const std::string& text : texts) {
+    std::vector<double> v;
+    const bool good = parse_number_list(text, &v) && v.size() == 2 && v[0] >= 0 && v[1] >= 0 && v[0] <= 1e6 &&
+                      v[1] <= 1e6 && v[0] == std::floor(v[0]) && v[1] == std::floor(v[1]);
+    if (!good) return InvalidArgument("--only: expected U,V (two camera indices >= 0), got \"" + text + "\"");
+    const std::array<int, 2> c = {int(v[0]), int(v[1])};
+    if (std::find(cameras->only.begin(), cameras->only.end(), c) == cameras->only.end()) cameras->only.push_back(c);
+  }
+  return Status::Ok();
+}
+
+std::string camera_list(const CameraFilter& cameras) {
+  std::string s;
+  for (const auto& c : cameras.only) s += (s.empty() ? "" : " ") + std::to_string(c[0]) + "," + std::to_string(c[1]);
+  return s;
+}
+
 int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
+  CameraFilter cameras;
+  if (Status st = parse_cameras(a.only, &cameras); !st.ok()) return report_error("export", st);
   const std::string ext = lower_extension(a.slab);
   std::vector<SlabDescription> geometry;
   SlabConventions conv;
@@ -52,11 +76,20 @@ int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
   } else {
     return report_error("export", InvalidArgument("--slab: expected a .lid, .lif or .json geometry"));
   }
+  if (Status st = check_camera_filter(cameras, geometry); !st.ok())
+    return report_error("export", st.with_context("--only: '" + a.slab + "'"));
+  const std::string out_ext = lower_extension(a.output);
+  if (!cameras.only.empty() && out_ext != "lid")
+    return report_error("export", InvalidArgument("--only writes a .lid and the chosen cameras' images; a .lif "
+                                                  "holds every camera (-o '" + a.output + "')"));
   FieldSource source(field, filter);
   CoverageMask covered;
-  auto pack = resample_slabs(source, geometry, conv, {0, 0, 0, 0}, a.threads, &covered);
+  SlabExportOptions options;
+  options.conventions = conv;
+  options.threads = a.threads;
+  options.cameras = cameras;
+  auto pack = resample_slabs(source, geometry, options, &covered);
   if (!pack.ok()) return report_error("export", pack.status());
-  const std::string out_ext = lower_extension(a.output);
   Status st;
   if (out_ext == "lif") {
     st = write_lif(a.output, *pack);
@@ -65,21 +98,34 @@ int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
     w.extension = a.image_ext;
     w.bits = a.bits;
     w.threads = a.threads;
-    st = write_lid(a.output, *pack, w);
+    st = write_lid_cameras(a.output, *pack, cameras, w);
   } else {
     st = InvalidArgument("-o: a slab export writes .lid (+ images) or .lif");
   }
   if (!st.ok()) return report_error("export", st);
-  std::printf("wrote %s: %zu slabs\n", a.output.c_str(), pack->slabs.size());
+  if (cameras.only.empty())
+    std::printf("wrote %s: %zu slabs\n", a.output.c_str(), pack->slabs.size());
+  else
+    std::printf("wrote %s: %zu slabs, images of camera(s) %s only (%zu)\n", a.output.c_str(), pack->slabs.size(),
+                camera_list(cameras).c_str(), pack->slabs.size() * cameras.only.size());
   if (reference) {
-    auto cmp = compare_packs(*reference, *pack);
-    if (!cmp.ok()) return report_error("export", cmp.status());
-    auto inside = compare_packs(*reference, *pack, &covered);
-    if (!inside.ok()) return report_error("export", inside.status());
-    std::printf("PSNR against %s: %.2f dB over all %llu RGB samples, %.2f dB over the %llu whose ray meets the "
-                "positional sphere\n",
-                a.slab.c_str(), cmp->psnr, (unsigned long long)cmp->samples, inside->psnr,
-                (unsigned long long)inside->samples);
+    auto score = score_slabs(*reference, *pack, covered, cameras);
+    if (!score.ok()) return report_error("export", score.status());
+    const std::string over = cameras.only.empty() ? "" : ", camera(s) " + camera_list(cameras) + " of every slab";
+    auto line = [](const PackComparison& all, const PackComparison& seen) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%.2f dB over all %llu RGB samples, %.2f dB over the %llu whose ray meets the "
+                    "positional sphere", all.psnr, (unsigned long long)all.samples, seen.psnr,
+                    (unsigned long long)seen.samples);
+      return std::string(buf);
+    };
+    std::printf("PSNR against %s%s: %s\n", a.slab.c_str(), over.c_str(), line(score->all, score->covered).c_str());
+    // Each slab's camera is another viewpoint: score them apart too.
+    if (!cameras.only.empty())
+      for (size_t i = 0; i < pack->slabs.size(); ++i)
+        std::printf("  slab %d '%s': %s\n", pack->slabs[i].description().id,
+                    pack->slabs[i].description().basename.c_str(),
+                    line(score->slab_all[i], score->slab_covered[i]).c_str());
   }
   return kExitOk;
 }
@@ -87,6 +133,7 @@ int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
 int run_export(const ExportArgs& a) {
   int modes = !a.slab.empty() + (a.sphere >= 0) + (a.unit >= 0) + a.mesh;
   if (modes != 1) return report_error("export", InvalidArgument("give exactly one of --slab, --sphere, --unit, --mesh"));
+  if (!a.only.empty() && a.slab.empty()) return report_error("export", InvalidArgument("--only needs --slab"));
   auto field = Field::Open(a.field);
   if (!field.ok()) return report_error("export", field.status());
   const Filter filter = a.filter == "nearest" ? Filter::kNearest : Filter::kInterpolated;
@@ -121,10 +168,18 @@ std::function<int()> setup_export(CLI::App& sub) {
       "lines that miss the sphere get black, alpha 0) and writes a .lid with images, or a .lif; when GEOMETRY "
       "has samples (a .lid with images, a .lif) it prints the PSNR of the round trip, over all samples and over those the field covers (the ray meets the positional sphere and, in an RGBA field, its blend is not transparent). --sphere V / --unit U "
       "write one directional sphere / unit as an image (PNG, TIFF, EXR, SGI by extension). --mesh --view x,y,z "
-      "writes the positional mesh with per-vertex colours for that viewing direction (.ply or .drc).");
+      "writes the positional mesh with per-vertex colours for that viewing direction (.ply or .drc). "
+      "--only U,V (repeatable: --only 3,4 --only 0,7) limits --slab to camera (U, V) of every slab: only its "
+      "images are written (the .lid still describes the whole geometry) and the PSNR, in total and per slab, "
+      "counts only its samples, so a view the conversion never saw (slf convert --hold-out U,V) is scored "
+      "against the geometry's own image.");
   sub.add_option("FIELD", a->field, "Input .slf")->required();
   sub.add_option("-o,--output", a->output, "Output file")->required();
   sub.add_option("--slab", a->slab, "Slab geometry to export into (.lid, .lif, .json)");
+  sub.add_option("--only", a->only,
+                 "With --slab: export and score only camera U,V (0-based indices in the slab's nu x nv grid) "
+                 "of every slab; repeat for more cameras")
+      ->allow_extra_args(false);
   sub.add_option("--sphere", a->sphere, "Vertex whose directional sphere to write")->check(CLI::NonNegativeNumber);
   sub.add_option("--unit", a->unit, "Unit to write as a 128x128 image")->check(CLI::NonNegativeNumber);
   sub.add_flag("--mesh", a->mesh, "Write the positional mesh coloured for --view");
