@@ -57,4 +57,33 @@ grep -q "radius 1e300 is outside" "$work/err_radius.txt" || fail "the --radius e
 [ $rc -ne 0 ] || fail "convert of a missing input succeeded"
 grep -q missing.lid "$work/err.txt" || fail "convert's error does not name the input"
 [ ! -e "$work/x.slf" ] || fail "a failed convert left an output file"
+
+# Built-in benchmark scenes; a 4-channel field from exact rays; export of chosen cameras only.
+for b in textured-mesh ct-volume; do
+  "$slf" render-scene --builtin "$b" --describe --image "$work/$b.png" --size 32x32 --quiet >"$work/describe.txt" \
+    || fail "render-scene --builtin $b"
+  grep -q "^$b: " "$work/describe.txt" || fail "render-scene --builtin $b --describe names no scene"
+  [ -s "$work/$b.png" ] || fail "render-scene --builtin $b wrote no image"
+done
+"$slf" render-scene --builtin textured-mesh --slf "$work/rgba.slf" --rgba --positional-level 2 --directional-level 2 \
+  --radius 1.2 --quiet || fail "render-scene --slf --rgba"
+"$slf" info "$work/rgba.slf" --json >"$work/rgba.json" || fail "info of the --rgba field"
+grep -q 'RGBA8' "$work/rgba.json" || fail "render-scene --rgba wrote no 4-channel field"
+grep -q 'straight' "$work/rgba.json" || fail "render-scene --rgba: alpha is not straight"
+"$slf" export "$work/one.slf" --slab "$work/cube/cube.lid" -o "$work/only/only.lid" --only 1,2 --only 3,0 \
+  >"$work/only.txt" || fail "export --only"
+[ "$(ls "$work/only" | grep -c '\.png$')" -eq 12 ] || fail "export --only wrote other than 6 slabs x 2 images"
+[ -f "$work/only/cube_px.1.2.png" ] && [ -f "$work/only/cube_nz.3.0.png" ] && [ ! -e "$work/only/cube_px.0.0.png" ] \
+  || fail "export --only wrote the wrong cameras"
+[ -f "$work/only/only.lid" ] || fail "export --only wrote no .lid"
+grep -q "PSNR against .*camera(s) 1,2 3,0 of every slab" "$work/only.txt" || fail "export --only prints no PSNR"
+[ "$(grep -c "^  slab " "$work/only.txt")" -eq 6 ] || fail "export --only prints no PSNR per slab"
+set +e
+"$slf" export "$work/one.slf" --slab "$work/cube/cube.lid" -o "$work/bad/bad.lid" --only 4,0 >/dev/null 2>"$work/err.txt"
+rc=$?
+"$slf" render-scene --builtin teapot --describe >/dev/null 2>&1; rc_builtin=$?
+set -e
+[ $rc -eq 1 ] || fail "export --only 4,0 of a 4 x 4 grid exited $rc, want 1 (usage)"
+grep -q "outside slab 0 'cube_px' (4 x 4 cameras" "$work/err.txt" || fail "the --only error does not name the slab and its grid"
+[ $rc_builtin -ne 0 ] || fail "render-scene --builtin teapot succeeded"
 echo "cli end to end: ok"
