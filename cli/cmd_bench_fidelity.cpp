@@ -28,15 +28,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-struct BuiltinScene {
-  const char* name;
-  std::function<std::unique_ptr<Scene>()> make;
-};
-
-std::vector<BuiltinScene> builtin_scenes() {
-  return {{"phantom", [] { return make_phantom_scene(); }}};
-}
-
 struct Variant {
   const char* name;
   FitMode fit;
@@ -117,9 +108,10 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
                         {"alpha", alpha},   {"views", o.views},  {"image_side", image_side},
                         {"cube_pixels", cube_pixels},           {"threads", threads}};
   json rows = json::array();
-  for (const BuiltinScene& b : builtin_scenes()) {
-    if (!o.scenes.empty() && std::find(o.scenes.begin(), o.scenes.end(), b.name) == o.scenes.end()) continue;
-    std::unique_ptr<Scene> scene = b.make();
+  std::vector<std::string> names = o.scenes.empty() ? builtin_scene_names() : o.scenes;
+  for (const std::string& name : names) {
+    SLF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, make_builtin_scene(name));
+    const char* scene_name = name.c_str();
     Camera base;
     base.projection = Projection::kPerspective;
     base.elevation_deg = 20;
@@ -128,7 +120,7 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
     base.width = base.height = image_side;
     SLF_ASSIGN_OR_RETURN(Views views, render_truth_views(*scene, base, o.views, threads, o.progress));
     for (int n : grids) {
-      const fs::path cube_dir = work / (std::string(b.name) + "-" + std::to_string(n));
+      const fs::path cube_dir = work / (std::string(scene_name) + "-" + std::to_string(n));
       CubeOptions cube;
       cube.samples_uv = n;
       cube.samples_st = cube_pixels;
@@ -166,12 +158,12 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
           fitted_centre = prep.centre;
           fitted_radius = prep.radius;
         }
-        json row = {{"scene", b.name},          {"cameras", n},         {"variant", v.name},
+        json row = {{"scene", scene_name},          {"cameras", n},         {"variant", v.name},
                     {"radius", prep.radius},    {"psnr_db", sc.mean},   {"psnr_min_db", sc.worst},
                     {"convert_s", seconds},     {"rays", br.rays},      {"rays_per_s", double(br.rays) / seconds},
                     {"coverage", br.coverage()}};
         scene_rows.push_back(row);
-        std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), %.1f s\n", b.name, n, n, v.name, sc.mean,
+        std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), %.1f s\n", scene_name, n, n, v.name, sc.mean,
                      sc.worst, seconds);
       }
       // The bound: exact rays at the fitted sphere.
@@ -188,8 +180,8 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
       SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(*scene, bo, field.string()));
       double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       SLF_ASSIGN_OR_RETURN(Score exact, score_field(field.string(), backend.get(), views, threads));
-      std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", b.name, n, n, exact.mean, exact.worst);
-      scene_rows.push_back({{"scene", b.name}, {"cameras", n}, {"variant", "exact rays"}, {"radius", fitted_radius},
+      std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", scene_name, n, n, exact.mean, exact.worst);
+      scene_rows.push_back({{"scene", scene_name}, {"cameras", n}, {"variant", "exact rays"}, {"radius", fitted_radius},
                             {"psnr_db", exact.mean}, {"psnr_min_db", exact.worst}, {"convert_s", seconds},
                             {"rays", br.rays}, {"rays_per_s", double(br.rays) / seconds}, {"coverage", br.coverage()}});
       for (json& r : scene_rows) {

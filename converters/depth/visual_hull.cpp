@@ -464,7 +464,8 @@ CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, cons
     for (int y = 0; y < n[1]; ++y)
       for (int x = 0; x < n[0]; ++x) {
         glm::dvec3 q = out.grid.centre(x, y, z);
-        bool keep = true, seen_closed = false;
+        bool keep = true, seen_closed = false, triangulated = false;
+        glm::dvec3 first_view(0.0);
         for (const Silhouette& s : sil) {
           ImagePoint p;
           if (!rig.project(*s.camera, q, &p, 0.0)) continue;
@@ -479,8 +480,12 @@ CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, cons
             break;
           }
           if (s.closed) seen_closed = true;
+          // Cameras that all look one way (one slab, a single row) bound no depth: a voxel
+          // must be seen from two directions at least 30 degrees apart.
+          if (first_view == glm::dvec3(0.0)) first_view = p.direction;
+          else if (std::fabs(glm::dot(p.direction, first_view)) < 0.866) triangulated = true;
         }
-        bool occupied = keep && seen_closed;
+        bool occupied = keep && seen_closed && triangulated;
         out.grid.set(x, y, z, occupied);
         if (occupied && (x == 0 || y == 0 || z == 0 || x == n[0] - 1 || y == n[1] - 1 || z == n[2] - 1))
           edge[size_t(z)] = 1;
@@ -553,8 +558,8 @@ StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo
   fit.voxels_total = coarse.grid.voxel_count();
   fit.voxels_kept = coarse.grid.occupied_count();
   if (fit.voxels_kept == 0) {
-    fit.reason = "the silhouettes carved every voxel away (do the cameras agree on the object? try a larger "
-                 "--key-threshold)";
+    fit.reason = "no voxel is seen from two directions 30 degrees apart with foreground in every view: the "
+                 "cameras do not surround the object, or disagree on it (try a larger --key-threshold)";
     return fit;
   }
   if (coarse.touches_edge) {

@@ -161,9 +161,15 @@ StatusOr<Image> read_exr(const std::string& path, const std::vector<uint8_t>& by
       fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, image.data.data() + c, dw, xstride, xstride * size_t(width)));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
-    for (float& v : image.data)
-      if (!std::isfinite(v))
-        return FormatError(quoted(path) + ": OpenEXR sample is not finite (NaN or infinity)");
+    for (size_t i = 0; i < image.data.size(); ++i) {
+      float v = image.data[i];
+      if (std::isfinite(v)) continue;
+      size_t pixel = i / names.size();
+      return FormatError(quoted(path) + ": OpenEXR sample at pixel (" + std::to_string(pixel % size_t(width)) + ", " +
+                         std::to_string(pixel / size_t(width)) + ") channel " + names[i % names.size()] + " is " +
+                         (std::isnan(v) ? "NaN" : v > 0 ? "+infinity" : "-infinity") +
+                         " (x from the left, y from the top of the data window)");
+    }
     return image;
   } catch (const std::exception& e) {
     return FormatError(quoted(path) + ": OpenEXR: " + e.what());

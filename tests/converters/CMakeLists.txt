@@ -8,6 +8,9 @@ slf_add_gtest(converters_build_test
 slf_add_gtest(converters_memory_test
   SOURCES memory_test.cpp test_util.cpp
   LIBS slf_converters)
+slf_add_gtest(converters_depth_test
+  SOURCES depth_test.cpp test_util.cpp
+  LIBS slf_converters)
 # slf export --only: the chosen cameras' images and their PSNR.
 slf_add_gtest(converters_export_cameras_test
   SOURCES export_cameras_test.cpp test_util.cpp
