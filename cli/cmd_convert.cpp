@@ -36,7 +36,7 @@ struct ConvertArgs {
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
   int cameras_per_ray = 4, refine_steps = 0, hull_resolution = 96;
-  bool no_occlusion = false;
+  bool no_occlusion = false, no_proxy_chunk = false;
   std::vector<std::string> hold_out;
 };
 
@@ -191,6 +191,10 @@ int run_convert(const ConvertArgs& a) {
   o.radius = prepared->radius;
   o.radius_scale = 1.0;
   for (const auto& kv : prepared->metadata) o.metadata.push_back(kv);
+  if (prepared->proxy && !a.no_proxy_chunk) {
+    o.proxy = std::move(prepared->proxy);
+    o.proxy_origin = prepared->proxy_origin;
+  }
   for (const auto& h : held_out) o.metadata.emplace_back("held_out", std::to_string(h[0]) + "," + std::to_string(h[1]));
   auto report = build_field(*prepared->source, o, a.output);
   if (!report.ok()) return report_error("convert", report.status());
@@ -262,6 +266,7 @@ std::function<int()> setup_convert(CLI::App& sub) {
       ->check(CLI::IsMember({"auto", "quadrilinear", "depth"}))->capture_default_str();
   s.add_option("--proxy", a->proxy, "Depth proxy mesh (.ply, .obj, .drc) in the source's frame, instead of the "
                                     "carved hull");
+  s.add_flag("--no-proxy-chunk", a->no_proxy_chunk, "Do not store the depth proxy in the file (prxy chunk)");
   s.add_option("--hull-resolution", a->hull_resolution, "Voxels across the fitted sphere for the carved proxy")
       ->check(CLI::Range(8, 512))->capture_default_str();
   s.add_option("--cameras-per-ray", a->cameras_per_ray, "Depth resampling: cameras blended per ray")

@@ -21,8 +21,9 @@
 namespace slf {
 namespace {
 
-constexpr char kShardMagic[8] = {'S', 'L', 'F', 'S', 'H', 'R', 'D', '1'};
+constexpr char kShardMagic[8] = {'S', 'L', 'F', 'S', 'H', 'R', 'D', '2'};
 constexpr uint64_t kMaxShardRecord = uint64_t(64) << 20;
+constexpr uint64_t kMaxShardProxyRecord = uint64_t(1) << 30;  // a large given proxy mesh
 
 struct Plan {
   FieldDescription desc;
@@ -35,6 +36,8 @@ struct Plan {
   std::vector<std::pair<std::string, std::string>> metadata;
   uint64_t units = 0, groups = 0;
   int group_size = 8;
+  // The prxy chunk's content, or empty: every shard carries it, and merge checks they agree.
+  std::vector<uint8_t> proxy_chunk;
 };
 
 // ---- shard records --------------------------------------------------------------------------
@@ -83,7 +86,7 @@ FieldDescription get_description(ByteReader& r) {
 }
 
 // Bytes of put_description, then of the writer options: the part shards must share.
-constexpr size_t kPlanFixedBytes = 11 + 8 + 8 * 4 + 8 * 16 + 1 + 8 + 8 + 4 + 5 * 5 + 1;
+constexpr size_t kPlanFixedBytes = 11 + 8 + 8 * 4 + 8 * 16 + 1 + 8 + 8 + 4 + 6 * 5 + 1;
 
 std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard_count, uint64_t g0, uint64_t g1) {
   ByteWriter w;
@@ -93,7 +96,7 @@ std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard
   w.f64(plan.alpha);
   w.u32(plan.source_fingerprint);
   for (const auto* c : {&plan.writer.units, &plan.writer.index, &plan.writer.tables, &plan.writer.mesh,
-                        &plan.writer.metadata})
+                        &plan.writer.metadata, &plan.writer.proxy})
     put_compression(w, *c);
   w.u8(uint8_t(plan.writer.mesh_encoding));
   w.u32(uint32_t(shard_index));
@@ -155,12 +158,12 @@ class ShardReader {
     r.pos_ = 8;
     return r;
   }
-  StatusOr<std::vector<uint8_t>> record(const char* what) {
+  StatusOr<std::vector<uint8_t>> record(const char* what, uint64_t max_bytes = kMaxShardRecord) {
     uint8_t head[12];
     if (!file_->read(pos_, 12, head).ok())
       return Truncated("'" + path_ + "': " + what + " record at offset " + std::to_string(pos_) + " is truncated");
     uint64_t n = load_u64le(head);
-    if (n > kMaxShardRecord || !range_within(pos_ + 12, n, file_->size()))
+    if (n > max_bytes || !range_within(pos_ + 12, n, file_->size()))
       return FormatError("'" + path_ + "': " + what + " record at offset " + std::to_string(pos_) +
                          " has an impossible length " + std::to_string(n));
     std::vector<uint8_t> payload(n);
@@ -258,6 +261,11 @@ StatusOr<Plan> make_plan(const BuildOptions& o, const glm::dvec3& centre, double
   for (float b : o.background)
     if (!std::isfinite(b)) return InvalidArgument("background must be finite");
   if (o.zstd) plan.writer = WriterOptions::all_zstd(o.zstd_level);
+  if (o.proxy) {
+    auto chunk = container::encode_proxy_chunk(*o.proxy, o.proxy_origin, plan.writer.mesh_encoding);
+    if (!chunk.ok()) return chunk.status().with_context("depth proxy");
+    plan.proxy_chunk = std::move(*chunk);
+  }
   plan.metadata = o.metadata;
   plan.tau = o.tau;
   plan.alpha = o.alpha;
@@ -286,6 +294,10 @@ class SlfSink final : public GroupSink {
     std::unique_ptr<SlfSink> s(new SlfSink());
     SLF_ASSIGN_OR_RETURN(s->writer_, FieldWriter::Create(path, plan.desc, plan.writer));
     for (const auto& [k, v] : plan.metadata) SLF_RETURN_IF_ERROR(s->writer_->set_metadata(k, v));
+    if (!plan.proxy_chunk.empty()) {
+      SLF_ASSIGN_OR_RETURN(ProxyMesh proxy, container::decode_proxy_chunk(plan.proxy_chunk, MeshChunkLimits{}));
+      SLF_RETURN_IF_ERROR(s->writer_->set_proxy(std::move(proxy.mesh), proxy.origin));
+    }
     return s;
   }
   Status add(const EncodedGroup& g) override { return writer_->add_group(g); }
@@ -310,11 +322,13 @@ std::vector<uint8_t> serialise_coverage(const BuildReport& r) {
 
 class ShardSink final : public GroupSink {
  public:
-  static StatusOr<std::unique_ptr<ShardSink>> Create(const std::string& path, const std::vector<uint8_t>& header) {
+  static StatusOr<std::unique_ptr<ShardSink>> Create(const std::string& path, const std::vector<uint8_t>& header,
+                                                     const std::vector<uint8_t>& proxy_chunk) {
     std::unique_ptr<ShardSink> s(new ShardSink());
     SLF_ASSIGN_OR_RETURN(s->file_, AtomicFile::Create(path));
     SLF_RETURN_IF_ERROR(s->file_->write(kShardMagic, 8));
     SLF_RETURN_IF_ERROR(write_record(*s->file_, header));
+    SLF_RETURN_IF_ERROR(write_record(*s->file_, proxy_chunk));
     return s;
   }
   Status add(const EncodedGroup& g) override { return write_record(*file_, serialise_group(g)); }
@@ -385,8 +399,10 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
 
   std::unique_ptr<GroupSink> sink;
   if (o.shard_count > 1) {
-    SLF_ASSIGN_OR_RETURN(sink, ShardSink::Create(out_path, serialise_plan(plan, o.shard_index, o.shard_count,
-                                                                          report.first_group, report.end_group)));
+    SLF_ASSIGN_OR_RETURN(sink, ShardSink::Create(out_path,
+                                                 serialise_plan(plan, o.shard_index, o.shard_count,
+                                                                report.first_group, report.end_group),
+                                                 plan.proxy_chunk));
   } else {
     SLF_ASSIGN_OR_RETURN(sink, SlfSink::Create(out_path, plan));
   }
@@ -494,6 +510,7 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   struct Shard {
     ShardReader reader;
     std::vector<uint8_t> header;
+    std::vector<uint8_t> proxy;
     uint32_t index = 0, count = 0;
     uint64_t groups = 0, g0 = 0, g1 = 0;
   };
@@ -505,7 +522,8 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
     // must agree between shards.
     const size_t fixed = kPlanFixedBytes;
     if (header.size() < fixed + 32) return FormatError("'" + p + "': shard header is too short");
-    Shard s{std::move(r), {}, 0, 0, 0, 0, 0};
+    SLF_ASSIGN_OR_RETURN(std::vector<uint8_t> proxy, r.record("proxy", kMaxShardProxyRecord));
+    Shard s{std::move(r), {}, std::move(proxy), 0, 0, 0, 0, 0};
     const uint8_t* q = header.data() + fixed;
     s.index = load_u32le(q);
     s.count = load_u32le(q + 4);
@@ -527,7 +545,8 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
     bool same = s.count == n && s.groups == shards[0].groups &&
                 std::equal(s.header.begin(), s.header.begin() + fixed, shards[0].header.begin()) &&
                 s.header.size() == shards[0].header.size() &&
-                std::equal(s.header.begin() + fixed + 32, s.header.end(), shards[0].header.begin() + fixed + 32);
+                std::equal(s.header.begin() + fixed + 32, s.header.end(), shards[0].header.begin() + fixed + 32) &&
+                s.proxy == shards[0].proxy;
     if (!same) return InvalidArgument("merge: '" + s.reader.path() + "' belongs to a different conversion");
     uint64_t expect0 = s.groups * i / n, expect1 = s.groups * (i + 1) / n;
     if (s.g0 != expect0 || s.g1 != expect1)
@@ -544,7 +563,7 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   plan.desc = desc;
   r.bytes(1 + 8 + 8 + 4);  // encoder settings and fingerprint: compared above, not needed
   for (auto* c : {&plan.writer.units, &plan.writer.index, &plan.writer.tables, &plan.writer.mesh,
-                  &plan.writer.metadata}) {
+                  &plan.writer.metadata, &plan.writer.proxy}) {
     c->zstd = r.u8() != 0;
     c->level = int32_t(r.u32());
   }
@@ -563,6 +582,11 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
                                std::string(reinterpret_cast<const char*>(v), vl));
   }
   if (!r.ok() || r.remaining() != 0) return FormatError("'" + shards[0].reader.path() + "': malformed shard header");
+  plan.proxy_chunk = std::move(shards[0].proxy);
+  if (!plan.proxy_chunk.empty()) {
+    Status proxy = container::decode_proxy_chunk(plan.proxy_chunk, MeshChunkLimits{}).status();
+    if (!proxy.ok()) return FormatError("'" + shards[0].reader.path() + "': proxy record: " + proxy.message());
+  }
 
   SLF_ASSIGN_OR_RETURN(auto sink, SlfSink::Create(out_path, plan));
   BuildReport report;

@@ -14,6 +14,7 @@
 
 #include "converters/source/radiance_source.h"
 #include "format/container/field_description.h"
+#include "format/container/proxy.h"
 #include "format/core/progress.h"
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
@@ -56,6 +57,11 @@ struct BuildOptions {
 
   // Stored in the file's metadata chunk (e.g. "source" -> input path).
   std::vector<std::pair<std::string, std::string>> metadata;
+
+  // A depth proxy for the file's prxy chunk (spec/slf.md section 11): the surface the
+  // conversion resampled through, in the source's (the model) frame.
+  std::optional<TriangleMesh> proxy;
+  ProxyOrigin proxy_origin = ProxyOrigin::kUnspecified;
 };
 
 struct BuildReport {

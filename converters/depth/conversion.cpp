@@ -103,6 +103,7 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
   if (o.proxy_mesh) {
     SLF_ASSIGN_OR_RETURN(proxy, voxelise_mesh(*o.proxy_mesh, o.silhouette.proxy_resolution));
     out.proxy = *o.proxy_mesh;
+    out.proxy_origin = ProxyOrigin::kUser;
   } else if (out.hull.fitted) {
     proxy = out.hull.proxy;
   }
@@ -111,7 +112,10 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
     return InvalidArgument("depth resampling needs a proxy: the silhouette fit gave none (" + out.hull.reason +
                            ") and no --proxy mesh was given");
   if (depth) {
-    if (!out.proxy) out.proxy = proxy.surface();
+    if (!out.proxy) {
+      out.proxy = proxy.surface();
+      out.proxy_origin = ProxyOrigin::kVisualHull;
+    }
     double miss = proxy_miss_share(rig, proxy);
     if (miss > 0.02) {
       char buf[200];

@@ -13,6 +13,7 @@
 #include "converters/depth/depth_source.h"
 #include "converters/depth/visual_hull.h"
 #include "converters/slab_source.h"
+#include "format/container/proxy.h"
 
 namespace slf {
 
@@ -48,6 +49,7 @@ struct PreparedConversion {
   std::vector<std::string> warnings;
   // The proxy as a mesh (the hull's surface or the given mesh), for the file's proxy chunk.
   std::optional<TriangleMesh> proxy;
+  ProxyOrigin proxy_origin = ProxyOrigin::kUnspecified;
   // Key/value pairs that record the choices in the file's metadata.
   std::vector<std::pair<std::string, std::string>> metadata;
 };
