@@ -5,6 +5,7 @@
 // the bound a conversion can reach (spec/bench.md, "Fidelity").
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ struct FidelityBenchOptions {
   std::vector<std::string> scenes;  // built-in scene names; empty: all
   std::vector<int> cameras;         // cameras per cube side; empty: 4, 8, 16
   bool small = false;               // CI: 4 and 8 cameras, smaller images and fields
+  // What the levels cost: the textured mesh from 8x8 cameras, depth and exact rays, at
+  // these (positional, directional) levels (empty: none).
+  std::vector<std::array<int, 2>> levels;
   int positional_level = 6;
   int directional_level = 4;
   int views = 36;

@@ -503,6 +503,7 @@ struct Options {
   bool fidelity = false;
   std::vector<std::string> scenes;
   std::vector<int> cameras;
+  bool levels = false;
 };
 
 StatusOr<int> run_bench(const Options& o) {
@@ -512,6 +513,7 @@ StatusOr<int> run_bench(const Options& o) {
     f.small = o.small;
     f.scenes = o.scenes;
     f.cameras = o.cameras;
+    if (o.levels) f.levels = {{5, 4}, {6, 4}, {6, 5}, {7, 4}};
     if (o.positional_level >= 0) f.positional_level = o.positional_level;
     else if (o.small) f.positional_level = 5;
     if (o.views > 0) f.views = o.views;
@@ -655,6 +657,9 @@ std::function<int()> setup_bench(CLI::App& sub) {
                "fidelity.json/.md; --small: 4x4 and 8x8 cameras, level 5, 12 views of 128 px)");
   sub.add_option("--scene", o->scenes, "With --fidelity: built-in scenes to run (repeatable; default all)");
   sub.add_option("--cameras", o->cameras, "With --fidelity: cameras per cube side (repeatable; default 4, 8, 16)");
+  sub.add_flag("--levels", o->levels,
+               "With --fidelity: also what the levels cost (textured mesh, 8x8 cameras, depth and exact rays at "
+               "levels 5/4, 6/4, 6/5 and 7/4; minutes)");
   return [o]() -> int {
     auto rc = run_bench(*o);
     if (!rc.ok()) return report_error("bench", rc.status());

@@ -15,6 +15,7 @@
 #include "cli/bench_truth.h"
 #include "cli/command.h"
 #include "converters/depth/conversion.h"
+#include "converters/exporters.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "format/core/parallel.h"
@@ -65,6 +66,23 @@ StatusOr<Score> score_field(const std::string& path, RenderBackend* backend, con
   return s;
 }
 
+// PSNR of the field against the held-out cameras' own images (every sample of them).
+StatusOr<double> held_out_psnr(const std::string& path, const LightPack& reference, const CameraFilter& cameras,
+                               int threads) {
+  SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> field, Field::Open(path));
+  FieldSource source(*field, Filter::kInterpolated);
+  std::vector<SlabDescription> geometry;
+  for (const auto& slab : reference.slabs) geometry.push_back(slab.description());
+  SlabExportOptions eo;
+  eo.conventions = reference.conventions;
+  eo.threads = threads;
+  eo.cameras = cameras;
+  CoverageMask covered;
+  SLF_ASSIGN_OR_RETURN(LightPack exported, resample_slabs(source, geometry, eo, &covered));
+  SLF_ASSIGN_OR_RETURN(SlabScores scores, score_slabs(reference, exported, covered, cameras));
+  return std::min(kPsnrCapDb, scores.all.psnr);
+}
+
 std::string markdown(const json& report) {
   std::ostringstream md;
   const json& st = report["settings"];
@@ -75,17 +93,68 @@ std::string markdown(const json& report) {
      << ", alpha " << fmt("%g", st["alpha"].get<double>()) << "; " << st["views"].get<int>() << " perspective views ("
      << st["image_side"].get<int>() << " px, elevation 20 degrees, interpolated lookup) scored against the ray "
      << "caster (PSNR over the pixels whose ray meets the scene's box). *exact* is the field sampled from the "
-     << "scene's exact rays at the silhouette-fitted sphere: what the representation can hold there.\n\n"
-     << "| scene | cameras | fit, resampling | radius | mean PSNR | worst | vs exact | convert s | M rays/s |\n"
-     << "|---|---|---|---|---|---|---|---|---|\n";
+     << "scene's exact rays at the silhouette-fitted sphere: what the representation can hold there. Every "
+     << "conversion leaves camera (n/2 - 1, n/2) of each slab out; *held-out* is the PSNR of the field "
+     << "exported into those cameras against their own images (photographs the conversion never saw).\n\n"
+     << "| scene | cameras | fit, resampling | radius | mean PSNR | worst | vs exact | held-out PSNR | convert s | M rays/s |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& r : report["rows"]) {
     md << "| " << r["scene"].get<std::string>() << " | " << r["cameras"].get<int>() << "x" << r["cameras"].get<int>()
        << " | " << r["variant"].get<std::string>() << " | " << fmt("%.3f", r["radius"].get<double>()) << " | "
        << fmt("%.2f", r["psnr_db"].get<double>()) << " | " << fmt("%.2f", r["psnr_min_db"].get<double>()) << " | "
-       << fmt("%+.2f", r["vs_exact_db"].get<double>()) << " | " << fmt("%.1f", r["convert_s"].get<double>()) << " | "
+       << fmt("%+.2f", r["vs_exact_db"].get<double>()) << " | "
+       << (r.contains("held_out_psnr_db") ? fmt("%.2f", r["held_out_psnr_db"].get<double>()) : std::string("")) << " | "
+       << fmt("%.1f", r["convert_s"].get<double>()) << " | "
        << fmt("%.2f", r["rays_per_s"].get<double>() / 1e6) << " |\n";
   }
+  if (report.contains("levels")) {
+    md << "\nWhat a level costs (textured mesh, 8x8 cameras, silhouette sphere; depth-resampled and exact-ray "
+          "fields):\n\n| levels (positional / directional) | vertices | fields | size MB | mean PSNR | worst | "
+          "convert s |\n|---|---|---|---|---|---|---|\n";
+    for (const json& r : report["levels"])
+      md << "| " << r["positional_level"].get<int>() << " / " << r["directional_level"].get<int>() << " | "
+         << r["vertices"].get<uint64_t>() << " | " << r["variant"].get<std::string>() << " | "
+         << fmt("%.1f", double(r["bytes"].get<uint64_t>()) / 1e6) << " | " << fmt("%.2f", r["psnr_db"].get<double>())
+         << " | " << fmt("%.2f", r["psnr_min_db"].get<double>()) << " | " << fmt("%.1f", r["convert_s"].get<double>())
+         << " |\n";
+  }
+  md << "\nTargets (issue 12): silhouette + depth within 1 dB of the exact-ray field from 8x8 cameras and "
+        "within 3 dB from 4x4; held-out PSNR with depth at least 3 dB above quadrilinear at 4x4.\n\n";
+  for (const json& t : report["targets"])
+    md << "- " << t["what"].get<std::string>() << ": " << fmt("%.2f", t["value_db"].get<double>()) << " dB, "
+       << (t["met"].get<bool>() ? "met" : "**not met**") << "\n";
   return md.str();
+}
+
+const json* find_row(const json& rows, const std::string& scene, int cameras, const std::string& variant) {
+  for (const json& r : rows)
+    if (r["scene"] == scene && r["cameras"] == cameras && r["variant"] == variant) return &r;
+  return nullptr;
+}
+
+// The issue's targets, per scene and grid, from the rows.
+json targets(const json& rows) {
+  json out = json::array();
+  for (const json& r : rows) {
+    if (r["variant"] != "silhouette, depth") continue;
+    const std::string scene = r["scene"];
+    const int n = r["cameras"];
+    const std::string grid = std::to_string(n) + "x" + std::to_string(n);
+    if (n == 8 || n == 4) {
+      double gap = -r["vs_exact_db"].get<double>();
+      out.push_back({{"what", scene + " " + grid + ": depth below exact rays"}, {"value_db", gap},
+                     {"met", gap <= (n == 8 ? 1.0 : 3.0)}});
+    }
+    if (n == 4) {
+      const json* q = find_row(rows, scene, n, "silhouette, quadrilinear");
+      if (q) {
+        double gain = r["held_out_psnr_db"].get<double>() - (*q)["held_out_psnr_db"].get<double>();
+        out.push_back({{"what", scene + " " + grid + ": held-out gain of depth over quadrilinear"},
+                       {"value_db", gain}, {"met", gain >= 3.0}});
+      }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -107,7 +176,7 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
   report["settings"] = {{"positional_level", o.positional_level}, {"directional_level", o.directional_level},
                         {"alpha", alpha},   {"views", o.views},  {"image_side", image_side},
                         {"cube_pixels", cube_pixels},           {"threads", threads}};
-  json rows = json::array();
+  json rows = json::array(), level_rows = json::array();
   std::vector<std::string> names = o.scenes.empty() ? builtin_scene_names() : o.scenes;
   for (const std::string& name : names) {
     SLF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, make_builtin_scene(name));
@@ -127,12 +196,17 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
       cube.render.threads = threads;
       cube.render.progress = o.progress;
       SLF_RETURN_IF_ERROR(render_cube(*scene, cube, cube_dir.string()));
-      SLF_ASSIGN_OR_RETURN(LightPack pack, load_input((cube_dir / "cube.lid").string()));
+      SLF_ASSIGN_OR_RETURN(LightPack reference, load_input((cube_dir / "cube.lid").string()));
+      LightPack pack = reference;
+      CameraFilter held;
+      held.only = {{n / 2 - 1, n / 2}};
+      SLF_RETURN_IF_ERROR(hold_out_cameras(pack, held.only));
       SLF_ASSIGN_OR_RETURN(std::unique_ptr<SlabSource> slabs_u,
                            SlabSource::Create(std::make_shared<const LightPack>(std::move(pack))));
       std::shared_ptr<const SlabSource> slabs(std::move(slabs_u));
       glm::dvec3 fitted_centre(0.0);
       double fitted_radius = 0;
+      std::shared_ptr<const RadianceSource> depth_source;
       std::vector<json> scene_rows;
       for (const Variant& v : kVariants) {
         auto t0 = std::chrono::steady_clock::now();
@@ -154,17 +228,19 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(*prep.source, bo, field.string()));
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         SLF_ASSIGN_OR_RETURN(Score sc, score_field(field.string(), backend.get(), views, threads));
+        SLF_ASSIGN_OR_RETURN(double held_psnr, held_out_psnr(field.string(), reference, held, threads));
         if (v.fit == FitMode::kSilhouette) {
           fitted_centre = prep.centre;
           fitted_radius = prep.radius;
         }
+        if (v.resample == ResampleMode::kDepth) depth_source = prep.source;
         json row = {{"scene", scene_name},          {"cameras", n},         {"variant", v.name},
                     {"radius", prep.radius},    {"psnr_db", sc.mean},   {"psnr_min_db", sc.worst},
                     {"convert_s", seconds},     {"rays", br.rays},      {"rays_per_s", double(br.rays) / seconds},
-                    {"coverage", br.coverage()}};
+                    {"coverage", br.coverage()}, {"held_out_psnr_db", held_psnr}};
         scene_rows.push_back(row);
-        std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), %.1f s\n", scene_name, n, n, v.name, sc.mean,
-                     sc.worst, seconds);
+        std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), held-out %.2f dB, %.1f s\n", scene_name, n,
+                     n, v.name, sc.mean, sc.worst, held_psnr, seconds);
       }
       // The bound: exact rays at the fitted sphere.
       auto t0 = std::chrono::steady_clock::now();
@@ -188,10 +264,40 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         r["vs_exact_db"] = r["psnr_db"].get<double>() - exact.mean;
         rows.push_back(r);
       }
+      if (name == "textured-mesh" && n == 8 && depth_source) {
+        for (const auto& [pl, dl] : o.levels) {
+          for (bool exact_rays : {false, true}) {
+            auto t1 = std::chrono::steady_clock::now();
+            BuildOptions lo;
+            lo.positional_level = pl;
+            lo.directional_level = dl;
+            lo.alpha = alpha;
+            lo.centre = fitted_centre;
+            lo.radius = fitted_radius;
+            lo.threads = threads;
+            lo.progress = o.progress;
+            const fs::path lf = work / "level.slf";
+            const RadianceSource& src = exact_rays ? static_cast<const RadianceSource&>(*scene) : *depth_source;
+            SLF_ASSIGN_OR_RETURN(BuildReport lr, build_field(src, lo, lf.string()));
+            double ls = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+            SLF_ASSIGN_OR_RETURN(Score sc, score_field(lf.string(), backend.get(), views, threads));
+            uint64_t bytes = fs::file_size(lf, ec);
+            std::fprintf(stderr, "fidelity: levels %d/%d %s: %.2f dB, %.1f MB, %.1f s\n", pl, dl,
+                         exact_rays ? "exact" : "depth", sc.mean, double(bytes) / 1e6, ls);
+            level_rows.push_back({{"positional_level", pl}, {"directional_level", dl},
+                                  {"variant", exact_rays ? "exact rays" : "silhouette, depth"},
+                                  {"vertices", lr.vertex_count}, {"bytes", bytes}, {"psnr_db", sc.mean},
+                                  {"psnr_min_db", sc.worst}, {"convert_s", ls},
+                                  {"rays_per_s", double(lr.rays) / ls}});
+          }
+        }
+      }
       fs::remove_all(cube_dir, ec);
     }
   }
   report["rows"] = rows;
+  if (!level_rows.empty()) report["levels"] = level_rows;
+  report["targets"] = targets(rows);
   const std::string md = markdown(report);
   if (!o.out_dir.empty()) {
     fs::create_directories(o.out_dir, ec);
@@ -201,6 +307,38 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
     std::printf("wrote %s/fidelity.json and fidelity.md\n", o.out_dir.c_str());
   } else {
     std::fputs(md.c_str(), stdout);
+  }
+  if (!o.check.empty()) {
+    // PSNR only: times depend on the machine.
+    std::ifstream in(o.check);
+    if (!in) return IoError("'" + o.check + "': cannot open");
+    json ref;
+    try {
+      ref = json::parse(in);
+    } catch (const json::exception& e) {
+      return FormatError("'" + o.check + "': " + e.what());
+    }
+    int diffs = 0;
+    for (const json& r : rows) {
+      const json* q = ref.contains("rows") ? find_row(ref["rows"], r["scene"], r["cameras"], r["variant"]) : nullptr;
+      if (!q) {
+        std::fprintf(stderr, "slf bench: %s %d %s: not in '%s'\n", r["scene"].get<std::string>().c_str(),
+                     r["cameras"].get<int>(), r["variant"].get<std::string>().c_str(), o.check.c_str());
+        ++diffs;
+        continue;
+      }
+      for (const char* key : {"psnr_db", "psnr_min_db", "held_out_psnr_db"}) {
+        if (!r.contains(key) || !q->contains(key)) continue;
+        double a = r[key].get<double>(), b = (*q)[key].get<double>();
+        if (std::fabs(a - b) > o.psnr_tolerance) {
+          std::fprintf(stderr, "slf bench: %s %d %s: %s %.2f, committed %.2f\n", r["scene"].get<std::string>().c_str(),
+                       r["cameras"].get<int>(), r["variant"].get<std::string>().c_str(), key, a, b);
+          ++diffs;
+        }
+      }
+    }
+    if (diffs) return kExitInvalid;
+    std::printf("slf bench: fidelity PSNR within %.2f dB of '%s'\n", o.psnr_tolerance, o.check.c_str());
   }
   return kExitOk;
 }

@@ -1,8 +1,10 @@
-// slf demo: the main job on the embedded default, end to end. The Shepp-Logan head phantom
-// is ray-cast into a lumigraph cube, the cube converted into a spherical light field,
-// the file validated, a view rendered by the object-space viewer and compared (PSNR) with
-// the ray caster's ground truth for the same camera. A second field sampled from the scene's
-// exact rays shows what the conversion itself costs.
+// slf demo: the main job on the embedded default, end to end. A built-in scene (by default
+// the opaque textured torus and post) is ray-cast into a lumigraph cube, the cube converted
+// into a spherical light field with slf convert's defaults (sphere fitted to the visual
+// hull, depth-aware resampling), the file validated, a view rendered by the object-space
+// viewer and compared (PSNR) with the ray caster's ground truth for the same camera. A
+// second field sampled from the scene's exact rays at the same sphere shows what the
+// conversion itself costs.
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -13,6 +15,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "converters/depth/conversion.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "converters/slab_source.h"
@@ -28,14 +31,33 @@ namespace {
 
 struct DemoOptions {
   std::string out_dir = "slf-demo";
+  std::string scene = "textured-mesh";
   int threads = 0;
   int positional_level = 6;
   int directional_level = 4;
   double alpha = 0.15;
   int cube_cameras = 8;
-  int cube_pixels = 96;
+  int cube_pixels = 128;
   int image_size = 256;
+  bool quadrilinear = false;
 };
+
+// Ground truth, converted view and exact-ray view side by side.
+RgbaImage side_by_side(const std::vector<const RgbaImage*>& frames) {
+  RgbaImage out;
+  const int gap = 4;
+  out.height = frames[0]->height;
+  for (const RgbaImage* f : frames) out.width += f->width + (out.width ? gap : 0);
+  out.rgba.assign(size_t(out.width) * out.height * 4, 255);
+  int x0 = 0;
+  for (const RgbaImage* f : frames) {
+    for (int y = 0; y < std::min(f->height, out.height); ++y)
+      std::copy_n(&f->rgba[size_t(y) * f->width * 4], size_t(f->width) * 4,
+                  &out.rgba[(size_t(y) * out.width + x0) * 4]);
+    x0 += f->width + gap;
+  }
+  return out;
+}
 
 class Stopwatch {
  public:
@@ -91,7 +113,9 @@ int run_demo(const DemoOptions& o) {
   Stopwatch clock, total;
 
   // 1. The embedded default scene, ray-cast into a lumigraph cube.
-  auto scene = make_phantom_scene();
+  auto made = make_builtin_scene(o.scene);
+  if (!made.ok()) return report_error("demo", made.status());
+  std::unique_ptr<Scene> scene = std::move(*made);
   std::printf("[1/5] scene: %s\n", scene->describe().c_str());
   CubeOptions cube;
   cube.samples_uv = o.cube_cameras;
@@ -107,22 +131,33 @@ int run_demo(const DemoOptions& o) {
   if (!pack.ok()) return report_error("demo", pack.status());
   auto source = SlabSource::Create(std::make_shared<const LightPack>(std::move(*pack)));
   if (!source.ok()) return report_error("demo", source.status());
+  ConversionOptions conversion;  // slf convert's defaults: fit and resampling chosen by the source
+  if (o.quadrilinear) conversion.resample = ResampleMode::kQuadrilinear;
+  conversion.silhouette.threads = conversion.depth.threads = o.threads;
+  auto prepared = prepare_conversion(std::shared_ptr<const SlabSource>(std::move(*source)), conversion);
+  if (!prepared.ok()) return report_error("demo", prepared.status());
+  for (const auto& w : prepared->warnings) std::fprintf(stderr, "slf demo: warning: %s\n", w.c_str());
   BuildOptions build;
   build.positional_base = PositionalBase::kOctahedron;
   build.positional_level = o.positional_level;
   build.directional_level = o.directional_level;
   build.alpha = o.alpha;
-  build.centre = glm::dvec3(0.0);
-  build.radius = 1.2;  // encloses the phantom inside [-1, 1]^3 along every axis (spec/scene.md)
+  build.centre = prepared->centre;
+  build.radius = prepared->radius;
   build.threads = o.threads;
-  build.metadata = {{"source", "slf demo: phantom lumigraph cube"}};
-  const std::string field_path = (fs::path(dir) / "phantom.slf").string();
-  auto report = build_field(**source, build, field_path);
+  build.metadata = {{"source", "slf demo: " + o.scene + " lumigraph cube"}};
+  for (const auto& kv : prepared->metadata) build.metadata.push_back(kv);
+  build.proxy = prepared->proxy;
+  build.proxy_origin = prepared->proxy_origin;
+  const std::string field_path = (fs::path(dir) / (o.scene + ".slf")).string();
+  auto report = build_field(*prepared->source, build, field_path);
   if (!report.ok()) return report_error("demo", report.status());
-  std::printf("[2/5] convert: %llu vertices x %d directions, coverage %.1f %% -> %s (%llu bytes, %.1f s)\n",
-              (unsigned long long)report->vertex_count, 8 << (2 * o.directional_level),
-              100.0 * report->coverage(), field_path.c_str(),
-              (unsigned long long)fs::file_size(field_path, ec), clock.lap());
+  std::printf("[2/5] convert: sphere %s (centre %.3g,%.3g,%.3g radius %.3f), resampling %s; %llu vertices x %d "
+              "directions, coverage %.1f %% -> %s (%llu bytes, %.1f s)\n",
+              prepared->fit.c_str(), prepared->centre.x, prepared->centre.y, prepared->centre.z, prepared->radius,
+              prepared->resample.c_str(), (unsigned long long)report->vertex_count, 8 << (2 * o.directional_level),
+              100.0 * report->coverage(), field_path.c_str(), (unsigned long long)fs::file_size(field_path, ec),
+              clock.lap());
 
   // 3. Validation, by the checker that does not share the reader's code.
   auto validation = validator::validate_file(field_path);
@@ -157,23 +192,35 @@ int run_demo(const DemoOptions& o) {
               view_path.c_str(), truth_path.c_str(), clock.lap());
 
   // 5. Accuracy: the converted field, and a field sampled from exact rays (the best case).
-  const std::string exact_path = (fs::path(dir) / "phantom-exact.slf").string();
-  build.metadata = {{"source", "slf demo: phantom, exact rays"}};
+  const std::string exact_path = (fs::path(dir) / (o.scene + "-exact.slf")).string();
+  build.metadata = {{"source", "slf demo: " + o.scene + ", exact rays"}};
+  build.proxy.reset();
   build.progress = Progress::Mode::kQuiet;
   auto exact_report = build_field(*scene, build, exact_path);
   if (!exact_report.ok()) return report_error("demo", exact_report.status());
   FrameTiming exact_timing;
   auto exact_frame = view_field(exact_path, camera, o.threads, &exact_timing);
   if (!exact_frame.ok()) return report_error("demo", exact_frame.status());
-  std::printf("[5/5] PSNR against ground truth: converted from the cube %.2f dB, from exact rays %.2f dB (%.1f s)\n",
-              psnr_rgb(*frame, truth), psnr_rgb(*exact_frame, truth), clock.lap());
+  const std::string compare_path = (fs::path(dir) / "compare.png").string();
+  if (Status s = write_rgba_image(compare_path, side_by_side({&truth, &*frame, &*exact_frame}), {}); !s.ok())
+    return report_error("demo", s);
+  std::printf("[5/5] PSNR against ground truth: converted from the cube %.2f dB, from exact rays %.2f dB; "
+              "truth | converted | exact -> %s (%.1f s)\n",
+              psnr_rgb(*frame, truth), psnr_rgb(*exact_frame, truth), compare_path.c_str(), clock.lap());
   std::printf("slf demo: done in %.1f s\n", total.lap());
   return kExitOk;
 }
 
 std::function<int()> setup_demo(CLI::App& sub) {
   auto o = std::make_shared<DemoOptions>();
-  sub.add_option("-o,--out", o->out_dir, "Folder for the demo's outputs (created)")->capture_default_str();
+  sub.add_option("-o,--output", o->out_dir, "Folder for the demo's outputs (created)")->capture_default_str();
+  sub.add_option("--scene", o->scene, "Built-in scene: textured-mesh (opaque, textured), phantom or ct-volume")
+      ->check(CLI::IsMember(builtin_scene_names()))->capture_default_str();
+  sub.add_option("--cameras", o->cube_cameras, "Cameras per side of each cube slab")
+      ->check(CLI::Range(2, 64))->capture_default_str();
+  sub.add_option("--pixels", o->cube_pixels, "Pixels per side of each cube image")
+      ->check(CLI::Range(8, 1024))->capture_default_str();
+  sub.add_flag("--quadrilinear", o->quadrilinear, "Resample quadrilinearly instead of through the depth proxy");
   sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub.add_option("--positional-level", o->positional_level, "Octahedral positional sphere level")
       ->check(CLI::Range(0, 8))->capture_default_str();
@@ -190,5 +237,5 @@ std::function<int()> setup_demo(CLI::App& sub) {
 }  // namespace slf::cli
 
 SLF_REGISTER_COMMAND(demo, "demo",
-                     "Run the main job on the embedded phantom: cube -> .slf -> validate -> view -> PSNR",
+                     "Run the main job on a built-in scene: cube -> fitted, depth-resampled .slf -> validate -> view -> PSNR",
                      slf::cli::setup_demo)

@@ -1,7 +1,7 @@
 // What a conversion samples and where its sphere sits: the positional sphere fitted to the
 // object's visual hull (or the st quads' box), and rays resampled through a depth proxy (or
 // quadrilinearly). `slf convert`, the demo and the fidelity benchmark all go through here,
-// so they make the same choices (spec/converters.md, sections 3 and 4).
+// so they make the same choices (spec/converters.md, sections 3 to 5).
 #pragma once
 
 #include <memory>
