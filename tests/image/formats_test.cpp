@@ -244,6 +244,36 @@ void write_exr(const std::string& path, const std::vector<std::string>& names, i
   file.writePixels(h);
 }
 
+// A light-field image with a NaN or an infinity (a broken render) is refused with the pixel
+// named, so the user can find it.
+TEST(Exr, NonFiniteSampleIsAnErrorNamingThePixel) {
+  TempDir dir;
+  for (float bad : {std::nanf(""), -INFINITY}) {
+    const std::string path = dir.file("bad.exr");
+    Imf::Header header(4, 3);
+    std::vector<float> planes[3];
+    Imf::FrameBuffer fb;
+    const char* names[3] = {"R", "G", "B"};
+    for (int k = 0; k < 3; ++k) {
+      planes[k].assign(12, 0.25f);
+      header.channels().insert(names[k], Imf::Channel(Imf::FLOAT));
+    }
+    planes[1][1 * 4 + 2] = bad;  // G at x = 2, y = 1
+    for (int k = 0; k < 3; ++k) fb.insert(names[k], Imf::Slice::Make(Imf::FLOAT, planes[k].data(), header.dataWindow()));
+    {
+      Imf::OutputFile file(path.c_str(), header);
+      file.setFrameBuffer(fb);
+      file.writePixels(3);
+    }
+    auto im = read_image(path);
+    ASSERT_FALSE(im.ok());
+    const std::string m = im.status().message();
+    EXPECT_NE(m.find("bad.exr"), std::string::npos) << m;
+    EXPECT_NE(m.find("pixel (2, 1) channel G"), std::string::npos) << m;
+    EXPECT_NE(m.find(std::isnan(bad) ? "NaN" : "-infinity"), std::string::npos) << m;
+  }
+}
+
 TEST(Exr, DataWindowOffsetIsHonoured) {
   TempDir dir;
   write_exr(dir.file("dw.exr"), {"B", "G", "R"}, 10, 20, 14, 23);
