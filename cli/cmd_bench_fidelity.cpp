@@ -256,10 +256,12 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
       SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(*scene, bo, field.string()));
       double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       SLF_ASSIGN_OR_RETURN(Score exact, score_field(field.string(), backend.get(), views, threads));
+      SLF_ASSIGN_OR_RETURN(double exact_held, held_out_psnr(field.string(), reference, held, threads));
       std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", scene_name, n, n, exact.mean, exact.worst);
       scene_rows.push_back({{"scene", scene_name}, {"cameras", n}, {"variant", "exact rays"}, {"radius", fitted_radius},
                             {"psnr_db", exact.mean}, {"psnr_min_db", exact.worst}, {"convert_s", seconds},
-                            {"rays", br.rays}, {"rays_per_s", double(br.rays) / seconds}, {"coverage", br.coverage()}});
+                            {"rays", br.rays}, {"rays_per_s", double(br.rays) / seconds}, {"coverage", br.coverage()},
+                            {"held_out_psnr_db", exact_held}});
       for (json& r : scene_rows) {
         r["vs_exact_db"] = r["psnr_db"].get<double>() - exact.mean;
         rows.push_back(r);

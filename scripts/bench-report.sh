@@ -2,6 +2,8 @@
 # Builds slf, runs the benchmark report and writes bench/results/ (spec/bench.md):
 #   report.md/.json + psnr_vs_time.png + psnr_vs_size.png   (the default sweep, ~minutes on 2 cores)
 #   small/report.md/.json + plots                          (what tests/bench checks)
+#   fidelity.md/.json, small/fidelity.md/.json             (conversion fidelity: scenes -> cubes -> fields
+#                                                           scored against the ray caster; tens of minutes)
 #   table1-full.md/.json                                   (only with --full: the paper's levels)
 # Usage: scripts/bench-report.sh [--full] [BUILD_DIR]
 set -euo pipefail
@@ -14,6 +16,8 @@ cmake --build "$build" -j"$(nproc)" --target slf_tool
 slf="$build/bin/slf"
 "$slf" bench --table1 -o bench/results
 "$slf" bench --small --table1 -o bench/results/small
+"$slf" bench --fidelity --levels -o bench/results
+"$slf" bench --fidelity --small -o bench/results/small
 if [ "$full" = 1 ]; then
   "$slf" bench --table1 --full --no-sweep -o bench/results
 fi
