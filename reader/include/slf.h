@@ -140,6 +140,30 @@ typedef struct slf_proxy_info {
 slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int frame, float* vertices,
                           uint64_t vertex_capacity, uint32_t* triangles, uint64_t triangle_capacity);
 
+/* Depth-corrected rendering (spec/viewer.md). The first point (t > 0) where the model-frame
+ * ray origin + t * direction meets the file's depth proxy. */
+typedef struct slf_proxy_hit {
+  size_t struct_size; /* sizeof(slf_proxy_hit); fields past it are not written */
+  int hit;            /* 0: the ray misses the proxy, or the file has none (rest 0) */
+  double t;           /* along direction as given (not normalised) */
+  double point[3];    /* model frame */
+  uint64_t triangle;  /* index in the proxy's canonical triangle order */
+} slf_proxy_hit;
+slf_error slf_proxy_intersect(const slf_field* field, const double origin[3], const double direction[3],
+                              slf_proxy_hit* hit);
+typedef struct slf_ray_through_info {
+  size_t struct_size; /* sizeof(slf_ray_through_info); fields past it are not written */
+  int vertices;       /* of p's positional triangle, those with non-zero weight */
+  int occluded;       /* of those, dropped: the proxy blocks their segment to x */
+  int fell_back;      /* non-zero: all occluded, the result is slf_ray(p, omega) */
+} slf_ray_through_info;
+/* slf_ray for a ray along omega through p that sees the model-frame surface point x: each
+ * vertex of p's triangle looks up the direction of its line through x. occlusion non-zero:
+ * vertices whose segment to x the file's proxy blocks drop out (no proxy: none drop). info
+ * may be NULL. */
+slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3],
+                          const double x[3], int filter, int occlusion, uint8_t rgba[4],
+                          slf_ray_through_info* info);
 uint64_t slf_metadata_count(const slf_field* field);
 /* Entry i in key order; the strings live as long as the field. */
 slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value);

@@ -1,6 +1,7 @@
 // The C API over slf::Field: no exception or C++ type crosses it.
 #include "slf.h"
 
+#include <algorithm>
 #include <cstring>
 #include <new>
 #include <string>
@@ -66,6 +67,17 @@ slf_error guarded(F&& body) {
   } catch (...) {
     return fail(SLF_ERROR_INTERNAL, "unexpected exception inside slf");
   }
+}
+
+// Writes `value` into the caller's struct up to the size it declares.
+template <typename T>
+bool size_tagged_ok(const T* out) {
+  return out->struct_size >= sizeof(size_t) && out->struct_size <= (1u << 16);
+}
+template <typename T>
+void copy_size_tagged(T* out, T value) {
+  value.struct_size = std::min(out->struct_size, sizeof value);
+  std::memcpy(out, &value, value.struct_size);
 }
 
 }  // namespace
@@ -290,6 +302,56 @@ slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int fram
     };
     return copy_mesh("slf_field_proxy", proxy->mesh.vertices.size(), vertex_at, proxy->mesh.triangles, vertices,
                      vertex_capacity, triangles, triangle_capacity);
+  });
+}
+
+slf_error slf_proxy_intersect(const slf_field* field, const double origin[3], const double direction[3],
+                              slf_proxy_hit* hit) {
+  if (!field || !origin || !direction || !hit) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_proxy_intersect: NULL argument");
+  if (!size_tagged_ok(hit)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_proxy_intersect: hit->struct_size is wrong");
+  return guarded([&] {
+    auto r = field->field->intersect_proxy({origin[0], origin[1], origin[2]}, {direction[0], direction[1], direction[2]});
+    if (!r.ok()) return fail(r.status());
+    slf_proxy_hit o;
+    std::memset(&o, 0, sizeof o);
+    if (*r) {
+      o.hit = 1;
+      o.t = (*r)->t;
+      for (int i = 0; i < 3; ++i) o.point[i] = (*r)->point[i];
+      o.triangle = (*r)->triangle;
+    }
+    copy_size_tagged(hit, o);
+    return SLF_OK;
+  });
+}
+
+slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3],
+                          const double x[3], int filter, int occlusion, uint8_t rgba[4], slf_ray_through_info* info) {
+  if (!field || !p || !omega || !x || !rgba) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray_through: NULL argument");
+  if (!valid_filter(filter)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray_through: unknown filter");
+  if (cursor && cursor->owner != field) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray_through: cursor of another field");
+  if (info && !size_tagged_ok(info)) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_ray_through: info->struct_size is wrong");
+  return guarded([&] {
+    const slf::MeshIntersector* occluder = nullptr;
+    if (occlusion) {
+      auto m = field->field->proxy_intersector();
+      if (!m.ok()) return fail(m.status());
+      occluder = *m;
+    }
+    slf::SurfaceRayInfo ri;
+    auto r = field->field->ray_through({p[0], p[1], p[2]}, {omega[0], omega[1], omega[2]}, {x[0], x[1], x[2]},
+                                       to_filter(filter), cursor_of(field, cursor), occluder, &ri);
+    if (!r.ok()) return fail(r.status());
+    std::memcpy(rgba, r->data(), 4);
+    if (info) {
+      slf_ray_through_info o;
+      std::memset(&o, 0, sizeof o);
+      o.vertices = ri.vertices;
+      o.occluded = ri.occluded;
+      o.fell_back = ri.fell_back ? 1 : 0;
+      copy_size_tagged(info, o);
+    }
+    return SLF_OK;
   });
 }
 

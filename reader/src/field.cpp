@@ -4,7 +4,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <mutex>
+
+#include <glm/geometric.hpp>
 
 #include "format/codec/unit_layout.h"
 #include "format/container/chunk_io.h"
@@ -67,6 +70,9 @@ struct Field::Impl {
   std::once_flag proxy_once;
   Status proxy_status;
   std::optional<ProxyMesh> proxy;
+  std::once_flag intersector_once;
+  Status intersector_status;
+  std::optional<MeshIntersector> intersector;
 
   std::string quoted_path() const { return "'" + info.path + "'"; }
   std::string where() const { return quoted_path() + ": "; }
@@ -200,6 +206,12 @@ struct Field::Impl {
     return p;
   }
   Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe, Rgba& out);
+  // The samples of hit's vertices k with weight[k] > 0, vertex k at probes[k], blended with
+  // those weights (straight alpha: colour weighted by alpha too). The weights need not sum
+  // to 1; they are renormalised.
+  Status blend(const detail::TriangleHit& hit, const std::array<double, 3>& weights,
+               const std::array<const Probe*, 3>& probes, Filter filter, LookupCursor* cursor, Rgba& out);
+  Status build_intersector();
 };
 
 Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -537,6 +549,30 @@ Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const g
   return Status::Ok();
 }
 
+Status Field::Impl::blend(const detail::TriangleHit& hit, const std::array<double, 3>& weights,
+                          const std::array<const Probe*, 3>& probes, Filter filter, LookupCursor* cursor,
+                          Rgba& out) {
+  const bool straight = desc.alpha_mode == AlphaMode::kStraight;
+  double total = 0;
+  for (double w : weights) total += w;
+  double acc[4] = {0, 0, 0, 0};
+  double colour_weight = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (weights[k] == 0) continue;
+    const double w = weights[k] / total;
+    Rgba c{};
+    SLF_RETURN_IF_ERROR(lookup_one(hit.vertices[k], filter, cursor, *probes[k], c));
+    const double wc = straight ? w * c[3] / 255.0 : w;
+    for (int i = 0; i < 3; ++i) acc[i] += wc * c[i];
+    acc[3] += w * c[3];
+    colour_weight += wc;
+  }
+  if (straight)
+    for (int i = 0; i < 3; ++i) acc[i] = colour_weight > 0 ? acc[i] / colour_weight : 0.0;
+  for (int i = 0; i < 4; ++i) out[i] = uint8_t(std::clamp(std::lround(acc[i]), 0l, 255l));
+  return Status::Ok();
+}
+
 StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter filter, LookupCursor* cursor) const {
   Impl& m = *impl_;
   if (!is_direction(omega)) return bad_direction(omega);
@@ -547,23 +583,89 @@ StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter f
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
   const Impl::Probe probe = m.probe(omega, filter);
-  const bool straight = m.desc.alpha_mode == AlphaMode::kStraight;
-  double acc[4] = {0, 0, 0, 0};
-  double colour_weight = 0;
-  for (int k = 0; k < 3; ++k) {
-    if (hit.weights[k] == 0) continue;
-    Rgba c{};
-    SLF_RETURN_IF_ERROR(m.lookup_one(hit.vertices[k], filter, cursor, probe, c));
-    const double wc = straight ? hit.weights[k] * c[3] / 255.0 : hit.weights[k];
-    for (int i = 0; i < 3; ++i) acc[i] += wc * c[i];
-    acc[3] += hit.weights[k] * c[3];
-    colour_weight += wc;
-  }
-  if (straight)
-    for (int i = 0; i < 3; ++i) acc[i] = colour_weight > 0 ? acc[i] / colour_weight : 0.0;
   Rgba out{};
-  for (int i = 0; i < 4; ++i) out[i] = uint8_t(std::clamp(std::lround(acc[i]), 0l, 255l));
+  SLF_RETURN_IF_ERROR(m.blend(hit, hit.weights, {&probe, &probe, &probe}, filter, cursor, out));
   return out;
+}
+
+StatusOr<Rgba> Field::ray_through(const glm::dvec3& p, const glm::dvec3& omega, const glm::dvec3& x,
+                                  Filter filter, LookupCursor* cursor, const MeshIntersector* occluder,
+                                  SurfaceRayInfo* info) const {
+  Impl& m = *impl_;
+  if (!is_direction(omega)) return bad_direction(omega);
+  const glm::dvec3 q = p - m.desc.centre;
+  if (!is_direction(q))
+    return InvalidArgument("ray_through: the point is the sphere's centre or not finite");
+  if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z))
+    return InvalidArgument("ray_through: the surface point is not finite");
+  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.build_locator());
+  const detail::TriangleHit hit = m.locator->locate(q);
+  const glm::dvec3 w = glm::normalize(omega);
+  SurfaceRayInfo local;
+  std::array<Impl::Probe, 3> probes;
+  std::array<const Impl::Probe*, 3> used{};
+  std::array<double, 3> weights = hit.weights;
+  const double tolerance = occluder ? kOcclusionTolerance * occluder->scale() : 0.0;
+  std::optional<Impl::Probe> plain;
+  for (int k = 0; k < 3; ++k) {
+    if (weights[k] == 0) continue;
+    ++local.vertices;
+    const glm::dvec3 pk = m.desc.centre + m.desc.radius * m.mesh.vertices[hit.vertices[k]];
+    const glm::dvec3 d = x - pk;
+    const double len = glm::length(d);
+    if (occluder && len > 2 * tolerance && occluder->occluded(pk, d, tolerance / len, 1.0 - tolerance / len)) {
+      weights[k] = 0;
+      ++local.occluded;
+      continue;
+    }
+    if (!(len > 0) || !is_direction(d / len)) {
+      if (!plain) plain = m.probe(w, filter);
+      used[k] = &*plain;
+      continue;
+    }
+    // The line through p_k and x, travelling the way the viewing ray does: when x lies in
+    // front of p_k (a proxy outside the sphere), that is from x towards p_k.
+    const glm::dvec3 dk = glm::dot(d, w) >= 0 ? d / len : -d / len;
+    probes[size_t(k)] = m.probe(dk, filter);
+    used[k] = &probes[size_t(k)];
+  }
+  Rgba out{};
+  if (local.occluded == local.vertices) {
+    local.fell_back = true;
+    const Impl::Probe probe = m.probe(w, filter);
+    SLF_RETURN_IF_ERROR(m.blend(hit, hit.weights, {&probe, &probe, &probe}, filter, cursor, out));
+  } else {
+    SLF_RETURN_IF_ERROR(m.blend(hit, weights, used, filter, cursor, out));
+  }
+  if (info) *info = local;
+  return out;
+}
+
+Status Field::Impl::build_intersector() {
+  SLF_RETURN_IF_ERROR(load_proxy());
+  std::call_once(intersector_once, [&] {
+    if (!proxy) return;
+    auto built = MeshIntersector::Build(proxy->mesh);
+    if (built.ok()) intersector = std::move(built).value();
+    else intersector_status = built.status().with_context(where() + "the depth proxy");
+  });
+  return intersector_status;
+}
+
+StatusOr<const MeshIntersector*> Field::proxy_intersector() const {
+  SLF_RETURN_IF_ERROR(impl_->build_intersector());
+  return impl_->intersector ? &*impl_->intersector : nullptr;
+}
+
+StatusOr<std::optional<SurfaceHit>> Field::intersect_proxy(const glm::dvec3& origin,
+                                                           const glm::dvec3& direction) const {
+  if (!std::isfinite(origin.x) || !std::isfinite(origin.y) || !std::isfinite(origin.z))
+    return InvalidArgument("intersect_proxy: the origin is not finite");
+  if (!is_direction(direction)) return bad_direction(direction);
+  SLF_ASSIGN_OR_RETURN(const MeshIntersector* mesh, proxy_intersector());
+  if (!mesh) return std::optional<SurfaceHit>();
+  return mesh->first_hit(origin, direction, 0.0, std::numeric_limits<double>::infinity());
 }
 
 StatusOr<UnitView> Field::unit_view(uint64_t unit) const {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
@@ -9,6 +10,8 @@
 #include <thread>
 
 #include <zstd.h>
+
+#include <glm/geometric.hpp>
 
 #include "format/container/chunks.h"
 #include "format/container/mesh_chunk.h"
@@ -715,6 +718,287 @@ TEST(ReaderProxy, CApiCountsCopiesAndFrames) {
   ASSERT_EQ(slf_open(path.c_str(), &options, &field), SLF_OK);
   info.struct_size = sizeof info;
   EXPECT_EQ(slf_field_proxy(field, &info, SLF_FRAME_MODEL, nullptr, 0, nullptr, 0), SLF_ERROR_LIMIT_EXCEEDED);
+  slf_close(field);
+}
+
+// ---- Depth-corrected lookups (spec/viewer.md, "Depth-corrected rendering").
+
+// Brute force over every triangle: what the hierarchy must find.
+std::optional<double> brute_first_hit(const TriangleMesh& m, const glm::dvec3& o, const glm::dvec3& d) {
+  std::optional<double> best;
+  for (const auto& t : m.triangles) {
+    const glm::dvec3 a = m.vertices[t[0]], e1 = m.vertices[t[1]] - a, e2 = m.vertices[t[2]] - a;
+    const glm::dvec3 pv = glm::cross(d, e2);
+    const double det = glm::dot(e1, pv);
+    if (std::abs(det) < 1e-300) continue;
+    const glm::dvec3 tv = o - a;
+    const double u = glm::dot(tv, pv) / det, v = glm::dot(d, glm::cross(tv, e1)) / det;
+    if (u < 0 || v < 0 || u + v > 1) continue;
+    const double th = glm::dot(e2, glm::cross(tv, e1)) / det;
+    if (th > 0 && (!best || th < *best)) best = th;
+  }
+  return best;
+}
+
+TriangleMesh one_triangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  TriangleMesh m;
+  m.vertices = {a, b, c};
+  m.triangles = {{0, 1, 2}};
+  return m;
+}
+
+TEST(MeshIntersector, AgreesWithBruteForceAndIsDeterministic) {
+  // A closed sphere plus the fixture's open cap: nested surfaces, shared edges, many rays.
+  TriangleMesh m = *make_positional_sphere(PositionalBase::kIcosahedron, 3);
+  for (auto& v : m.vertices) v = glm::dvec3(0.5, -1, 2) + 2.0 * v;
+  const TriangleMesh cap = testing::test_proxy({0.5, -1, 2}, 3.0);
+  const uint32_t base = uint32_t(m.vertices.size());
+  m.vertices.insert(m.vertices.end(), cap.vertices.begin(), cap.vertices.end());
+  for (auto t : cap.triangles) m.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+  auto bvh = MeshIntersector::Build(m);
+  ASSERT_TRUE(bvh.ok()) << bvh.status().to_string();
+  EXPECT_EQ(bvh->triangle_count(), m.triangles.size());
+  uint64_t state = 12345;
+  const auto rnd = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) / double(uint64_t(1) << 53) * 2.0 - 1.0;
+  };
+  int hits = 0;
+  for (int i = 0; i < 400; ++i) {
+    const glm::dvec3 o = glm::dvec3(0.5, -1, 2) + 6.0 * glm::dvec3(rnd(), rnd(), rnd());
+    // Aimed near the centre, so that most rays hit.
+    const glm::dvec3 d = glm::dvec3(0.5, -1, 2) + 2.5 * glm::dvec3(rnd(), rnd(), rnd()) - o;
+    const auto want = brute_first_hit(m, o, d);
+    const auto got = bvh->first_hit(o, d, 0.0, 1e30);
+    ASSERT_EQ(bool(want), bool(got)) << i;
+    EXPECT_EQ(bvh->occluded(o, d, 0.0, 1e30), bool(want));
+    if (!want) continue;
+    ++hits;
+    EXPECT_NEAR(got->t, *want, 1e-9 * (1 + *want));
+    EXPECT_NEAR(glm::length(got->point - (o + got->t * d)), 0.0, 1e-9);
+    // The interval is open at both ends and bounds the search.
+    EXPECT_FALSE(bvh->occluded(o, d, 0.0, got->t * (1 - 1e-9)));
+    EXPECT_EQ(bvh->first_hit(o, d, 0.0, got->t * 1.000001)->triangle, got->triangle);
+  }
+  EXPECT_GT(hits, 100);
+  // The same mesh builds the same tree: equal answers, triangle for triangle.
+  auto again = MeshIntersector::Build(m);
+  ASSERT_TRUE(again.ok());
+  const glm::dvec3 o(0.5, -1, 12), d(0.01, 0.02, -1);
+  EXPECT_EQ(again->first_hit(o, d, 0, 1e30)->triangle, bvh->first_hit(o, d, 0, 1e30)->triangle);
+  // Zero, non-finite or empty-interval rays hit nothing.
+  EXPECT_FALSE(bvh->first_hit(o, glm::dvec3(0.0), 0, 1e30));
+  EXPECT_FALSE(bvh->first_hit(o, glm::dvec3(std::nan(""), 0, -1), 0, 1e30));
+  EXPECT_FALSE(bvh->occluded(o, d, 5.0, 5.0));
+}
+
+TEST(MeshIntersector, RejectsBadMeshes) {
+  TriangleMesh empty;
+  empty.vertices = {glm::dvec3(0.0), glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0)};
+  EXPECT_EQ(MeshIntersector::Build(empty).status().code(), ErrorCode::kInvalidArgument);
+  TriangleMesh bad = one_triangle(glm::dvec3(0.0), glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0));
+  bad.triangles[0][2] = 3;
+  EXPECT_EQ(MeshIntersector::Build(bad).status().code(), ErrorCode::kInvalidArgument);
+  TriangleMesh inf = one_triangle(glm::dvec3(0.0), glm::dvec3(1, 0, 0), glm::dvec3(0, HUGE_VAL, 0));
+  EXPECT_EQ(MeshIntersector::Build(inf).status().code(), ErrorCode::kInvalidArgument);
+  // A zero-area triangle is kept but never hit.
+  auto flat = MeshIntersector::Build(one_triangle(glm::dvec3(0.0), glm::dvec3(1, 0, 0), glm::dvec3(2, 0, 0)));
+  ASSERT_TRUE(flat.ok());
+  EXPECT_FALSE(flat->first_hit({0.5, 0, 1}, {0, 0, -1}, 0, 10));
+}
+
+struct CornerCase {
+  std::unique_ptr<Field> field;
+  std::array<uint32_t, 3> tri{};
+  std::array<glm::dvec3, 3> corner{};  // model frame
+  glm::dvec3 p{0.0};                   // the triangle's centroid direction: weights 1/3 each
+};
+
+CornerCase corner_case(const std::string& path, int triangle) {
+  CornerCase c;
+  c.field = open_ok(path);
+  const TriangleMesh& mesh = **c.field->mesh();
+  const auto model = *c.field->model_vertices();
+  c.tri = mesh.triangles[size_t(triangle)];
+  for (int k = 0; k < 3; ++k) c.corner[size_t(k)] = model[c.tri[size_t(k)]];
+  c.p = (c.corner[0] + c.corner[1] + c.corner[2]) / 3.0;
+  return c;
+}
+
+// The blend of lookup(v_k, dir_k) over the corners not in `dropped`, equally weighted.
+std::array<double, 3> expected_blend(const CornerCase& c, const std::array<glm::dvec3, 3>& dirs,
+                                     std::array<bool, 3> dropped = {false, false, false}) {
+  std::array<double, 3> want{};
+  int n = 0;
+  for (int k = 0; k < 3; ++k) n += dropped[size_t(k)] ? 0 : 1;
+  for (int k = 0; k < 3; ++k) {
+    if (dropped[size_t(k)]) continue;
+    const Rgba s = *c.field->lookup(c.tri[size_t(k)], dirs[size_t(k)]);
+    for (int i = 0; i < 3; ++i) want[size_t(i)] += double(s[size_t(i)]) / n;
+  }
+  return want;
+}
+
+void expect_near_rgb(const Rgba& got, const std::array<double, 3>& want, const std::string& what) {
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(got[size_t(i)], want[size_t(i)], 1.01) << what << " channel " << i;
+}
+
+TEST(ReaderDepthCorrection, EachCornerLooksTowardsTheSurfacePoint) {
+  const auto path = temp_path("through.slf");
+  write_field(path.string(), FieldParams{});
+  for (int t : {0, 3, 7}) {
+    CornerCase c = corner_case(path.string(), t);
+    const glm::dvec3 centre = c.field->description().centre;
+    // Off every octant plane, so that no corner's direction sits on a cell boundary.
+    const glm::dvec3 omega = glm::normalize(centre - c.p + glm::dvec3(0.2137, -0.1171, 0.3093));
+    // x inside the sphere, along the ray: each corner's direction is its own line to x.
+    const glm::dvec3 x = c.p + 2.5 * omega;
+    std::array<glm::dvec3, 3> dirs;
+    for (int k = 0; k < 3; ++k) dirs[size_t(k)] = glm::normalize(x - c.corner[size_t(k)]);
+    SurfaceRayInfo info;
+    auto got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, nullptr, &info);
+    ASSERT_TRUE(got.ok()) << got.status().to_string();
+    expect_near_rgb(*got, expected_blend(c, dirs), "inside, triangle " + std::to_string(t));
+    EXPECT_EQ(info.vertices, 3);
+    EXPECT_EQ(info.occluded, 0);
+    EXPECT_FALSE(info.fell_back);
+    // A surface point at (almost) infinity: every corner sees omega, the plain ray.
+    EXPECT_EQ(*c.field->ray_through(c.p, omega, c.p + 1e9 * omega), *c.field->ray(c.p, omega));
+    // A proxy outside the sphere, in front of p: the lines are oriented along the viewing ray
+    // (from x towards each corner), not back towards the eye.
+    const glm::dvec3 front = c.p - 1.5 * omega;
+    for (int k = 0; k < 3; ++k) dirs[size_t(k)] = glm::normalize(c.corner[size_t(k)] - front);
+    expect_near_rgb(*c.field->ray_through(c.p, omega, front), expected_blend(c, dirs), "in front");
+    // Behind the sphere's far side: still the lines through x.
+    const glm::dvec3 behind = c.p + 3.0 * c.field->description().radius * omega;
+    for (int k = 0; k < 3; ++k) dirs[size_t(k)] = glm::normalize(behind - c.corner[size_t(k)]);
+    expect_near_rgb(*c.field->ray_through(c.p, omega, behind, Filter::kInterpolated), [&] {
+      std::array<double, 3> want{};
+      for (int k = 0; k < 3; ++k) {
+        const Rgba s = *c.field->lookup(c.tri[size_t(k)], dirs[size_t(k)], Filter::kInterpolated);
+        for (int i = 0; i < 3; ++i) want[size_t(i)] += s[size_t(i)] / 3.0;
+      }
+      return want;
+    }(), "behind, interpolated");
+    // x at a corner: that corner has no line to x and uses omega.
+    dirs = {omega, glm::normalize(c.corner[0] - c.corner[1]), glm::normalize(c.corner[0] - c.corner[2])};
+    for (int k = 1; k < 3; ++k)
+      if (glm::dot(dirs[size_t(k)], omega) < 0) dirs[size_t(k)] = -dirs[size_t(k)];
+    expect_near_rgb(*c.field->ray_through(c.p, omega, c.corner[0]), expected_blend(c, dirs), "x at a corner");
+  }
+}
+
+TEST(ReaderDepthCorrection, OccludedCornersDropOutAndAllOccludedFallsBack) {
+  const auto path = temp_path("occluded.slf");
+  write_field(path.string(), FieldParams{});
+  CornerCase c = corner_case(path.string(), 5);
+  const glm::dvec3 centre = c.field->description().centre;
+  const glm::dvec3 omega = glm::normalize(centre - c.p);
+  const glm::dvec3 x = c.p + 2.0 * omega;
+  std::array<glm::dvec3, 3> dirs;
+  for (int k = 0; k < 3; ++k) dirs[size_t(k)] = glm::normalize(x - c.corner[size_t(k)]);
+  // A small triangle across the middle of corner 0's segment only.
+  const glm::dvec3 mid = 0.5 * (c.corner[0] + x), a = glm::normalize(glm::cross(dirs[0], glm::dvec3(0.3, 1, 0.1)));
+  const glm::dvec3 b = glm::cross(dirs[0], a);
+  const double s = 0.05;
+  auto one = MeshIntersector::Build(one_triangle(mid + s * a, mid - s * (a + b), mid - s * (a - b)));
+  ASSERT_TRUE(one.ok());
+  SurfaceRayInfo info;
+  auto got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, &*one, &info);
+  ASSERT_TRUE(got.ok()) << got.status().to_string();
+  EXPECT_EQ(info.occluded, 1);
+  EXPECT_FALSE(info.fell_back);
+  expect_near_rgb(*got, expected_blend(c, dirs, {true, false, false}), "corner 0 occluded");
+  // A wall across all three segments: the plain ray.
+  const glm::dvec3 w = c.p + 1.0 * omega, u = glm::normalize(glm::cross(omega, glm::dvec3(0.3, 1, 0.1)));
+  const glm::dvec3 v = glm::cross(omega, u);
+  auto wall = MeshIntersector::Build(one_triangle(w + 50.0 * u, w - 50.0 * (u + v), w - 50.0 * (u - v)));
+  ASSERT_TRUE(wall.ok());
+  got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, &*wall, &info);
+  ASSERT_TRUE(got.ok());
+  EXPECT_TRUE(info.fell_back);
+  EXPECT_EQ(info.occluded, 3);
+  EXPECT_EQ(*got, *c.field->ray(c.p, omega));
+  // The surface x lies on does not occlude it (the tolerance at the segment's end).
+  const glm::dvec3 on = x, n = omega;
+  const glm::dvec3 e1 = glm::normalize(glm::cross(n, glm::dvec3(0.3, 1, 0.1))), e2 = glm::cross(n, e1);
+  auto surface = MeshIntersector::Build(one_triangle(on + 50.0 * e1, on - 50.0 * (e1 + e2), on - 50.0 * (e1 - e2)));
+  ASSERT_TRUE(surface.ok());
+  got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, &*surface, &info);
+  EXPECT_EQ(info.occluded, 0);
+  expect_near_rgb(*got, expected_blend(c, dirs), "x on the occluder");
+  // Bad arguments are values.
+  EXPECT_EQ(c.field->ray_through(centre, omega, x).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(c.field->ray_through(c.p, glm::dvec3(0.0), x).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(c.field->ray_through(c.p, omega, glm::dvec3(1, HUGE_VAL, 0)).status().code(), ErrorCode::kInvalidArgument);
+}
+
+TEST(ReaderDepthCorrection, TheFilesProxyIsIntersectedAndUsedThroughTheCApi) {
+  const std::string path = proxy_file();
+  auto f = open_ok(path);
+  ASSERT_TRUE(f);
+  auto mesh = f->proxy_intersector();
+  ASSERT_TRUE(mesh.ok() && *mesh) << mesh.status().to_string();
+  EXPECT_EQ(*f->proxy_intersector(), *mesh);  // built once
+  const TriangleMesh& proxy = (*f->proxy())->mesh;
+  const glm::dvec3 c = f->description().centre;
+  const glm::dvec3 eye = c + glm::dvec3(0.3, 0.2, 10.0), down(0.01, -0.02, -1.0);
+  auto hit = f->intersect_proxy(eye, down);
+  ASSERT_TRUE(hit.ok() && *hit);
+  EXPECT_NEAR((*hit)->t, *brute_first_hit(proxy, eye, down), 1e-9);
+  EXPECT_FALSE(f->intersect_proxy(eye, -down)->has_value());  // away from it
+  EXPECT_EQ(f->intersect_proxy(eye, glm::dvec3(0.0)).status().code(), ErrorCode::kInvalidArgument);
+  // A file without a proxy: no intersector, no hits.
+  auto plain = open_ok(small_file());
+  EXPECT_EQ(*plain->proxy_intersector(), nullptr);
+  EXPECT_FALSE(plain->intersect_proxy(eye, down)->has_value());
+
+  slf_field* field = nullptr;
+  ASSERT_EQ(slf_open(path.c_str(), nullptr, &field), SLF_OK) << slf_last_error_message();
+  const double o[3] = {eye.x, eye.y, eye.z}, d[3] = {down.x, down.y, down.z};
+  slf_proxy_hit h;
+  std::memset(&h, 0, sizeof h);
+  h.struct_size = sizeof h;
+  ASSERT_EQ(slf_proxy_intersect(field, o, d, &h), SLF_OK) << slf_last_error_message();
+  EXPECT_EQ(h.hit, 1);
+  EXPECT_EQ(h.t, (*hit)->t);
+  EXPECT_EQ(h.triangle, (*hit)->triangle);
+  EXPECT_EQ(h.point[2], (*hit)->point.z);
+  // The ray enters the sphere at p and sees x: the C call equals the C++ one.
+  const double r = f->description().radius;
+  const glm::dvec3 rel = eye - c;
+  const double b = glm::dot(rel, glm::normalize(down)), disc = b * b - (glm::dot(rel, rel) - r * r);
+  const glm::dvec3 p = eye + (-b - std::sqrt(disc)) * glm::normalize(down);
+  const double pp[3] = {p.x, p.y, p.z}, xx[3] = {h.point[0], h.point[1], h.point[2]};
+  uint8_t rgba[4];
+  slf_ray_through_info info;
+  std::memset(&info, 0, sizeof info);
+  info.struct_size = sizeof info;
+  ASSERT_EQ(slf_ray_through(field, nullptr, pp, d, xx, SLF_FILTER_NEAREST, 1, rgba, &info), SLF_OK)
+      << slf_last_error_message();
+  SurfaceRayInfo want_info;
+  const Rgba want = *f->ray_through(p, down, (*hit)->point, Filter::kNearest, nullptr, *mesh, &want_info);
+  EXPECT_EQ(std::memcmp(rgba, want.data(), 4), 0);
+  EXPECT_EQ(info.vertices, want_info.vertices);
+  EXPECT_EQ(info.occluded, want_info.occluded);
+  EXPECT_EQ(info.fell_back, 0);
+  ASSERT_EQ(slf_ray_through(field, nullptr, pp, d, xx, SLF_FILTER_INTERPOLATED, 0, rgba, nullptr), SLF_OK);
+  // Errors: NULLs, a bad filter, a wrong struct size.
+  EXPECT_EQ(slf_ray_through(field, nullptr, pp, d, nullptr, 0, 1, rgba, nullptr), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_ray_through(field, nullptr, pp, d, xx, 9, 1, rgba, nullptr), SLF_ERROR_INVALID_ARGUMENT);
+  info.struct_size = 0;
+  EXPECT_EQ(slf_ray_through(field, nullptr, pp, d, xx, 0, 1, rgba, &info), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_proxy_intersect(field, o, d, nullptr), SLF_ERROR_INVALID_ARGUMENT);
+  // An older, shorter struct gets only the fields it has.
+  struct {
+    size_t struct_size;
+    int hit;
+  } old{offsetof(slf_proxy_hit, t), 0};
+  ASSERT_EQ(slf_proxy_intersect(field, o, d, reinterpret_cast<slf_proxy_hit*>(&old)), SLF_OK);
+  EXPECT_EQ(old.hit, 1);
+  EXPECT_EQ(old.struct_size, offsetof(slf_proxy_hit, t));
+  const double zero[3] = {0, 0, 0};
+  EXPECT_EQ(slf_proxy_intersect(field, o, zero, &h), SLF_ERROR_INVALID_ARGUMENT);
   slf_close(field);
 }
 

@@ -22,6 +22,7 @@
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
 #include "format/geometry/positional_sphere.h"
+#include "slf/mesh_intersector.h"
 
 namespace slf {
 
@@ -82,6 +83,19 @@ struct FileInfo {
 
 class Field;
 
+// What Field::ray_through did with the positional triangle's vertices.
+struct SurfaceRayInfo {
+  int vertices = 0;   // vertices with non-zero barycentric weight (1..3)
+  int occluded = 0;   // of those, dropped because the occluder blocks their segment to x
+  bool fell_back = false;  // every one occluded: the plain ray(p, omega) was returned
+};
+
+// Occlusion tests of Field::ray_through ignore hits this close to either end of a segment,
+// as a fraction of the occluder's MeshIntersector::scale(): x itself lies on the proxy,
+// and a voxel-surface proxy's staircase would otherwise block every segment that arrives
+// at a shallow angle.
+inline constexpr double kOcclusionTolerance = 1e-3;
+
 // Incremental-decoding state for every directional sphere of one field (one PathCursor per
 // sphere, as the paper keeps one stack per sphere). Not shared between threads.
 class LookupCursor {
@@ -129,6 +143,23 @@ class Field {
   // blended with p's barycentric weights in that triangle.
   StatusOr<Rgba> ray(const glm::dvec3& p, const glm::dvec3& omega, Filter filter = Filter::kNearest,
                      LookupCursor* cursor = nullptr) const;
+  // Depth-corrected ray (spec/viewer.md, "Depth-corrected rendering"): the same viewing ray
+  // when it is known to see the model-frame surface point x (e.g. from intersect_proxy).
+  // Each vertex p_i of p's triangle looks up the direction of the line through p_i and x,
+  // oriented along omega, instead of omega itself, so all three samples see x. With an
+  // occluder, vertices whose segment p_i -> x it blocks drop out and the weights renormalise;
+  // if all drop out, this is ray(p, omega). x may lie anywhere (inside or outside the sphere)
+  // but must be finite; a vertex that coincides with x uses omega.
+  StatusOr<Rgba> ray_through(const glm::dvec3& p, const glm::dvec3& omega, const glm::dvec3& x,
+                             Filter filter = Filter::kNearest, LookupCursor* cursor = nullptr,
+                             const MeshIntersector* occluder = nullptr, SurfaceRayInfo* info = nullptr) const;
+  // The file's depth proxy in a MeshIntersector, built on the first call (its memory does
+  // not count against the limits: it is a few times the proxy's, which does); nullptr when
+  // the file has none.
+  StatusOr<const MeshIntersector*> proxy_intersector() const;
+  // The first point (t > 0) where the model-frame ray origin + t * direction meets the
+  // file's proxy; nullopt if it misses or the file has no proxy.
+  StatusOr<std::optional<SurfaceHit>> intersect_proxy(const glm::dvec3& origin, const glm::dvec3& direction) const;
 
   // --- Whole images.
   // The vertex's directional sphere: height() rows of width() samples, `channels` bytes each.

@@ -1,0 +1,62 @@
+// Rays against a triangle mesh (the depth proxy, spec/slf.md section 11): a bounding-volume
+// hierarchy built once, then first hits and occlusion tests, safe to share between threads.
+// Used for depth-corrected lookups (Field::ray_through) and rendering (spec/viewer.md).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "format/core/status.h"
+#include "format/geometry/positional_sphere.h"
+
+namespace slf {
+
+struct SurfaceHit {
+  double t = 0;           // origin + t * direction is the point (direction as given, not normalised)
+  glm::dvec3 point{0.0};  // on the triangle
+  uint32_t triangle = 0;  // index into the mesh's triangles
+};
+
+class MeshIntersector {
+ public:
+  MeshIntersector() = default;
+  // Copies the mesh. Non-finite vertices, out-of-range indices or no triangles are
+  // kInvalidArgument. Degenerate (zero-area) triangles are kept but never hit. The tree
+  // depends only on the mesh, so hits are the same on every run and thread count.
+  static StatusOr<MeshIntersector> Build(const TriangleMesh& mesh);
+
+  // The closest hit with t in (t_min, t_max), either side of a triangle (a proxy's winding
+  // is not trusted for visibility). Ties in t go to the lower triangle index.
+  std::optional<SurfaceHit> first_hit(const glm::dvec3& origin, const glm::dvec3& direction,
+                                      double t_min, double t_max) const;
+  // Whether any triangle is hit with t in (t_min, t_max); stops at the first found.
+  bool occluded(const glm::dvec3& origin, const glm::dvec3& direction, double t_min, double t_max) const;
+
+  size_t triangle_count() const { return triangles_.size(); }
+  const glm::dvec3& lo() const { return lo_; }
+  const glm::dvec3& hi() const { return hi_; }
+  // The bounding box's diagonal: the scale occlusion tolerances are taken relative to.
+  double scale() const { return scale_; }
+
+ private:
+  struct Node {
+    glm::dvec3 lo, hi;
+    uint32_t first = 0;  // leaf: first entry of order_; inner: right child (left = this + 1)
+    uint32_t count = 0;  // > 0: leaf
+  };
+  template <bool kAny>
+  bool traverse(const glm::dvec3& o, const glm::dvec3& d, double t_min, double t_max, SurfaceHit* hit) const;
+  uint32_t build(uint32_t begin, uint32_t end, const std::vector<glm::dvec3>& centroids);
+
+  std::vector<glm::dvec3> vertices_;
+  std::vector<std::array<uint32_t, 3>> triangles_;
+  std::vector<uint32_t> order_;  // triangle indices, leaves' ranges
+  std::vector<Node> nodes_;
+  glm::dvec3 lo_{0.0}, hi_{0.0};
+  double scale_ = 0;
+};
+
+}  // namespace slf
