@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "format/image/image.h"
 #include "format/mesh/mesh.h"
 #include "scene/camera.h"
+#include "viewer/depth_corrected_view.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/loaded_field.h"
 #include "viewer/output_image.h"
@@ -79,7 +81,82 @@ struct Options {
   std::string mesh_colour = "0.8,0.8,0.8";
   std::string light = "0.4,0.3,0.87";
   int threads = 0;
+  bool depth_correct = false;
+  std::string proxy;
+  bool no_occlusion = false;
 };
+
+StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, const Camera& camera,
+                                  const ViewOptions& view_options) {
+  const auto* source = dynamic_cast<const ReaderColourSource*>(loaded.source.get());
+  if (!source) return Internal("--depth-correct: the field is not read from a file");
+  const Field& field = source->field();
+  std::optional<MeshIntersector> given;
+  const MeshIntersector* proxy = nullptr;
+  std::string proxy_from;
+  if (!o.proxy.empty()) {
+    SLF_ASSIGN_OR_RETURN(MeshIntersector m, load_proxy_mesh(o.proxy));
+    given = std::move(m);
+    proxy = &*given;
+    proxy_from = "'" + o.proxy + "'";
+  } else {
+    SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field.proxy());
+    if (!stored)
+      return InvalidArgument("--depth-correct: '" + o.input + "' has no depth proxy (prxy chunk); give --proxy MESH");
+    SLF_ASSIGN_OR_RETURN(proxy, field.proxy_intersector());
+    proxy_from = std::string("the file's proxy (") + proxy_origin_name(stored->origin) + ")";
+  }
+  DepthCorrectOptions dc;
+  dc.filter = view_options.filter;
+  dc.background = view_options.background;
+  dc.occlusion = !o.no_occlusion;
+  DepthCorrectedRenderer renderer(field, proxy, o.threads);
+  const OutputEncoding encoding{.field_srgb = loaded.srgb};
+  std::printf("%s\ndepth-corrected (CPU, per pixel) through %s: %zu triangles%s\n", loaded.summary.c_str(),
+              proxy_from.c_str(), proxy->triangle_count(), dc.occlusion ? ", occlusion tested" : "");
+  auto print = [](const char* label, const DepthCorrectStats& s) {
+    std::printf("%-13s %8.3f ms  %lld sphere pixels: %lld corrected, %lld missed the proxy, %lld all "
+                "vertices occluded (plain lookup); %lld vertices occluded\n",
+                label, 1e3 * s.seconds, (long long)s.sphere_pixels, (long long)s.corrected_pixels,
+                (long long)s.missed_pixels, (long long)s.occluded_pixels, (long long)s.occluded_vertices);
+  };
+  if (o.turntable > 0) {
+    double first = 0, steady = 0, lo = 1e300, hi = 0;
+    DepthCorrectStats s;
+    for (int k = 0; k < o.turntable; ++k) {
+      Camera c = camera;
+      c.azimuth_deg = camera.azimuth_deg + 360.0 * k / o.turntable;
+      SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(c, dc, &s));
+      if (!o.frames_dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(o.frames_dir, ec);
+        if (ec) return IoError("--frames-dir '" + o.frames_dir + "': " + ec.message());
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%05d.png", k);
+        SLF_RETURN_IF_ERROR(write_rgba_image((std::filesystem::path(o.frames_dir) / name).string(), image, encoding));
+      }
+      if (k == 0) first = s.seconds;
+      if (k > 0 || o.turntable == 1) {
+        steady += s.seconds;
+        lo = std::min(lo, s.seconds);
+        hi = std::max(hi, s.seconds);
+      }
+    }
+    const int n = o.turntable > 1 ? o.turntable - 1 : 1;
+    std::printf("turntable: %d frames, %dx%d, %s, %s filter\n", o.turntable, camera.width, camera.height,
+                camera.projection == Projection::kParallel ? "parallel" : "perspective", o.filter.c_str());
+    std::printf("first frame:  %8.3f ms\nsteady state: %8.3f ms (min %.3f, max %.3f)  %.1f frames/s  [%d frames]\n",
+                1e3 * first, 1e3 * steady / n, 1e3 * lo, 1e3 * hi, steady > 0 ? n / steady : 0.0, n);
+    print("last frame:", s);
+  }
+  if (!o.output.empty()) {
+    DepthCorrectStats s;
+    SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(camera, dc, &s));
+    SLF_RETURN_IF_ERROR(write_rgba_image(o.output, image, encoding));
+    print("frame:", s);
+  }
+  return kExitOk;
+}
 
 StatusOr<int> run_view(const Options& o) {
   if (o.parallel && o.perspective) return InvalidArgument("give --parallel or --perspective, not both");
@@ -88,6 +165,11 @@ StatusOr<int> run_view(const Options& o) {
     return InvalidArgument("nothing to do: give -o/--output and/or --turntable N");
   if (o.mesh_transforms.size() > o.meshes.size())
     return InvalidArgument("more --mesh-transform than --mesh options");
+  if ((!o.proxy.empty() || o.no_occlusion) && !o.depth_correct)
+    return InvalidArgument("--proxy and --no-occlusion go with --depth-correct");
+  if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
+  if (o.depth_correct && !o.meshes.empty())
+    return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
   ColourFilter filter;
   if (o.filter == "nearest") filter = ColourFilter::kNearest;
   else if (o.filter == "linear") filter = ColourFilter::kLinear;
@@ -157,6 +239,8 @@ StatusOr<int> run_view(const Options& o) {
                                    : (o.parallel ? 2.0 * fit
                                                  : fit / std::sin(0.5 * o.fov * 3.14159265358979323846 / 180.0));
   if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
+
+  if (o.depth_correct) return run_depth_corrected(o, *field, camera, view_options);
 
   SLF_ASSIGN_OR_RETURN(std::unique_ptr<RenderBackend> backend, make_osmesa_backend());
   HybridView view(backend.get(), &renderer, std::move(meshes));
@@ -247,6 +331,16 @@ std::function<int()> setup_view(CLI::App& sub) {
                  "World direction X,Y,Z towards the light that shades the meshes (two-sided "
                  "Lambert, 30 % ambient; fixed in the world like the field's own lighting)")->capture_default_str();
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
+  sub.add_flag("--depth-correct", o->depth_correct,
+               "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "
+               "meets the depth proxy at x and every vertex of its positional triangle looks up its own "
+               "line through x, so detail away from the sphere stays sharp. Uses the file's proxy "
+               "(prxy chunk) or --proxy; pixels that miss it get the plain lookup. Not with --mesh");
+  sub.add_option("--proxy", o->proxy,
+                 "With --depth-correct: a proxy mesh (.ply, .obj, .drc) in the field's model frame, "
+                 "instead of the file's");
+  sub.add_flag("--no-occlusion", o->no_occlusion,
+               "With --depth-correct: keep vertices whose segment to the surface point the proxy blocks");
   return [o]() -> int {
     auto rc = run_view(*o);
     if (!rc.ok()) return report_error("view", rc.status());

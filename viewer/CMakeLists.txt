@@ -3,6 +3,7 @@
 add_library(slf_viewer STATIC
   osmesa_backend.cpp
   field_renderer.cpp
+  depth_corrected_view.cpp
   function_colour_source.cpp
   shaded_mesh.cpp
   hybrid_view.cpp

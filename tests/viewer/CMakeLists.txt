@@ -1,5 +1,5 @@
 slf_add_gtest(viewer_test
-  SOURCES backend_test.cpp field_renderer_test.cpp image_test.cpp reader_test.cpp
+  SOURCES backend_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp reader_test.cpp
   LIBS slf_viewer slf_image slf_converters slf_scene)
 
 # `slf view` end to end on the synthetic field: a turntable and an image.

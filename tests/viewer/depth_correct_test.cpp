@@ -1,0 +1,290 @@
+// Depth-corrected rendering (viewer/depth_corrected_view.h, spec/viewer.md section 8) on real
+// files: the analytic inner sphere and the built-in textured mesh, sampled from exact rays,
+// rendered plain and depth-corrected and compared with ray-cast ground truth; the hard cases
+// (wrong proxies, proxies outside the sphere, occluders, thread counts).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "converters/field_builder.h"
+#include "scene/scene.h"
+#include "tests/viewer/viewer_test_util.h"
+#include "viewer/depth_corrected_view.h"
+#include "viewer/hybrid_view.h"
+#include "viewer/inner_sphere_source.h"
+#include "viewer/output_image.h"
+#include "viewer/reader_colour_source.h"
+
+namespace slf {
+namespace {
+
+using viewer_test::small_camera;
+
+TriangleMesh sphere_mesh(const glm::dvec3& centre, double radius, int level = 4) {
+  TriangleMesh m = *make_positional_sphere(PositionalBase::kIcosahedron, level);
+  for (auto& v : m.vertices) v = centre + radius * v;
+  return m;
+}
+
+void append(TriangleMesh& to, const TriangleMesh& from) {
+  const uint32_t base = uint32_t(to.vertices.size());
+  to.vertices.insert(to.vertices.end(), from.vertices.begin(), from.vertices.end());
+  for (auto t : from.triangles) to.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+BuildOptions exact_build(int positional_level, int directional_level) {
+  BuildOptions o;
+  o.positional_level = positional_level;
+  o.directional_level = directional_level;
+  o.centre = glm::dvec3(0.0);
+  o.radius = 1.0;
+  o.rgba = true;
+  o.alpha = 1.0;  // every coefficient: the test is about rendering, not the codec
+  o.threads = 2;
+  o.progress = Progress::Mode::kQuiet;
+  return o;
+}
+
+// The inner sphere (radius 0.6) with its own surface as the stored proxy, shared by the tests.
+struct InnerField {
+  std::filesystem::path dir;
+  std::unique_ptr<Field> field;
+  InnerField() {
+    dir = viewer_test::temp_dir("depth_correct");
+    const std::string path = (dir / "inner.slf").string();
+    BuildOptions o = exact_build(4, 4);
+    o.proxy = sphere_mesh(glm::dvec3(0.0), 0.6);
+    o.proxy_origin = ProxyOrigin::kSceneSurface;
+    InnerSphereSource source;
+    auto built = build_field(source, o, path);
+    EXPECT_TRUE(built.ok()) << built.status().to_string();
+    auto f = Field::Open(path);
+    EXPECT_TRUE(f.ok()) << f.status().to_string();
+    if (f.ok()) field = std::move(f).value();
+  }
+  ~InnerField() { std::filesystem::remove_all(dir); }
+};
+
+InnerField& inner() {
+  static InnerField* f = new InnerField;
+  return *f;
+}
+
+RgbaImage render_dc(const Field& field, const MeshIntersector* proxy, const Camera& cam,
+                    ColourFilter filter = ColourFilter::kLinear, DepthCorrectStats* stats = nullptr,
+                    int threads = 2, bool occlusion = true) {
+  DepthCorrectOptions o;
+  o.filter = filter;
+  o.occlusion = occlusion;
+  auto image = render_depth_corrected(field, proxy, cam, o, threads, stats);
+  EXPECT_TRUE(image.ok()) << image.status().to_string();
+  return image.ok() ? std::move(image).value() : RgbaImage{};
+}
+
+MeshIntersector intersector(const TriangleMesh& m) {
+  auto built = MeshIntersector::Build(m);
+  EXPECT_TRUE(built.ok()) << built.status().to_string();
+  return std::move(built).value();
+}
+
+TEST(DepthCorrect, SharperThanPlainOnTheInnerSphere) {
+  const Field& field = *inner().field;
+  const MeshIntersector* proxy = *field.proxy_intersector();
+  ASSERT_NE(proxy, nullptr);
+  for (Projection projection : {Projection::kPerspective, Projection::kParallel}) {
+    const Camera cam = small_camera(projection);
+    const RgbaImage truth = viewer_test::ground_truth(cam);
+    for (ColourFilter filter : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+      DepthCorrectStats stats;
+      const double plain = psnr_rgb(render_dc(field, nullptr, cam, filter), truth);
+      const double corrected = psnr_rgb(render_dc(field, proxy, cam, filter, &stats), truth);
+      std::printf("inner sphere 4/4, %s, %s: plain %.2f dB, depth-corrected %.2f dB (%lld corrected, %lld missed)\n",
+                  projection == Projection::kParallel ? "parallel" : "perspective",
+                  filter == ColourFilter::kLinear ? "linear" : "nearest", plain, corrected,
+                  (long long)stats.corrected_pixels, (long long)stats.missed_pixels);
+      EXPECT_GT(corrected, plain + 1.0);
+      EXPECT_GT(stats.corrected_pixels, 0);
+      EXPECT_GT(stats.missed_pixels, 0);  // the corners of the image miss the object
+    }
+  }
+}
+
+TEST(DepthCorrect, PerPixelPlainAgreesWithTheGlViewer) {
+  auto loaded = open_field((inner().dir / "inner.slf").string(), {.threads = 2, .open = {}});
+  ASSERT_TRUE(loaded.ok()) << loaded.status().to_string();
+  auto renderer = FieldRenderer::Create(loaded->geometry, loaded->source.get());
+  ASSERT_TRUE(renderer.ok());
+  HybridView view(&viewer_test::backend(), &*renderer, {});
+  const Camera cam = small_camera(Projection::kPerspective);
+  ViewOptions vo;
+  vo.filter = ColourFilter::kLinear;
+  ASSERT_TRUE(view.render(cam, vo).ok());
+  const RgbaImage gl = *view.image();
+  // Not identical: GL interpolates over the flat triangle in screen space, the CPU path over
+  // the sphere at the ray's entry point; both blend the same vertex colours.
+  const double agree = psnr_rgb(render_dc(*inner().field, nullptr, cam), gl);
+  std::printf("per-pixel plain vs GL plain: %.2f dB\n", agree);
+  EXPECT_GT(agree, 30.0);
+}
+
+TEST(DepthCorrect, ThreadCountDoesNotChangeThePicture) {
+  const Field& field = *inner().field;
+  const MeshIntersector* proxy = *field.proxy_intersector();
+  const Camera cam = small_camera(Projection::kPerspective, 75, -30);
+  const RgbaImage one = render_dc(field, proxy, cam, ColourFilter::kLinear, nullptr, 1);
+  EXPECT_EQ(one.rgba, render_dc(field, proxy, cam, ColourFilter::kLinear, nullptr, 3).rgba);
+  DepthCorrectedRenderer reused(field, proxy, 2);
+  DepthCorrectOptions o;
+  o.filter = ColourFilter::kLinear;
+  ASSERT_TRUE(reused.render(small_camera(Projection::kParallel), o).ok());
+  EXPECT_EQ(one.rgba, reused.render(cam, o)->rgba);  // cursors kept between frames change nothing
+}
+
+// A proxy wrong by a known offset or scale: quality falls off smoothly, towards (and for
+// large errors below) the plain method. The numbers are in spec/viewer.md section 8.
+TEST(DepthCorrect, WrongProxyDegradesGracefully) {
+  const Field& field = *inner().field;
+  const Camera cam = small_camera(Projection::kPerspective);
+  const RgbaImage truth = viewer_test::ground_truth(cam);
+  const double plain = psnr_rgb(render_dc(field, nullptr, cam), truth);
+  const glm::dvec3 towards_eye = glm::normalize(cam.frame().eye);
+  double exact = 0;
+  for (double offset : {0.0, 0.02, 0.05, 0.1, 0.2}) {
+    const MeshIntersector proxy = intersector(sphere_mesh(-offset * towards_eye, 0.6));
+    const double shifted = psnr_rgb(render_dc(field, &proxy, cam), truth);
+    if (offset == 0) exact = shifted;
+    std::printf("proxy moved %.2f away from the eye: %.2f dB (plain %.2f)\n", offset, shifted, plain);
+    if (offset <= 0.05) {
+      EXPECT_GT(shifted, plain) << offset;
+    }
+    EXPECT_GT(shifted, plain - 3.0) << offset;
+    EXPECT_LE(shifted, exact + 0.5) << offset;
+  }
+  for (double scale : {0.9, 1.1, 1.25}) {
+    const MeshIntersector proxy = intersector(sphere_mesh(glm::dvec3(0.0), 0.6 * scale));
+    const double scaled = psnr_rgb(render_dc(field, &proxy, cam), truth);
+    std::printf("proxy radius x %.2f: %.2f dB\n", scale, scaled);
+    EXPECT_GT(scaled, plain - 3.0) << scale;
+  }
+}
+
+// A proxy that pokes out of the positional sphere (x in front of p) or lies behind it:
+// each vertex still looks along its line through x, oriented along the viewing ray.
+TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
+  const Field& field = *inner().field;
+  const Camera cam = small_camera(Projection::kPerspective);
+  const RgbaImage truth = viewer_test::ground_truth(cam);
+  const double plain = psnr_rgb(render_dc(field, nullptr, cam), truth);
+  // Larger than the positional sphere: every ray meets it before the sphere.
+  const MeshIntersector outside = intersector(sphere_mesh(glm::dvec3(0.0), 1.3));
+  DepthCorrectStats stats;
+  const double out = psnr_rgb(render_dc(field, &outside, cam, ColourFilter::kLinear, &stats), truth);
+  EXPECT_GT(stats.corrected_pixels, 0);
+  // A plane far behind the sphere: the lines are nearly parallel, the plain method again.
+  TriangleMesh wall;
+  const Camera::Frame f = cam.frame();
+  const glm::dvec3 c = -2.5 * glm::normalize(f.eye);
+  wall.vertices = {c + 20.0 * f.right, c - 20.0 * (f.right + f.up), c - 20.0 * (f.right - f.up)};
+  wall.triangles = {{0, 1, 2}};
+  const MeshIntersector behind = intersector(wall);
+  const double far = psnr_rgb(render_dc(field, &behind, cam), truth);
+  std::printf("proxy outside the sphere: %.2f dB, behind it: %.2f dB, plain %.2f dB\n", out, far, plain);
+  EXPECT_GT(far, plain - 1.5);
+  EXPECT_GT(out, 10.0);  // wrong depth, but a picture of the object, not noise
+}
+
+// A plate with a small hole just inside the sphere, in front of the object: pixels that
+// look through the hole have every vertex's segment blocked by the plate and fall back to
+// the plain lookup; nothing else breaks.
+TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
+  const Field& field = *inner().field;
+  const Camera cam = small_camera(Projection::kParallel, 0, 0);  // looks along -x
+  TriangleMesh proxy = sphere_mesh(glm::dvec3(0.0), 0.6);
+  // The hole is 0.04 wide, the vertices about 0.1 apart; off the axis, where a vertex sits.
+  const double x = 0.85, h = 0.02, big = 0.5, hy = 0.06, hz = 0.045;
+  TriangleMesh plate;
+  const auto quad = [&](double y0, double y1, double z0, double z1) {
+    const uint32_t b = uint32_t(plate.vertices.size());
+    plate.vertices.insert(plate.vertices.end(), {{x, y0, z0}, {x, y1, z0}, {x, y1, z1}, {x, y0, z1}});
+    plate.triangles.push_back({b, b + 1, b + 2});
+    plate.triangles.push_back({b, b + 2, b + 3});
+  };
+  quad(-big, hy - h, -big, big);
+  quad(hy + h, big, -big, big);
+  quad(hy - h, hy + h, -big, hz - h);
+  quad(hy - h, hy + h, hz + h, big);
+  append(proxy, plate);
+  const MeshIntersector mesh = intersector(proxy);
+  DepthCorrectStats stats;
+  Camera zoom = cam;
+  zoom.ortho_height = 0.3;  // so that a few pixels see through the hole
+  zoom.target = {0, hy, hz};
+  const RgbaImage image = render_dc(field, &mesh, zoom, ColourFilter::kLinear, &stats);
+  EXPECT_GT(stats.occluded_pixels, 0);
+  std::printf("plate with a hole: %lld pixels fell back (all vertices occluded), %lld corrected\n",
+              (long long)stats.occluded_pixels, (long long)stats.corrected_pixels);
+  // Without occlusion tests the plate's pixels are corrected onto the plate instead.
+  DepthCorrectStats none;
+  render_dc(field, &mesh, zoom, ColourFilter::kLinear, &none, 2, /*occlusion=*/false);
+  EXPECT_EQ(none.occluded_pixels, 0);
+  EXPECT_EQ(none.occluded_vertices, 0);
+}
+
+// The built-in textured mesh (a torus and a thin post through its hole, occluding each
+// other) from exact rays, its own triangles as the proxy: occlusion and thin structures.
+TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
+  auto scene = make_builtin_scene("textured-mesh");
+  ASSERT_TRUE(scene.ok());
+  auto surface = (*scene)->surface();
+  ASSERT_TRUE(surface.ok()) << surface.status().to_string();
+  const auto dir = viewer_test::temp_dir("depth_correct_mesh");
+  const std::string path = (dir / "mesh.slf").string();
+  BuildOptions o = exact_build(4, 4);
+  o.centre.reset();
+  o.radius.reset();
+  o.rgba = false;
+  o.proxy = *surface;
+  o.proxy_origin = ProxyOrigin::kSceneSurface;
+  ASSERT_TRUE(build_field(**scene, o, path).ok());
+  auto field = Field::Open(path);
+  ASSERT_TRUE(field.ok());
+  const MeshIntersector* proxy = *(*field)->proxy_intersector();
+  ASSERT_NE(proxy, nullptr);
+  EXPECT_EQ(proxy->triangle_count(), surface->triangles.size());
+  Camera cam = small_camera(Projection::kPerspective, 30, 20);
+  cam.distance = 4.0;
+  cam.fov_y_deg = 30;
+  RenderOptions ro;
+  ro.threads = 2;
+  ro.progress = Progress::Mode::kQuiet;
+  auto t = render_image(**scene, cam, ro);
+  ASSERT_TRUE(t.ok());
+  RgbaImage truth;
+  truth.width = t->width;
+  truth.height = t->height;
+  truth.rgba.resize(size_t(truth.width) * truth.height * 4, 255);
+  for (int y = 0; y < truth.height; ++y)
+    for (int x = 0; x < truth.width; ++x)
+      for (int c = 0; c < 3; ++c) truth.rgba[(size_t(y) * truth.width + x) * 4 + c] = to_u8(t->at(x, y, c));
+  DepthCorrectStats stats;
+  const double plain = psnr_rgb(render_dc(**field, nullptr, cam), truth);
+  const double corrected = psnr_rgb(render_dc(**field, proxy, cam, ColourFilter::kLinear, &stats), truth);
+  std::printf("textured mesh 4/4 exact rays: plain %.2f dB, depth-corrected %.2f dB, %lld vertices occluded\n",
+              plain, corrected, (long long)stats.occluded_vertices);
+  EXPECT_GT(corrected, plain);
+  EXPECT_GT(stats.occluded_vertices, 0);  // the torus hides the post and itself
+  std::filesystem::remove_all(dir);
+}
+
+TEST(DepthCorrect, RefusesAnEyeInsideAndBadProxyFiles) {
+  const Field& field = *inner().field;
+  Camera cam = small_camera(Projection::kPerspective);
+  cam.distance = 0.5;
+  EXPECT_EQ(render_depth_corrected(field, nullptr, cam).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_FALSE(load_proxy_mesh((inner().dir / "missing.ply").string()).ok());
+}
+
+}  // namespace
+}  // namespace slf
