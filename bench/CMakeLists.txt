@@ -13,3 +13,5 @@ foreach(src ${SLF_BENCHES})
   slf_target_defaults(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+# The depth benchmark builds its cube with the converter tests' synthetic slabs.
+target_sources(bench_depth PRIVATE ${PROJECT_SOURCE_DIR}/tests/converters/test_util.cpp)
