@@ -27,6 +27,27 @@ void VoxelGrid::prepare() {
   distance_.assign(total, 255);
   for (size_t i = 0; i < total; ++i)
     if (cells_[i]) distance_[i] = 0;
+  std::array<int, 3> occ_lo{n_[0], n_[1], n_[2]}, occ_hi{-1, -1, -1};
+  for (int z = 0; z < n_[2]; ++z)
+    for (int y = 0; y < n_[1]; ++y) {
+      const uint8_t* row = &cells_[offset(0, y, z)];
+      int x0 = 0, x1 = n_[0] - 1;
+      while (x0 <= x1 && !row[x0]) ++x0;
+      if (x0 > x1) continue;
+      while (!row[x1]) --x1;
+      const int lo[3] = {x0, y, z}, hi[3] = {x1, y, z};
+      for (int a = 0; a < 3; ++a) {
+        occ_lo[size_t(a)] = std::min(occ_lo[size_t(a)], lo[a]);
+        occ_hi[size_t(a)] = std::max(occ_hi[size_t(a)], hi[a]);
+      }
+    }
+  has_box_ = true;
+  if (occ_hi[0] < 0) {
+    box_lo_ = box_hi_ = glm::dvec3(std::numeric_limits<double>::infinity());  // nothing to hit
+  } else {
+    box_lo_ = lo_ + voxel_ * (glm::dvec3(occ_lo[0], occ_lo[1], occ_lo[2]) - 1.0);
+    box_hi_ = lo_ + voxel_ * (glm::dvec3(occ_hi[0], occ_hi[1], occ_hi[2]) + 2.0);
+  }
   // Chessboard distance: a forward and a backward pass over the 13 earlier (later) neighbours.
   for (int pass = 0; pass < 2; ++pass) {
     const int dir = pass == 0 ? 1 : -1;
@@ -51,6 +72,25 @@ void VoxelGrid::prepare() {
   }
 }
 
+namespace {
+// Narrows [t0, t1] to where origin + t * direction lies in the box [lo, hi]; false if that
+// leaves nothing.
+bool clip_to_box(const glm::dvec3& origin, const glm::dvec3& direction, const glm::dvec3& lo, const glm::dvec3& hi,
+                 double* t0, double* t1) {
+  for (int a = 0; a < 3; ++a) {
+    if (direction[a] == 0) {
+      if (origin[a] < lo[a] || origin[a] > hi[a]) return false;
+      continue;
+    }
+    double ta = (lo[a] - origin[a]) / direction[a], tb = (hi[a] - origin[a]) / direction[a];
+    if (ta > tb) std::swap(ta, tb);
+    *t0 = std::max(*t0, ta);
+    *t1 = std::min(*t1, tb);
+  }
+  return *t0 <= *t1;
+}
+}  // namespace
+
 bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction, double lambda_min, double lambda_max,
                           double* lambda) const {
   if (empty()) return false;
@@ -59,17 +99,13 @@ bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction,
   if (direction == glm::dvec3(0.0) || !(lambda_min <= lambda_max)) return false;
   const glm::dvec3 hi = lo_ + voxel_ * glm::dvec3(n_[0], n_[1], n_[2]);
   double t0 = lambda_min, t1 = lambda_max;
-  for (int a = 0; a < 3; ++a) {
-    if (direction[a] == 0) {
-      if (origin[a] < lo_[a] || origin[a] > hi[a]) return false;
-      continue;
-    }
-    double ta = (lo_[a] - origin[a]) / direction[a], tb = (hi[a] - origin[a]) / direction[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
+  if (!clip_to_box(origin, direction, lo_, hi, &t0, &t1)) return false;
+  if (has_box_) {
+    // Misses of the occupied voxels' box return early, and walks end where they leave it;
+    // the walk itself, and so every hit's lambda, is the one over the whole grid.
+    double u0 = t0;
+    if (!clip_to_box(origin, direction, box_lo_, box_hi_, &u0, &t1)) return false;
   }
-  if (!(t0 <= t1)) return false;
   return first_hit_from(origin, direction, t0, t1, lambda);
 }
 
@@ -95,29 +131,29 @@ bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direc
         t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
       }
     }
+    const ptrdiff_t stride[3] = {step[0], ptrdiff_t(step[1]) * n_[0], ptrdiff_t(step[2]) * n_[0] * n_[1]};
+    ptrdiff_t at_cell = ptrdiff_t(offset(cell[0], cell[1], cell[2]));
+    const uint8_t* cells = cells_.data();
+    const uint8_t* dist = distance_.empty() ? nullptr : distance_.data();
     double t = t0;
-    bool leapt = false;
-    while (!leapt) {
-      if (at(cell[0], cell[1], cell[2])) {
+    for (;;) {
+      if (cells[at_cell]) {
         *lambda = t;
         return true;
       }
-      if (!distance_.empty()) {
-        // Every voxel within chessboard distance d - 1 of this one is free, so a leap of
-        // d - 2 voxel lengths cannot pass an occupied one (one for the position in the cell).
-        int d = distance_[offset(cell[0], cell[1], cell[2])];
-        if (d >= 4) {
-          t0 = t + (d - 2) * voxel_;
-          if (!(t0 <= t1)) return false;
-          leapt = true;
-          continue;
-        }
+      // Every voxel within chessboard distance d - 1 of this one is free, so a leap of
+      // d - 2 voxel lengths cannot pass an occupied one (one for the position in the cell).
+      if (dist && dist[at_cell] >= 4) {
+        t0 = t + (dist[at_cell] - 2) * voxel_;
+        if (!(t0 <= t1)) return false;
+        break;
       }
       int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
       if (!(t_max[a] <= t1)) return false;
       t = t_max[a];
       cell[a] += step[a];
       if (cell[a] < 0 || cell[a] >= n_[a]) return false;
+      at_cell += stride[a];
       t_max[a] += t_delta[a];
     }
   }
@@ -258,6 +294,11 @@ struct Silhouette {
   bool any_foreground = false;
   std::vector<uint16_t> distance;  // chessboard distance (samples) to the nearest foreground
   double footprint_scale = 0;   // samples per unit of length at unit distance (perspective) or flat
+  // The least and largest distance in each kTile x kTile tile: bounds over a block's image
+  // without visiting its samples.
+  static constexpr int kTile = 4;
+  int tiles_s = 0, tiles_t = 0;
+  std::vector<uint16_t> tile_min, tile_max;
 };
 
 float channel_median(std::vector<float>& v) {
@@ -439,12 +480,203 @@ Silhouette make_silhouette(const CameraRig& rig, const SourceCamera& c, const Ba
     double angle = std::acos(std::clamp(glm::dot(g.st().point(0, 0.5), g.st().point(1, 0.5)), -1.0, 1.0));
     s.footprint_scale = angle > 0 ? d.ns / angle : 0;
   }
+  s.tiles_s = (d.ns + Silhouette::kTile - 1) / Silhouette::kTile;
+  s.tiles_t = (d.nt + Silhouette::kTile - 1) / Silhouette::kTile;
+  s.tile_min.assign(size_t(s.tiles_s) * s.tiles_t, kFar);
+  s.tile_max.assign(size_t(s.tiles_s) * s.tiles_t, 0);
+  for (int t = 0; t < d.nt; ++t)
+    for (int x = 0; x < d.ns; ++x) {
+      size_t k = size_t(t / Silhouette::kTile) * s.tiles_s + size_t(x / Silhouette::kTile);
+      s.tile_min[k] = std::min(s.tile_min[k], at(x, t));
+      s.tile_max[k] = std::max(s.tile_max[k], at(x, t));
+    }
   return s;
 }
 
 struct CarveResult {
   VoxelGrid grid;
   bool touches_edge = false;
+};
+
+// Rule 1 of the carve (no camera that sees a voxel's centre finds only background in its
+// footprint) is an AND over cameras, so it can be decided for a block of voxels at once where
+// a camera provably rejects all of them or none. A camera's map from space to image indices is
+// projective; where its denominators are positive at a box's 8 corners they are positive in
+// all of it, and every point of the box lands in the convex hull of the corners' images. The
+// distance map's tile bounds over that hull's bounding rectangle then bound the footprint test
+// of every centre inside. Blocks split into eighths until each camera has decided; the voxels
+// left (near some silhouette's edge) take the per-voxel test, which is the original one, so the
+// hull is the same voxel for voxel whatever the order in which cameras are tried.
+class Carver {
+ public:
+  struct Camera {
+    const Silhouette* sil = nullptr;
+    bool front_check = false;  // perspective onto a finite st plane: the plane must lie ahead
+    double front_sign = 1;     // sign of the st plane's normal seen from the camera
+    glm::dvec3 normal{0.0};
+  };
+  Carver(const CameraRig& rig, const std::vector<Camera>& cams, VoxelGrid& grid, double half_diag, int levels)
+      : rig_(rig), cams_(cams), grid_(grid), half_diag_(half_diag), levels_(levels),
+        scratch_(size_t(levels + 1) * cams.size()) {}
+
+  // Carves the voxels lo..hi (inclusive); every camera is still to decide.
+  void run(const std::array<int, 3>& lo, const std::array<int, 3>& hi) {
+    uint32_t* all = scratch_.data();
+    for (size_t i = 0; i < cams_.size(); ++i) all[i] = uint32_t(i);
+    box(lo, hi, all, int(cams_.size()), 0);
+  }
+
+ private:
+  enum class Verdict { kKeepsAll, kRejectsAll, kMixed };
+
+  // The per-voxel test of rule 1: true if camera c sees q and finds only background.
+  bool rejects(const Camera& c, const glm::dvec3& q) const {
+    const Silhouette& s = *c.sil;
+    ImagePoint p;
+    if (!rig_.project(*s.camera, q, &p, 0.0)) return false;
+    double r = s.camera->orthographic ? half_diag_ * s.footprint_scale
+                                      : half_diag_ * s.footprint_scale / std::max(p.distance, 1e-300);
+    // Oblique views stretch the footprint; 1.5 and one sample more keep the carve
+    // conservative at anti-aliased edges.
+    r = 1.5 * r + 1.0;
+    int is = std::clamp(int(std::lround(p.s)), 0, s.ns - 1), it = std::clamp(int(std::lround(p.t)), 0, s.nt - 1);
+    return double(s.distance[size_t(it) * s.ns + is]) > r;
+  }
+
+  // Rules 2 and 3 for a voxel no camera rejects.
+  bool vouched(const glm::dvec3& q) const {
+    bool seen_closed = false, triangulated = false;
+    glm::dvec3 first_view(0.0);
+    for (const Camera& c : cams_) {
+      ImagePoint p;
+      if (!rig_.project(*c.sil->camera, q, &p, 0.0)) continue;
+      if (c.sil->closed) seen_closed = true;
+      // Cameras that all look one way (one slab, a single row) bound no depth: a voxel
+      // must be seen from two directions at least 30 degrees apart.
+      if (first_view == glm::dvec3(0.0)) first_view = p.direction;
+      else if (std::fabs(glm::dot(p.direction, first_view)) < 0.866) triangulated = true;
+      if (seen_closed && triangulated) return true;
+    }
+    return false;
+  }
+
+  Verdict classify(const Camera& c, const glm::dvec3 (&corner)[8], const glm::dvec3& mid, double rho) const {
+    const Silhouette& s = *c.sil;
+    const SourceCamera& cam = *s.camera;
+    double s0 = kHuge, s1 = -kHuge, t0 = kHuge, t1 = -kHuge, front = kHuge;
+    for (const glm::dvec3& q : corner) {
+      ImagePoint p;
+      if (!rig_.project(cam, q, &p, kHuge)) return Verdict::kMixed;
+      s0 = std::min(s0, p.s);
+      s1 = std::max(s1, p.s);
+      t0 = std::min(t0, p.t);
+      t1 = std::max(t1, p.t);
+      if (c.front_check) front = std::min(front, c.front_sign * glm::dot(c.normal, p.direction));
+    }
+    // Corners near a horizon project far out, where rounding is no longer negligible.
+    if (!(s0 >= -kFarOut && s1 <= kFarOut && t0 >= -kFarOut && t1 <= kFarOut)) return Verdict::kMixed;
+    // lround is monotonic, so the centres' samples lie in this rectangle (kEps covers the
+    // rounding of their projections).
+    const int i0 = std::clamp(int(std::lround(s0 - kEps)), 0, s.ns - 1) / Silhouette::kTile;
+    const int i1 = std::clamp(int(std::lround(s1 + kEps)), 0, s.ns - 1) / Silhouette::kTile;
+    const int j0 = std::clamp(int(std::lround(t0 - kEps)), 0, s.nt - 1) / Silhouette::kTile;
+    const int j1 = std::clamp(int(std::lround(t1 + kEps)), 0, s.nt - 1) / Silhouette::kTile;
+    uint16_t dmin = UINT16_MAX, dmax = 0;
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        size_t k = size_t(j) * s.tiles_s + i;
+        dmin = std::min(dmin, s.tile_min[k]);
+        dmax = std::max(dmax, s.tile_max[k]);
+      }
+    // The footprint radius over the box, from the nearest and farthest distance.
+    double r_small, r_large;
+    if (cam.orthographic) {
+      double r = 1.5 * (half_diag_ * s.footprint_scale) + 1.0;
+      r_small = r * (1 - 1e-9);
+      r_large = r * (1 + 1e-9);
+    } else {
+      double dc = glm::length(mid - cam.position);
+      double near = (dc - rho) - 1e-9 * (dc + rho), far = (dc + rho) * (1 + 1e-9);
+      r_small = (1.5 * (half_diag_ * s.footprint_scale / far) + 1.0) * (1 - 1e-9);
+      r_large = near > 0 ? (1.5 * (half_diag_ * s.footprint_scale / near) + 1.0) * (1 + 1e-9) : kHuge;
+      // Rejecting needs every centre to project: the st plane well ahead of all of them.
+      if (c.front_check && !(near > 0 && front * near / far > 1e-6)) r_large = kHuge;
+    }
+    if (double(dmax) <= r_small) return Verdict::kKeepsAll;  // a centre outside the image is kept too
+    if (double(dmin) > r_large && s0 - kEps >= -0.5 && s1 + kEps <= s.ns - 0.5 && t0 - kEps >= -0.5 &&
+        t1 + kEps <= s.nt - 0.5)
+      return Verdict::kRejectsAll;
+    return Verdict::kMixed;
+  }
+
+  // Voxels lo..hi (inclusive) against the cameras list[0..n) that have not yet decided them.
+  void box(const std::array<int, 3>& lo, const std::array<int, 3>& hi, const uint32_t* list, int n, int depth) {
+    const bool leaf = depth >= levels_ || (hi[0] - lo[0] <= 1 && hi[1] - lo[1] <= 1 && hi[2] - lo[2] <= 1);
+    if (leaf) {
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int x = lo[0]; x <= hi[0]; ++x) {
+            const glm::dvec3 q = grid_.centre(x, y, z);
+            // The camera that rejected the last voxel is likely to reject this one too.
+            bool keep = !(hint_ >= 0 && rejects(cams_[size_t(hint_)], q));
+            for (int i = 0; i < n && keep; ++i)
+              if (rejects(cams_[list[i]], q)) {
+                keep = false;
+                hint_ = int(list[i]);
+              }
+            if (keep && vouched(q)) grid_.set(x, y, z, true);
+          }
+      return;
+    }
+    glm::dvec3 corner[8];
+    for (int k = 0; k < 8; ++k) corner[k] = grid_.centre(k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]);
+    const glm::dvec3 mid = (corner[0] + corner[7]) * 0.5;
+    const double rho = 0.5 * glm::length(corner[7] - corner[0]);
+    uint32_t* next = scratch_.data() + size_t(depth + 1) * cams_.size();
+    int m = 0;
+    Verdict hinted = Verdict::kMixed;
+    if (hint_ >= 0) {
+      hinted = classify(cams_[size_t(hint_)], corner, mid, rho);
+      if (hinted == Verdict::kRejectsAll) return;
+    }
+    for (int i = 0; i < n; ++i) {
+      Verdict v = int(list[i]) == hint_ ? hinted : classify(cams_[list[i]], corner, mid, rho);
+      if (v == Verdict::kRejectsAll) {
+        hint_ = int(list[i]);
+        return;
+      }
+      if (v == Verdict::kMixed) next[m++] = list[i];
+    }
+    if (m == 0) {
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int x = lo[0]; x <= hi[0]; ++x)
+            if (vouched(grid_.centre(x, y, z))) grid_.set(x, y, z, true);
+      return;
+    }
+    int split[3];
+    for (int a = 0; a < 3; ++a) split[a] = lo[a] + (hi[a] - lo[a] + 1) / 2;
+    for (int k = 0; k < 8; ++k) {
+      std::array<int, 3> clo, chi;
+      bool empty = false;
+      for (int a = 0; a < 3; ++a) {
+        bool upper = (k >> a) & 1;
+        clo[size_t(a)] = upper ? split[a] : lo[a];
+        chi[size_t(a)] = upper ? hi[a] : split[a] - 1;
+        empty = empty || clo[size_t(a)] > chi[size_t(a)];
+      }
+      if (!empty) box(clo, chi, next, m, depth + 1);
+    }
+  }
+
+  static constexpr double kHuge = 1e300, kFarOut = 1e6, kEps = 1e-6;
+  const CameraRig& rig_;
+  const std::vector<Camera>& cams_;
+  VoxelGrid& grid_;
+  double half_diag_;
+  int levels_;
+  std::vector<uint32_t> scratch_;  // per depth, the cameras still undecided
+  int hint_ = -1;
 };
 
 CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, const glm::dvec3& lo,
@@ -457,43 +689,35 @@ CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, cons
   CarveResult out;
   out.grid = VoxelGrid(lo, voxel, n);
   const double half_diag = voxel * std::sqrt(3.0) * 0.5;
-  Progress progress(label, uint64_t(n[2]), "slices", o.progress);
-  std::vector<uint8_t> edge(size_t(n[2]), 0);
-  parallel_for(0, n[2], [&](int64_t zi) {
-    int z = int(zi);
-    for (int y = 0; y < n[1]; ++y)
-      for (int x = 0; x < n[0]; ++x) {
-        glm::dvec3 q = out.grid.centre(x, y, z);
-        bool keep = true, seen_closed = false, triangulated = false;
-        glm::dvec3 first_view(0.0);
-        for (const Silhouette& s : sil) {
-          ImagePoint p;
-          if (!rig.project(*s.camera, q, &p, 0.0)) continue;
-          double r = s.camera->orthographic ? half_diag * s.footprint_scale
-                                            : half_diag * s.footprint_scale / std::max(p.distance, 1e-300);
-          // Oblique views stretch the footprint; 1.5 and one sample more keep the carve
-          // conservative at anti-aliased edges.
-          r = 1.5 * r + 1.0;
-          int is = std::clamp(int(std::lround(p.s)), 0, s.ns - 1), it = std::clamp(int(std::lround(p.t)), 0, s.nt - 1);
-          if (double(s.distance[size_t(it) * s.ns + is]) > r) {
-            keep = false;
-            break;
-          }
-          if (s.closed) seen_closed = true;
-          // Cameras that all look one way (one slab, a single row) bound no depth: a voxel
-          // must be seen from two directions at least 30 degrees apart.
-          if (first_view == glm::dvec3(0.0)) first_view = p.direction;
-          else if (std::fabs(glm::dot(p.direction, first_view)) < 0.866) triangulated = true;
-        }
-        bool occupied = keep && seen_closed && triangulated;
-        out.grid.set(x, y, z, occupied);
-        if (occupied && (x == 0 || y == 0 || z == 0 || x == n[0] - 1 || y == n[1] - 1 || z == n[2] - 1))
-          edge[size_t(z)] = 1;
-      }
+  std::vector<Carver::Camera> cams(sil.size());
+  for (size_t i = 0; i < sil.size(); ++i) {
+    const SourceCamera& c = *sil[i].camera;
+    const SlabPlaneMap& st = rig.source().geometry()[size_t(c.slab)].st();
+    cams[i].sil = &sil[i];
+    cams[i].front_check = !c.orthographic && !st.at_infinity();
+    cams[i].normal = st.normal();
+    cams[i].front_sign = glm::dot(st.normal(), st.anchor() - c.position) < 0 ? -1.0 : 1.0;
+  }
+  // Blocks of 16^3 voxels, split down to 2^3: large enough that most of the search box's free
+  // space goes in one test per block, small enough to share among threads.
+  constexpr int kBlock = 16, kLevels = 3;
+  const int bx = (n[0] + kBlock - 1) / kBlock, by = (n[1] + kBlock - 1) / kBlock, bz = (n[2] + kBlock - 1) / kBlock;
+  Progress progress(label, uint64_t(bx) * by * bz, "blocks", o.progress);
+  parallel_for(0, int64_t(bx) * by * bz, [&](int64_t b) {
+    const int x = int(b % bx), y = int(b / bx % by), z = int(b / (int64_t(bx) * by));
+    std::array<int, 3> blo{x * kBlock, y * kBlock, z * kBlock}, bhi;
+    for (int a = 0; a < 3; ++a) bhi[size_t(a)] = std::min(blo[size_t(a)] + kBlock, n[size_t(a)]) - 1;
+    // Distinct blocks set distinct voxels.
+    Carver(rig, cams, out.grid, half_diag, kLevels).run(blo, bhi);
     progress.advance();
   }, o.threads);
   progress.finish();
-  out.touches_edge = std::find(edge.begin(), edge.end(), uint8_t(1)) != edge.end();
+  for (int z = 0; z < n[2]; ++z)
+    for (int y = 0; y < n[1]; ++y) {
+      const bool face = z == 0 || y == 0 || z == n[2] - 1 || y == n[1] - 1;
+      for (int x = 0; x < n[0]; x += face || x == n[0] - 1 ? 1 : std::max(1, n[0] - 1 - x))
+        out.touches_edge = out.touches_edge || out.grid.at(x, y, z);
+    }
   out.grid.prepare();
   return out;
 }
@@ -555,6 +779,7 @@ StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo
     return fit;
   }
   CarveResult coarse = carve(rig, sil, box_lo, box_hi, o.resolution, o, "fitting sphere");
+
   fit.voxels_total = coarse.grid.voxel_count();
   fit.voxels_kept = coarse.grid.occupied_count();
   if (fit.voxels_kept == 0) {
@@ -574,6 +799,7 @@ StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo
 
   CarveResult fine = carve(rig, sil, fit.centre - glm::dvec3(fit.radius), fit.centre + glm::dvec3(fit.radius),
                            o.proxy_resolution, o, "carving proxy");
+
   // The finer carve tightens the sphere (the coarse voxels of the search box are large).
   if (!fine.touches_edge && fine.grid.occupied_count() > 0) {
     enclosing_sphere(boundary_centres(fine.grid), &fit.centre, &fit.radius);

@@ -63,6 +63,10 @@ class VoxelGrid {
   std::array<int, 3> n_{0, 0, 0};
   std::vector<uint8_t> cells_;
   std::vector<uint8_t> distance_;  // chessboard distance to the nearest occupied voxel, capped
+  // The occupied voxels' box in world coordinates, one voxel wider on every side (prepare()):
+  // a ray that never meets it cannot hit, and one that has left it no longer can.
+  bool has_box_ = false;
+  glm::dvec3 box_lo_{0.0}, box_hi_{0.0};
 };
 
 // How the background (what silhouettes are cut from) is known.
