@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include <glm/geometric.hpp>
 
@@ -41,6 +42,7 @@ CameraRig::CameraRig(const SlabSource& source) : source_(&source) {
         cameras_.push_back(c);
       }
   }
+  for (const SourceCamera& c : cameras_) views_.push_back(make_view(c));
 }
 
 int64_t CameraRig::index(int slab, int u, int v) const {
@@ -48,17 +50,40 @@ int64_t CameraRig::index(int slab, int u, int v) const {
   return dense_[size_t(first_[size_t(slab)] + int64_t(u) * d.nv + v)];
 }
 
-bool CameraRig::project(const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out, double margin) const {
+CameraRig::View CameraRig::make_view(const SourceCamera& camera) const {
   const SlabGeometry& g = source_->geometry()[size_t(camera.slab)];
   const SlabDescription& d = source_->pack().slabs[size_t(camera.slab)].description();
-  const SlabPlaneMap& st = g.st();
+  View v;
+  v.st = &g.st();
+  v.normal = g.st().normal();
+  v.anchor = g.st().anchor();
+  v.plane_offset = glm::dot(v.normal, v.anchor - camera.position);
+  v.ortho_denom = glm::dot(v.normal, camera.axis);
+  v.st_edges = g.conventions().st == StSampling::kEdges;
+  v.ns = d.ns;
+  v.nt = d.nt;
+  return v;
+}
+
+bool CameraRig::project(const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out, double margin) const {
+  // One of ours (the usual case) has its view ready; a copy gets one made.
+  const SourceCamera* first = cameras_.data();
+  if (std::less_equal<const SourceCamera*>()(first, &camera) &&
+      std::less<const SourceCamera*>()(&camera, first + cameras_.size()))
+    return project_with(views_[size_t(&camera - first)], camera, point, out, margin);
+  return project_with(make_view(camera), camera, point, out, margin);
+}
+
+// The arithmetic is SlabGeometry's (st_index) and the plane intersection's, operation for
+// operation, with what depends on the camera alone computed once.
+bool CameraRig::project_with(const View& v, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
+                             double margin) const {
   glm::dvec3 on_st;
   ImagePoint p;
   if (camera.orthographic) {
     p.direction = camera.axis;
-    double denom = glm::dot(st.normal(), camera.axis);
-    if (!(std::fabs(denom) > 1e-12)) return false;
-    double l = glm::dot(st.normal(), st.anchor() - point) / denom;
+    if (!(std::fabs(v.ortho_denom) > 1e-12)) return false;
+    double l = glm::dot(v.normal, v.anchor - point) / v.ortho_denom;
     on_st = point + camera.axis * l;
     p.distance = -l;
   } else {
@@ -66,21 +91,26 @@ bool CameraRig::project(const SourceCamera& camera, const glm::dvec3& point, Ima
     p.distance = glm::length(to);
     if (!(p.distance > 0) || !std::isfinite(p.distance)) return false;
     p.direction = to / p.distance;
-    if (st.at_infinity()) {
+    if (v.st->at_infinity()) {
       on_st = p.direction;
     } else {
-      double denom = glm::dot(st.normal(), p.direction);
+      double denom = glm::dot(v.normal, p.direction);
       if (!(std::fabs(denom) > 1e-12)) return false;
-      double l = glm::dot(st.normal(), st.anchor() - camera.position) / denom;
+      double l = v.plane_offset / denom;
       if (!(l > 0) || !std::isfinite(l)) return false;  // the image plane is behind the camera
       on_st = camera.position + p.direction * l;
     }
   }
   double a, b;
-  if (!st.coordinates(on_st, &a, &b)) return false;
-  p.s = g.st_index(a, d.ns);
-  p.t = g.st_index(b, d.nt);
-  if (!(p.s >= -0.5 - margin && p.s <= d.ns - 0.5 + margin && p.t >= -0.5 - margin && p.t <= d.nt - 0.5 + margin))
+  if (!v.st->coordinates(on_st, &a, &b)) return false;
+  if (v.st_edges) {
+    p.s = v.ns <= 1 ? 0.0 : a * (v.ns - 1);
+    p.t = v.nt <= 1 ? 0.0 : b * (v.nt - 1);
+  } else {
+    p.s = a * v.ns - 0.5;
+    p.t = b * v.nt - 0.5;
+  }
+  if (!(p.s >= -0.5 - margin && p.s <= v.ns - 0.5 + margin && p.t >= -0.5 - margin && p.t <= v.nt - 0.5 + margin))
     return false;
   *out = p;
   return true;

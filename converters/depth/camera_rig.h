@@ -3,9 +3,11 @@
 // ask where a point of space falls in a camera's image; slab coordinates alone cannot say.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "converters/slab_source.h"
@@ -43,6 +45,19 @@ class CameraRig {
   // False if the point is behind the camera, on its horizon, or outside its image by more
   // than `margin` samples; never produces NaN.
   bool project(const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out, double margin = 0.0) const;
+  // project()'s direction alone (the same value), and false where project() fails before it
+  // computes one: cheap, for ruling cameras out before projecting.
+  bool direction_to(const SourceCamera& camera, const glm::dvec3& point, glm::dvec3* direction) const {
+    if (camera.orthographic) {
+      *direction = camera.axis;
+      return true;
+    }
+    const glm::dvec3 to = point - camera.position;
+    const double distance = glm::length(to);
+    if (!(distance > 0) || !std::isfinite(distance)) return false;
+    *direction = to / distance;
+    return true;
+  }
   // The camera's image bilinearly at continuous indices (clamped to the edge samples);
   // rgba[3] = 1 for RGB slabs.
   void fetch(const SourceCamera& camera, double s, double t, float rgba[4]) const;
@@ -50,8 +65,22 @@ class CameraRig {
   double pixel_size(int slab) const { return pixel_size_[size_t(slab)]; }
 
  private:
+  // What project() needs of a camera and its slab, gathered once (parallel to cameras_).
+  struct View {
+    const SlabPlaneMap* st = nullptr;
+    glm::dvec3 normal{0.0}, anchor{0.0};
+    double plane_offset = 0;  // dot(normal, anchor - position)
+    double ortho_denom = 0;   // dot(normal, axis)
+    bool st_edges = false;    // StSampling::kEdges
+    int ns = 0, nt = 0;
+  };
+  View make_view(const SourceCamera& camera) const;
+  bool project_with(const View& view, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
+                    double margin) const;
+
   const SlabSource* source_;
   std::vector<SourceCamera> cameras_;
+  std::vector<View> views_;
   std::vector<int64_t> first_;  // per slab: index of its camera (0, 0) in a dense nu*nv table
   std::vector<int64_t> dense_;  // dense (slab, u, v) -> cameras_ index or -1
   std::vector<double> pixel_size_;
