@@ -18,6 +18,36 @@ constexpr float kNoHit = std::numeric_limits<float>::infinity();
 double angle_between(const glm::dvec3& a, const glm::dvec3& b) {
   return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
 }
+
+// SlabGeometry::ray(u, v, s, t) for the many rays of one camera (u, v): the same values,
+// with the camera's point on its uv quad computed once.
+class CameraRays {
+ public:
+  CameraRays(const SlabGeometry& g, double u, double v) : g_(g), uv_(g.uv().point(u, v)) {}
+  Ray operator()(double s, double t) const {
+    Ray r;
+    if (g_.st().at_infinity()) {
+      r.origin = uv_;
+      r.direction = g_.st().point(s, t);
+      return r;
+    }
+    glm::dvec3 sp = g_.st().point(s, t);
+    if (g_.uv().at_infinity()) {
+      r.direction = g_.conventions().infinite_uv == InfiniteUv::kCameraDirection ? -uv_ : uv_;
+      r.origin = sp - r.direction * (1e4 * (1.0 + g_.st().extent()));
+      return r;
+    }
+    glm::dvec3 d = sp - uv_;
+    double len = glm::length(d);
+    r.origin = uv_;
+    r.direction = len > 0 ? d / len : g_.axis();
+    return r;
+  }
+
+ private:
+  const SlabGeometry& g_;
+  glm::dvec3 uv_;
+};
 }  // namespace
 
 DepthSource::DepthSource(std::shared_ptr<const SlabSource> slabs, VoxelGrid proxy, const DepthResampleOptions& o)
@@ -35,6 +65,7 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
     return InvalidArgument("depth resampling: refine depth must be finite and >= 0");
   std::unique_ptr<DepthSource> src(new DepthSource(std::move(slabs), std::move(proxy), o));
   src->max_angle_ = o.max_angle_deg * kPi / 180.0;
+  src->cos_max_angle_ = std::cos(src->max_angle_);
   if (src->rig_.cameras().empty()) return InvalidArgument("depth resampling: no cameras (all held out?)");
   if (o.occlusion) {
     const auto& cams = src->rig_.cameras();
@@ -49,11 +80,12 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
       const SlabGeometry& g = src->slabs_->geometry()[size_t(c.slab)];
       const SlabDescription& d = pack.slabs[size_t(c.slab)].description();
       const double a = g.uv_position(c.u, d.nu), b = g.uv_position(c.v, d.nv);
+      const CameraRays rays(g, a, b);
       float* map = &src->shadow_[size_t(ci) * size_t(size) * size_t(size)];
       for (int j = 0; j < size; ++j)
         for (int i = 0; i < size; ++i) {
           double s = (i + 0.5) * d.ns / size - 0.5, t = (j + 0.5) * d.nt / size - 0.5;
-          Ray r = g.ray(a, b, g.st_coordinate(s, d.ns), g.st_coordinate(t, d.nt));
+          Ray r = rays(g.st_coordinate(s, d.ns), g.st_coordinate(t, d.nt));
           double lambda;
           if (!src->proxy_.first_hit(r.origin, r.direction, 0.0, std::numeric_limits<double>::infinity(), &lambda))
             continue;
@@ -85,7 +117,15 @@ bool DepthSource::visible(int64_t camera, const ImagePoint& p) const {
 
 int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const {
   const LightPack& pack = slabs_->pack();
-  int count = 0;
+  struct Option {
+    double cosine;
+    int64_t camera;
+    int order;
+    glm::dvec3 direction;
+  };
+  thread_local std::vector<Option> options;
+  options.clear();
+  int order = 0;
   for (size_t k = 0; k < pack.slabs.size(); ++k) {
     const SlabGeometry& g = slabs_->geometry()[k];
     if (!(glm::dot(d, g.axis()) > 0)) continue;
@@ -113,21 +153,35 @@ int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candi
       for (int v = v0; v <= v1; ++v) {
         int64_t ci = rig_.index(int(k), u, v);
         if (ci < 0) continue;
-        const SourceCamera& cam = rig_.cameras()[size_t(ci)];
-        ImagePoint p;
-        if (!rig_.project(cam, x, &p)) continue;
-        double angle = angle_between(p.direction, d);
-        if (!(angle <= max_angle_)) continue;
-        if (count == capacity && !(angle < out[count - 1].angle)) continue;
-        if (!visible(ci, p)) continue;
-        // Insertion into the sorted list; ties keep the earlier camera (deterministic).
-        int pos = count < capacity ? count++ : capacity - 1;
-        while (pos > 0 && out[pos - 1].angle > angle) {
-          out[pos] = out[pos - 1];
-          --pos;
-        }
-        out[pos] = Candidate{angle, ci, p.s, p.t};
+        glm::dvec3 dir;
+        if (!rig_.direction_to(rig_.cameras()[size_t(ci)], x, &dir)) continue;
+        // A cosine below the limit's by more than rounding (1e-9) means an angle above it.
+        const double cosine = glm::dot(dir, d);
+        if (cosine >= cos_max_angle_ - 1e-9) options.push_back({cosine, ci, order, dir});
+        ++order;
       }
+  }
+  // The result is the first `capacity` of the cameras that count, ordered by angle and then by
+  // the order met above: the same whatever order they are tried in. Tried from the largest
+  // cosine down, the rest are ruled out by their cosines alone once the list is full, before
+  // atan2, the projection and the occlusion test.
+  std::sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.cosine > b.cosine; });
+  int count = 0;
+  for (const Option& o : options) {
+    if (count == capacity && o.cosine < out[count - 1].cosine - 1e-9) break;
+    const double angle = angle_between(o.direction, d);
+    if (!(angle <= max_angle_)) continue;
+    auto precedes = [&](const Candidate& c) { return c.angle < angle || (c.angle == angle && c.order < o.order); };
+    if (count == capacity && precedes(out[count - 1])) continue;
+    ImagePoint p;
+    if (!rig_.project(rig_.cameras()[size_t(o.camera)], x, &p)) continue;
+    if (!visible(o.camera, p)) continue;
+    int pos = count < capacity ? count++ : capacity - 1;
+    while (pos > 0 && !precedes(out[pos - 1])) {
+      out[pos] = out[pos - 1];
+      --pos;
+    }
+    out[pos] = Candidate{angle, o.camera, p.s, p.t, o.cosine, o.order};
   }
   return count;
 }

@@ -50,8 +50,10 @@ class DepthSource final : public RadianceSource {
     double angle;
     int64_t camera;
     double s, t;
+    double cosine;  // of the angle, as computed from the directions
+    int order;      // among the cameras met, in the order of the search (breaks ties)
   };
-  // The k + 1 cameras nearest in angle that see x (sorted); returns how many.
+  // The k + 1 cameras nearest in angle that see x (sorted; ties by slab, u, v); returns how many.
   int nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const;
   bool visible(int64_t camera, const ImagePoint& p) const;
 
@@ -62,6 +64,7 @@ class DepthSource final : public RadianceSource {
   int shadow_size_ = 0;
   std::vector<float> shadow_;  // per camera shadow_size_^2 distances to the first proxy hit
   double max_angle_ = 0;
+  double cos_max_angle_ = 1;
   mutable std::atomic<uint64_t> hits_{0};
 };
 
