@@ -37,6 +37,8 @@ struct RenderSceneOptions {
   int positional_level = 5, directional_level = 4;
   double alpha = 0.10, radius = 0.0;
   bool rgba = false;
+  bool no_proxy = false;
+  int proxy_resolution = 128;
   int threads = 0;
   bool quiet = false;
 };
@@ -167,6 +169,21 @@ int run(const RenderSceneOptions& o) {
     bo.rgba = o.rgba;
     bo.metadata.push_back({"source", builtin.empty() ? o.scene_path : "built-in scene " + builtin});
     bo.metadata.push_back({"sampling", "exact rays from slf render-scene"});
+    // The scene's own surface is the exact depth proxy, so an exact-ray field renders sharp
+    // through `slf view --depth-correct` too.
+    uint64_t proxy_triangles = 0;
+    if (!o.no_proxy) {
+      SurfaceOptions so;
+      so.resolution = o.proxy_resolution;
+      so.threads = o.threads;
+      auto surface = scene->surface(so);
+      if (!surface.ok()) return report_error(cmd, surface.status().with_context("the scene's surface"));
+      proxy_triangles = surface->triangles.size();
+      if (proxy_triangles > 0) {
+        bo.proxy = std::move(surface).value();
+        bo.proxy_origin = ProxyOrigin::kSceneSurface;
+      }
+    }
     // The scene's samples are premultiplied; a 4-channel field holds straight alpha.
     const StraightAlphaSource straight(*scene);
     const RadianceSource& source = o.rgba ? static_cast<const RadianceSource&>(straight) : *scene;
@@ -174,7 +191,9 @@ int run(const RenderSceneOptions& o) {
     if (!report.ok()) return report_error(cmd, report.status());
     if (!o.quiet)
       std::cerr << "wrote " << o.slf_path << ": " << report->vertex_count << " vertices, coverage "
-                << report->coverage() * 100.0 << " %\n";
+                << report->coverage() * 100.0 << " %, depth proxy "
+                << (proxy_triangles > 0 ? "the scene's surface, " + std::to_string(proxy_triangles) + " triangles"
+                                        : std::string("none")) << "\n";
   }
   return kExitOk;
 }
@@ -228,6 +247,12 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_flag("--rgba", o->rgba,
                "With --slf: 4 channels, straight alpha (rays that see nothing have alpha 0), so the field "
                "composites over other geometry in hybrid views");
+  sub.add_flag("--no-proxy", o->no_proxy,
+               "With --slf: do not store the scene's surface as the depth proxy (prxy chunk)");
+  sub.add_option("--proxy-resolution", o->proxy_resolution,
+                 "With --slf, volume scenes: voxels along the longest side of the grid the first-hit "
+                 "surface is carved in (mesh scenes store their own triangles)")
+      ->check(CLI::Range(4, 1024))->capture_default_str();
   sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub.add_flag("--quiet", o->quiet, "No progress output");
   return [o]() { return run(*o); };

@@ -14,6 +14,7 @@
 #include "format/core/progress.h"
 #include "format/core/status.h"
 #include "format/image/image.h"
+#include "format/geometry/positional_sphere.h"
 #include "format/mesh/mesh.h"
 #include "scene/camera.h"
 #include "scene/effects.h"
@@ -24,6 +25,14 @@ namespace slf {
 namespace scene_detail {
 struct SceneData;
 }
+
+// How Scene::surface finds a volume's surface (spec/scene.md, "The scene's surface").
+struct SurfaceOptions {
+  int resolution = 128;   // voxels along the bounding box's longest side
+  int view_level = 1;     // icosahedron level of the depth-map directions (1: 42 views)
+  double opacity = 0.5;   // the accumulated opacity that counts as the first hit
+  int threads = 0;
+};
 
 struct SceneLimits {
   uint64_t max_json_bytes = uint64_t(16) << 20;
@@ -53,6 +62,18 @@ class Scene : public RadianceSource {
   // specular weight of 0 makes Phong equal Lambert).
   void sample_with_plan(const RenderPlan& plan, std::span<const Ray> rays,
                         std::span<RaySample> out) const;
+
+  // The surface the scene's rays see, in the scene's (world) frame, counter-clockwise seen
+  // from outside. Mesh scenes: their triangles, exactly. Volumes: where the accumulated
+  // opacity along a ray first reaches options.opacity (with the scene's own transparency
+  // setting), found by carving a voxel grid with depth maps from many directions and taking
+  // the carved solid's voxel faces (at most half a voxel's diagonal off the true depth where
+  // a view sees the point). kInvalidArgument for bad options; an empty scene gives an empty
+  // mesh (no triangles).
+  StatusOr<TriangleMesh> surface(const SurfaceOptions& options = {}) const;
+  // Where the ray first reaches `opacity` (the distance along the unit direction), or a
+  // negative value if it never does.
+  double first_hit_depth(const Ray& ray, double opacity) const;
 
   const EffectSet& effects() const;
   RenderPlan plan() const { return RenderPlan::from(effects()); }

@@ -344,6 +344,7 @@ class MeshModel {
   const glm::dvec3& lo() const { return lo_; }
   const glm::dvec3& hi() const { return hi_; }
   size_t triangle_count() const { return tris_.size(); }
+  const std::vector<MeshPart>& parts() const { return parts_; }
 
   struct Hit {
     double t = 0.0, u = 0.0, v = 0.0;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <unistd.h>
@@ -257,6 +258,84 @@ TEST(StraightAlpha, FourChannelFieldFromExactRays) {
   }
   EXPECT_EQ(inward_seen, int(vertices->size())) << "every ray through the centre meets the head";
   fs::remove(file);
+}
+
+// ---- The scene's surface (Scene::surface): the depth proxy of exact-ray fields.
+
+TEST(SceneSurface, MeshScenesGiveTheirOwnTriangles) {
+  auto scene = make_builtin_scene("textured-mesh");
+  ASSERT_TRUE(scene.ok());
+  auto surface = (*scene)->surface();
+  ASSERT_TRUE(surface.ok()) << surface.status().to_string();
+  EXPECT_EQ(surface->triangles.size(), 6156u);  // describe() names 6156 triangles
+  glm::dvec3 lo, hi;
+  (*scene)->bounds(lo, hi);
+  for (const glm::dvec3& v : surface->vertices)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(v[k], lo[k] - 1e-12);
+      EXPECT_LE(v[k], hi[k] + 1e-12);
+    }
+}
+
+// A volume's surface is carved from depth maps: a voxel goes where some view saw the first
+// hit behind it. For an opaque first hit (the phantom's skull under the thin skin) that is
+// the surface every ray sees, to within the voxel size. Where a semi-transparent shell makes
+// the first-hit depth depend on the direction (the CT volume's bone: a grazing ray gathers
+// the threshold opacity inside it, a steep one only behind it), the carving keeps the
+// deepest of them, so some rays meet the mesh late or (past the inner structures) not at all.
+TEST(SceneSurface, VolumeSurfaceFollowsTheFirstHitDepth) {
+  for (const char* name : {"phantom", "ct-volume"}) {
+    const bool opaque_first_hit = std::string(name) == "phantom";
+    auto scene = make_builtin_scene(name);
+    ASSERT_TRUE(scene.ok());
+    SurfaceOptions so;
+    so.resolution = 40;
+    so.threads = 2;
+    auto surface = (*scene)->surface(so);
+    ASSERT_TRUE(surface.ok()) << surface.status().to_string();
+    ASSERT_GT(surface->triangles.size(), 100u) << name;
+    auto mesh = MeshIntersector::Build(*surface);
+    ASSERT_TRUE(mesh.ok());
+    glm::dvec3 lo, hi;
+    (*scene)->bounds(lo, hi);
+    const double voxel = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z}) / so.resolution;
+    const glm::dvec3 centre = 0.5 * (lo + hi);
+    int rays = 0, met = 0, close = 0;
+    for (int i = 0; i < 24; ++i)
+      for (int j = 0; j < 12; ++j) {
+        const double az = 2 * M_PI * (i + 0.37) / 24, el = M_PI * ((j + 0.5) / 12 - 0.5);
+        const glm::dvec3 from = centre + 4.0 * glm::dvec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        const glm::dvec3 aim = centre + 0.25 * glm::dvec3(std::sin(3.0 * i), std::cos(5.0 * j), std::sin(7.0 * (i + j)));
+        const Ray ray{from, glm::normalize(aim - from)};
+        const double depth = (*scene)->first_hit_depth(ray, so.opacity);
+        if (depth < 0) continue;
+        ++rays;
+        const auto hit = mesh->first_hit(ray.origin, ray.direction, 0.0, 1e30);
+        if (!hit) continue;
+        ++met;
+        if (std::abs(depth - hit->t) < 2.5 * voxel) ++close;
+        if (opaque_first_hit) {
+          EXPECT_LE(hit->t, depth + 1e-9) << "the carving cut into the surface";
+        }
+      }
+    std::printf("%s: of %d rays that reach the threshold, %d meet the surface, %d within 2.5 voxels of their "
+                "first-hit depth\n", name, rays, met, close);
+    EXPECT_GT(rays, 100);
+    EXPECT_GT(close, rays * (opaque_first_hit ? 95 : 60) / 100) << name;
+    if (opaque_first_hit) {
+      EXPECT_EQ(met, rays);
+    }
+  }
+}
+
+TEST(SceneSurface, RejectsBadOptions) {
+  auto scene = make_builtin_scene("phantom");
+  ASSERT_TRUE(scene.ok());
+  for (SurfaceOptions o : {SurfaceOptions{.resolution = 2}, SurfaceOptions{.view_level = 9},
+                           SurfaceOptions{.opacity = 1.0}, SurfaceOptions{.opacity = 0.0}})
+    EXPECT_EQ((*scene)->surface(o).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_LT((*scene)->first_hit_depth(Ray{glm::dvec3(5, 0, 0), glm::dvec3(1, 0, 0)}, 0.5), 0.0);  // away
+  EXPECT_LT((*scene)->first_hit_depth(Ray{glm::dvec3(5, 0, 0), glm::dvec3(0.0)}, 0.5), 0.0);
 }
 
 }  // namespace
