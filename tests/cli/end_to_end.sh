@@ -86,4 +86,27 @@ set -e
 [ $rc -eq 1 ] || fail "export --only 4,0 of a 4 x 4 grid exited $rc, want 1 (usage)"
 grep -q "outside slab 0 'cube_px' (4 x 4 cameras" "$work/err.txt" || fail "the --only error does not name the slab and its grid"
 [ $rc_builtin -ne 0 ] || fail "render-scene --builtin teapot succeeded"
+
+# Depth-corrected views (spec/viewer.md section 8): render-scene --slf stores the scene's
+# surface as the proxy; view --depth-correct uses it, or a mesh given with --proxy.
+"$slf" render-scene --builtin textured-mesh --slf "$work/dc.slf" --positional-level 3 --directional-level 3 \
+  --quiet >/dev/null 2>&1 || fail "render-scene --slf with the scene's surface"
+"$slf" info "$work/dc.slf" | grep -q "proxy: scene surface, .* 6156 triangles" || fail "no scene-surface proxy in the exact-ray field"
+dc_cam=(--azimuth 30 --elevation 20 --distance 4 --fov 40 --size 48x48 --target 0,0,0)
+"$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct -o "$work/dc.png" > "$work/dc.txt" \
+  || fail "view --depth-correct"
+grep -q "corrected" "$work/dc.txt" && [ -s "$work/dc.png" ] || fail "view --depth-correct wrote no image or stats"
+"$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --turntable 2 --no-occlusion | grep -q "steady state:" \
+  || fail "view --depth-correct --turntable"
+"$slf" export "$work/dc.slf" --mesh --view 1,0,0 -o "$work/dc_proxy.ply" >/dev/null || fail "export --mesh for a proxy"
+"$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --proxy "$work/dc_proxy.ply" -o "$work/dc2.png" \
+  | grep -q "through '$work/dc_proxy.ply'" || fail "view --depth-correct --proxy"
+"$slf" render-scene --builtin textured-mesh --slf "$work/dc_none.slf" --positional-level 2 --directional-level 2 \
+  --no-proxy --quiet >/dev/null 2>&1 || fail "render-scene --no-proxy"
+if "$slf" view "$work/dc_none.slf" --depth-correct -o "$work/never.png" 2> "$work/dc_err.txt"; then
+  fail "view --depth-correct without a proxy succeeded"
+fi
+grep -q "has no depth proxy" "$work/dc_err.txt" || fail "the missing-proxy error does not say so"
+"$slf" view "$work/dc.slf" --proxy "$work/dc_proxy.ply" -o "$work/never.png" 2>/dev/null \
+  && fail "--proxy without --depth-correct was accepted"
 echo "cli end to end: ok"
