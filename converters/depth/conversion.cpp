@@ -1,5 +1,6 @@
 #include "converters/depth/conversion.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -66,8 +67,14 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
   const bool carve = (o.fit != FitMode::kBox && !sphere_given) || depth_wanted;
   CameraRig rig(*slabs);
   if (carve) {
-    auto hull = fit_visual_hull(rig, box_centre - glm::dvec3(box_radius), box_centre + glm::dvec3(box_radius),
-                                o.silhouette);
+    // Search where the cameras look: the st quads' box (the object sits near the st planes
+    // in every published configuration), made a cube with 5 % of margin. The box rule's
+    // sphere reaches back to the cameras, where few of them see a voxel and fewer carve it.
+    glm::dvec3 lo, hi;
+    if (!slabs->bounds(lo, hi)) return InvalidArgument("conversion: the source has no bounds");
+    const glm::dvec3 mid = (lo + hi) * 0.5;
+    const double half = 0.525 * std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    auto hull = fit_visual_hull(rig, mid - glm::dvec3(half), mid + glm::dvec3(half), o.silhouette);
     if (!hull.ok()) return hull.status();
     out.hull = std::move(*hull);
     if (!out.hull.fitted) {

@@ -86,6 +86,36 @@ set -e
 [ $rc -eq 1 ] || fail "export --only 4,0 of a 4 x 4 grid exited $rc, want 1 (usage)"
 grep -q "outside slab 0 'cube_px' (4 x 4 cameras" "$work/err.txt" || fail "the --only error does not name the slab and its grid"
 [ $rc_builtin -ne 0 ] || fail "render-scene --builtin teapot succeeded"
+# Sphere fitting, depth-aware resampling, the stored proxy and held-out cameras.
+small=(--positional-level 3 --directional-level 3 -q)
+"$slf" convert "$work/cube/cube.lid" -o "$work/fit.slf" "${small[@]}" --hold-out 1,2 >"$work/fit.txt" \
+  || fail "convert with the default fit"
+grep -q "^fit: silhouette hull (background detected" "$work/fit.txt" || fail "convert prints no silhouette fit"
+grep -q "^sphere: silhouette, resampling: depth" "$work/fit.txt" || fail "default is not silhouette + depth"
+"$slf" info "$work/fit.slf" >"$work/fit_info.txt" || fail "info of a fitted field"
+grep -q "proxy: visual hull" "$work/fit_info.txt" || fail "the fitted field stores no proxy"
+grep -q "fit = silhouette" "$work/fit_info.txt" || fail "the fit is not in the metadata"
+grep -q "held_out = 1,2" "$work/fit_info.txt" || fail "the held-out camera is not in the metadata"
+"$slf" validate "$work/fit.slf" >/dev/null || fail "validate rejects a field with a proxy"
+"$slf" export "$work/fit.slf" --slab "$work/cube/cube.lid" -o "$work/held/held.lid" --only 1,2 >"$work/held.txt" \
+  || fail "export of the held-out camera"
+grep -q "PSNR against" "$work/held.txt" || fail "the held-out export prints no PSNR"
+"$slf" convert "$work/cube/cube.lid" -o "$work/box.slf" "${small[@]}" --fit box --resample quadrilinear \
+  >"$work/box.txt" || fail "convert --fit box --resample quadrilinear"
+grep -q "^sphere: box, resampling: quadrilinear" "$work/box.txt" || fail "--fit box --resample quadrilinear ignored"
+"$slf" info "$work/box.slf" | grep -q "proxy: none" || fail "a quadrilinear field stores a proxy"
+set +e
+# Everything differs from a white key: no silhouette bounds anything.
+"$slf" convert "$work/cube/cube.lid" -o "$work/nofit.slf" "${small[@]}" --fit silhouette --key-colour 1,1,1 \
+  --key-threshold 0 >/dev/null 2>"$work/err_fit.txt"; rc_fit=$?
+"$slf" convert "$work/cube/cube.lid" -o "$work/nohold.slf" "${small[@]}" --hold-out 9,0 >/dev/null 2>"$work/err_hold.txt"
+rc_hold=$?
+set -e
+[ $rc_fit -ne 0 ] || fail "--fit silhouette without a usable silhouette succeeded"
+grep -q "silhouette fit failed" "$work/err_fit.txt" || fail "the failed fit says nothing"
+[ ! -e "$work/nofit.slf" ] || fail "a failed fit left an output file"
+[ $rc_hold -ne 0 ] || fail "--hold-out 9,0 of a 4 x 4 grid succeeded"
+grep -q "outside slab 0 (4 x 4 cameras)" "$work/err_hold.txt" || fail "the --hold-out error does not name the slab"
 
 # Depth-corrected views (spec/viewer.md section 8): render-scene --slf stores the scene's
 # surface as the proxy; view --depth-correct uses it, or a mesh given with --proxy.
