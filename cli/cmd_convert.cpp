@@ -23,7 +23,7 @@ namespace {
 struct ConvertArgs {
   std::string input, output, input_type = "auto";
   std::string base = "octahedron", map = "octahedral", filter = "linear", blend = "aligned";
-  int positional_level = 5, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3;
+  int positional_level = 6, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3;
   double alpha = 0.10, tau = -1, radius = 0, radius_scale = 1.0;
   bool no_vq = false, no_zstd = false, zstd = false, rgba = false, quiet = false, linear = false;
   std::string centre, background, shard;
@@ -35,7 +35,7 @@ struct ConvertArgs {
   bool flip_y = false, lawnmower = false;
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
-  int cameras_per_ray = 4, refine_steps = 0, hull_resolution = 96;
+  int cameras_per_ray = 4, refine_steps = 8, hull_resolution = 96;
   bool no_occlusion = false, no_proxy_chunk = false;
   std::vector<std::string> hold_out;
 };

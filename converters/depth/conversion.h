@@ -28,11 +28,19 @@ enum class ResampleMode : uint8_t {
   kDepth,         // through the proxy (ULR blending), quadrilinear where a ray misses it
 };
 
+// Depth resampling as slf convert does it: with 8 photo-consistency steps, which take x
+// from the inflated hull to the surface (spec/converters.md section 4).
+inline DepthResampleOptions conversion_depth_defaults() {
+  DepthResampleOptions d;
+  d.refine_steps = 8;
+  return d;
+}
+
 struct ConversionOptions {
   FitMode fit = FitMode::kAuto;
   ResampleMode resample = ResampleMode::kAuto;
   SilhouetteOptions silhouette;
-  DepthResampleOptions depth;
+  DepthResampleOptions depth = conversion_depth_defaults();
   std::optional<TriangleMesh> proxy_mesh;  // --proxy: in the slabs' frame
   // Given by the user: they win over the fit.
   std::optional<glm::dvec3> centre;
