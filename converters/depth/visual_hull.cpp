@@ -44,9 +44,22 @@ void VoxelGrid::prepare() {
   has_box_ = true;
   if (occ_hi[0] < 0) {
     box_lo_ = box_hi_ = glm::dvec3(std::numeric_limits<double>::infinity());  // nothing to hit
+    sphere_centre_ = glm::dvec3(0.0);
+    sphere_radius_ = 0;
   } else {
     box_lo_ = lo_ + voxel_ * (glm::dvec3(occ_lo[0], occ_lo[1], occ_lo[2]) - 1.0);
     box_hi_ = lo_ + voxel_ * (glm::dvec3(occ_hi[0], occ_hi[1], occ_hi[2]) + 2.0);
+    sphere_centre_ = (box_lo_ + box_hi_) * 0.5;
+    double r2 = 0;
+    for (int z = occ_lo[2]; z <= occ_hi[2]; ++z)
+      for (int y = occ_lo[1]; y <= occ_hi[1]; ++y)
+        for (int x = occ_lo[0]; x <= occ_hi[0]; ++x)
+          if (at(x, y, z)) {
+            glm::dvec3 q = centre(x, y, z) - sphere_centre_;
+            r2 = std::max(r2, glm::dot(q, q));
+          }
+    // The farthest centre, its half diagonal and one voxel more.
+    sphere_radius_ = std::sqrt(r2) + voxel_ * (std::sqrt(3.0) * 0.5 + 1.0);
   }
   // Chessboard distance: a forward and a backward pass over the 13 earlier (later) neighbours.
   for (int pass = 0; pass < 2; ++pass) {
@@ -74,15 +87,16 @@ void VoxelGrid::prepare() {
 
 namespace {
 // Narrows [t0, t1] to where origin + t * direction lies in the box [lo, hi]; false if that
-// leaves nothing.
-bool clip_to_box(const glm::dvec3& origin, const glm::dvec3& direction, const glm::dvec3& lo, const glm::dvec3& hi,
+// leaves nothing. `inv` holds the direction's inverses, 0 where a component is 0 or so
+// small that its inverse overflows (the ray never leaves that slab).
+bool clip_to_box(const glm::dvec3& origin, const double (&inv)[3], const glm::dvec3& lo, const glm::dvec3& hi,
                  double* t0, double* t1) {
   for (int a = 0; a < 3; ++a) {
-    if (direction[a] == 0) {
+    if (inv[a] == 0) {
       if (origin[a] < lo[a] || origin[a] > hi[a]) return false;
       continue;
     }
-    double ta = (lo[a] - origin[a]) / direction[a], tb = (hi[a] - origin[a]) / direction[a];
+    double ta = (lo[a] - origin[a]) * inv[a], tb = (hi[a] - origin[a]) * inv[a];
     if (ta > tb) std::swap(ta, tb);
     *t0 = std::max(*t0, ta);
     *t1 = std::min(*t1, tb);
@@ -97,66 +111,89 @@ bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction,
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(origin[a]) || !std::isfinite(direction[a])) return false;
   if (direction == glm::dvec3(0.0) || !(lambda_min <= lambda_max)) return false;
+  double inv[3];
+  for (int a = 0; a < 3; ++a) {
+    inv[a] = direction[a] != 0 ? 1.0 / direction[a] : 0.0;
+    if (!std::isfinite(inv[a])) inv[a] = 0;
+  }
+  if (inv[0] == 0 && inv[1] == 0 && inv[2] == 0) return false;  // denormals alone: no direction
   const glm::dvec3 hi = lo_ + voxel_ * glm::dvec3(n_[0], n_[1], n_[2]);
   double t0 = lambda_min, t1 = lambda_max;
-  if (!clip_to_box(origin, direction, lo_, hi, &t0, &t1)) return false;
+  if (!clip_to_box(origin, inv, lo_, hi, &t0, &t1)) return false;
+  double start = t0;
   if (has_box_) {
-    // Misses of the occupied voxels' box return early, and walks end where they leave it;
-    // the walk itself, and so every hit's lambda, is the one over the whole grid.
-    double u0 = t0;
-    if (!clip_to_box(origin, direction, box_lo_, box_hi_, &u0, &t1)) return false;
+    // Nothing can be hit outside the occupied voxels' bounding sphere and box (both a voxel
+    // wider, far beyond rounding): the walk covers only where the ray is inside both.
+    const glm::dvec3 oc = origin - sphere_centre_;
+    const double a = glm::dot(direction, direction), oc2 = glm::dot(oc, oc);
+    if (a > 1e-150 && a < 1e150 && oc2 < 1e12 * sphere_radius_ * sphere_radius_) {
+      const double b = glm::dot(oc, direction), disc = b * b - a * (oc2 - sphere_radius_ * sphere_radius_);
+      if (!(disc >= 0)) return false;
+      const double root = std::sqrt(disc);
+      start = std::max(start, (-b - root) / a);
+      t1 = std::min(t1, (root - b) / a);
+      if (!(start <= t1)) return false;
+    }
+    if (!clip_to_box(origin, inv, box_lo_, box_hi_, &start, &t1)) return false;
   }
-  return first_hit_from(origin, direction, t0, t1, lambda);
+  return first_hit_from(origin, direction, inv, start, t0, t1, lambda);
 }
 
-bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
-                               double* lambda) const {
-  for (;;) {  // one pass per leap over free space
-    const glm::dvec3 p = origin + direction * t0;
-    int cell[3], step[3];
-    double t_max[3], t_delta[3];
+// A 3-D DDA from `start`. Where the distances say that every voxel within chessboard
+// distance d - 1 of this one is free (d >= 2), the walk leaps to where the ray leaves that
+// cube of voxels. The lambda of a hit is where the ray enters the voxel (at least t0),
+// computed from the voxel itself: it does not depend on where the walk started or leapt.
+bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, const double (&inv)[3],
+                               double start, double t0, double t1, double* lambda) const {
+  int step[3];
+  double t_delta[3];
+  for (int a = 0; a < 3; ++a) {
+    step[a] = inv[a] > 0 ? 1 : inv[a] < 0 ? -1 : 0;
+    t_delta[a] = step[a] ? voxel_ * std::fabs(inv[a]) : std::numeric_limits<double>::infinity();
+  }
+  const double inv_voxel = 1.0 / voxel_;
+  auto plane = [&](int a, int index) { return (lo_[a] + index * voxel_ - origin[a]) * inv[a]; };
+  const ptrdiff_t stride[3] = {step[0], ptrdiff_t(step[1]) * n_[0], ptrdiff_t(step[2]) * n_[0] * n_[1]};
+  const uint8_t* cells = cells_.data();
+  const uint8_t* dist = distance_.empty() ? nullptr : distance_.data();
+  double t = start;
+  int cell[3];
+  for (bool hit = false; !hit;) {  // one pass per leap over free space
+    const glm::dvec3 p = origin + direction * t;
+    double t_max[3];
     for (int a = 0; a < 3; ++a) {
-      double f = (p[a] - lo_[a]) / voxel_;
-      cell[a] = std::clamp(int(std::floor(f)), 0, n_[a] - 1);
-      if (direction[a] > 0) {
-        step[a] = 1;
-        t_max[a] = t0 + (lo_[a] + (cell[a] + 1) * voxel_ - p[a]) / direction[a];
-        t_delta[a] = voxel_ / direction[a];
-      } else if (direction[a] < 0) {
-        step[a] = -1;
-        t_max[a] = t0 + (lo_[a] + cell[a] * voxel_ - p[a]) / direction[a];
-        t_delta[a] = -voxel_ / direction[a];
-      } else {
-        step[a] = 0;
-        t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
-      }
+      cell[a] = std::clamp(int(std::floor((p[a] - lo_[a]) * inv_voxel)), 0, n_[a] - 1);
+      t_max[a] = step[a] ? plane(a, step[a] > 0 ? cell[a] + 1 : cell[a]) : std::numeric_limits<double>::infinity();
     }
-    const ptrdiff_t stride[3] = {step[0], ptrdiff_t(step[1]) * n_[0], ptrdiff_t(step[2]) * n_[0] * n_[1]};
     ptrdiff_t at_cell = ptrdiff_t(offset(cell[0], cell[1], cell[2]));
-    const uint8_t* cells = cells_.data();
-    const uint8_t* dist = distance_.empty() ? nullptr : distance_.data();
-    double t = t0;
     for (;;) {
+      // Without distances (or where one went stale) every voxel is looked at.
+      int d = dist ? dist[at_cell] : 1;
       if (cells[at_cell]) {
-        *lambda = t;
-        return true;
+        hit = true;
+        break;
       }
-      // Every voxel within chessboard distance d - 1 of this one is free, so a leap of
-      // d - 2 voxel lengths cannot pass an occupied one (one for the position in the cell).
-      if (dist && dist[at_cell] >= 4) {
-        t0 = t + (dist[at_cell] - 2) * voxel_;
-        if (!(t0 <= t1)) return false;
+      if (d >= 2) {
+        double exit = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a)
+          if (step[a]) exit = std::min(exit, plane(a, step[a] > 0 ? cell[a] + d : cell[a] - d + 1));
+        if (!(exit <= t1)) return false;
+        t = exit;
         break;
       }
       int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
       if (!(t_max[a] <= t1)) return false;
-      t = t_max[a];
       cell[a] += step[a];
       if (cell[a] < 0 || cell[a] >= n_[a]) return false;
       at_cell += stride[a];
       t_max[a] += t_delta[a];
     }
   }
+  double entry = t0;
+  for (int a = 0; a < 3; ++a)
+    if (step[a]) entry = std::max(entry, plane(a, step[a] > 0 ? cell[a] : cell[a] + 1));
+  *lambda = entry;
+  return true;
 }
 
 TriangleMesh VoxelGrid::surface() const {
@@ -511,6 +548,7 @@ class Carver {
  public:
   struct Camera {
     const Silhouette* sil = nullptr;
+    size_t index = 0;          // in the rig's cameras()
     bool front_check = false;  // perspective onto a finite st plane: the plane must lie ahead
     double front_sign = 1;     // sign of the st plane's normal seen from the camera
     glm::dvec3 normal{0.0};
@@ -529,11 +567,26 @@ class Carver {
  private:
   enum class Verdict { kKeepsAll, kRejectsAll, kMixed };
 
+  // Whether camera c sees q (project() with no margin), through the rig's projective
+  // shortcut where that is sure; `exact_indices` asks for s and t whose rounding to whole
+  // samples is project()'s too.
+  bool sees(const Camera& c, const glm::dvec3& q, ImagePoint* p, bool exact_indices) const {
+    switch (rig_.sees(c.index, q, p, 0.0)) {
+      case CameraRig::Seen::kNo: return false;
+      case CameraRig::Seen::kYes:
+        if (!exact_indices || !(near_half(p->s) || near_half(p->t))) return true;
+        [[fallthrough]];
+      case CameraRig::Seen::kUnsure: break;
+    }
+    return rig_.project(*c.sil->camera, q, p, 0.0);
+  }
+  static bool near_half(double x) { return std::fabs(x - std::floor(x) - 0.5) < CameraRig::kSeenGuard; }
+
   // The per-voxel test of rule 1: true if camera c sees q and finds only background.
   bool rejects(const Camera& c, const glm::dvec3& q) const {
     const Silhouette& s = *c.sil;
     ImagePoint p;
-    if (!rig_.project(*s.camera, q, &p, 0.0)) return false;
+    if (!sees(c, q, &p, true)) return false;
     double r = s.camera->orthographic ? half_diag_ * s.footprint_scale
                                       : half_diag_ * s.footprint_scale / std::max(p.distance, 1e-300);
     // Oblique views stretch the footprint; 1.5 and one sample more keep the carve
@@ -546,15 +599,17 @@ class Carver {
   // Rules 2 and 3 for a voxel no camera rejects.
   bool vouched(const glm::dvec3& q) const {
     bool seen_closed = false, triangulated = false;
-    glm::dvec3 first_view(0.0);
+    glm::dvec3 first_axis(0.0);
     for (const Camera& c : cams_) {
       ImagePoint p;
-      if (!rig_.project(*c.sil->camera, q, &p, 0.0)) continue;
+      if (!sees(c, q, &p, false)) continue;
       if (c.sil->closed) seen_closed = true;
-      // Cameras that all look one way (one slab, a single row) bound no depth: a voxel
-      // must be seen from two directions at least 30 degrees apart.
-      if (first_view == glm::dvec3(0.0)) first_view = p.direction;
-      else if (std::fabs(glm::dot(p.direction, first_view)) < 0.866) triangulated = true;
+      // Cameras that all look one way bound no depth, nor do two facing slabs: behind the
+      // object their cones meet in spikes along the axis that no other slab sees. A voxel
+      // must be seen by slabs whose viewing axes are at least 30 degrees from parallel.
+      const glm::dvec3& axis = rig_.source().geometry()[size_t(c.sil->camera->slab)].axis();
+      if (first_axis == glm::dvec3(0.0)) first_axis = axis;
+      else if (std::fabs(glm::dot(axis, first_axis)) < 0.866) triangulated = true;
       if (seen_closed && triangulated) return true;
     }
     return false;
@@ -566,7 +621,7 @@ class Carver {
     double s0 = kHuge, s1 = -kHuge, t0 = kHuge, t1 = -kHuge, front = kHuge;
     for (const glm::dvec3& q : corner) {
       ImagePoint p;
-      if (!rig_.project(cam, q, &p, kHuge)) return Verdict::kMixed;
+      if (rig_.sees(c.index, q, &p, kHuge) != CameraRig::Seen::kYes) return Verdict::kMixed;
       s0 = std::min(s0, p.s);
       s1 = std::max(s1, p.s);
       t0 = std::min(t0, p.t);
@@ -669,7 +724,7 @@ class Carver {
     }
   }
 
-  static constexpr double kHuge = 1e300, kFarOut = 1e6, kEps = 1e-6;
+  static constexpr double kHuge = 1e300, kFarOut = 1e4, kEps = 1e-6;
   const CameraRig& rig_;
   const std::vector<Camera>& cams_;
   VoxelGrid& grid_;
@@ -694,6 +749,7 @@ CarveResult carve(const CameraRig& rig, const std::vector<Silhouette>& sil, cons
     const SourceCamera& c = *sil[i].camera;
     const SlabPlaneMap& st = rig.source().geometry()[size_t(c.slab)].st();
     cams[i].sil = &sil[i];
+    cams[i].index = size_t(sil[i].camera - rig.cameras().data());
     cams[i].front_check = !c.orthographic && !st.at_infinity();
     cams[i].normal = st.normal();
     cams[i].front_sign = glm::dot(st.normal(), st.anchor() - c.position) < 0 ? -1.0 : 1.0;
@@ -783,8 +839,8 @@ StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo
   fit.voxels_total = coarse.grid.voxel_count();
   fit.voxels_kept = coarse.grid.occupied_count();
   if (fit.voxels_kept == 0) {
-    fit.reason = "no voxel is seen from two directions 30 degrees apart with foreground in every view: the "
-                 "cameras do not surround the object, or disagree on it (try a larger --key-threshold)";
+    fit.reason = "no voxel is seen by slabs looking along two axes 30 degrees apart with foreground in every "
+                 "view: the cameras do not surround the object, or disagree on it (try a larger --key-threshold)";
     return fit;
   }
   if (coarse.touches_edge) {

@@ -326,9 +326,8 @@ TEST(SilhouetteFit, ASingleSlabDoesNotBoundDepthAndFallsBack) {
   ASSERT_TRUE(src.ok());
   HullFit f = fit(std::shared_ptr<const SlabSource>(std::move(*src)), quiet());
   EXPECT_FALSE(f.fitted);
-  // Its corner cameras are 90 degrees apart, so they bound some depth, but not inside the
-  // search box.
-  EXPECT_NE(f.reason.find("do not bound the object"), std::string::npos) << f.reason;
+  // One slab looks along one axis: nothing is seen from two.
+  EXPECT_NE(f.reason.find("do not surround the object"), std::string::npos) << f.reason;
 }
 
 TEST(SilhouetteFit, NoBackgroundFoundIsReported) {
