@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
 #include "converters/slab_source.h"
@@ -40,7 +41,9 @@ class CameraRig {
   const SlabSource& source() const { return *source_; }
   const std::vector<SourceCamera>& cameras() const { return cameras_; }
   // Index into cameras() of camera (u, v) of slab `slab`, or -1 if held out.
-  int64_t index(int slab, int u, int v) const;
+  int64_t index(int slab, int u, int v) const {
+    return dense_[size_t(first_[size_t(slab)] + int64_t(u) * nv_[size_t(slab)] + v)];
+  }
 
   // False if the point is behind the camera, on its horizon, or outside its image by more
   // than `margin` samples; never produces NaN.
@@ -58,6 +61,19 @@ class CameraRig {
     *direction = to / distance;
     return true;
   }
+  // How sure sees() is of project()'s answer.
+  enum class Seen : uint8_t { kNo, kYes, kUnsure };
+  static constexpr double kSeenGuard = 1e-6;  // samples
+  // project(cameras()[camera], point, out, margin) without its plane intersection: one
+  // projective matrix per camera, composed at construction (and checked against project()).
+  // kYes / kNo where project() would succeed / fail; `out` then has project()'s direction and
+  // distance exactly and its s, t within about 1e-9 samples. kUnsure within kSeenGuard samples
+  // of the image's edge, near a horizon, or for a camera without a matrix: ask project().
+  Seen sees(size_t camera, const glm::dvec3& point, ImagePoint* out, double margin = 0.0) const;
+  // sees() for the points origin + lambda[i] * direction, i < count, image indices alone:
+  // seen[i], and s[i], t[i] where it is kYes.
+  void sees_along(size_t camera, const glm::dvec3& origin, const glm::dvec3& direction, const double* lambda,
+                  int count, double margin, Seen* seen, double* s, double* t) const;
   // The camera's image bilinearly at continuous indices (clamped to the edge samples);
   // rgba[3] = 1 for RGB slabs.
   void fetch(const SourceCamera& camera, double s, double t, float rgba[4]) const;
@@ -73,8 +89,17 @@ class CameraRig {
     double ortho_denom = 0;   // dot(normal, axis)
     bool st_edges = false;    // StSampling::kEdges
     int ns = 0, nt = 0;
+    // sees(): (X, Y, W) = m * (point - origin) + offset; s = X / W, t = Y / W, W > 0 where
+    // project() can succeed.
+    bool projective = false;
+    glm::dmat3 m{1.0};
+    glm::dvec3 origin{0.0}, offset{0.0};
   };
   View make_view(const SourceCamera& camera) const;
+  void make_projective(const SourceCamera& camera, View* view) const;
+  Seen sees_with(const View& view, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
+                 double margin) const;
+  Seen matrix_verdict(const View& view, const glm::dvec3& point, double margin, double* s, double* t) const;
   bool project_with(const View& view, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
                     double margin) const;
 
@@ -82,6 +107,7 @@ class CameraRig {
   std::vector<SourceCamera> cameras_;
   std::vector<View> views_;
   std::vector<int64_t> first_;  // per slab: index of its camera (0, 0) in a dense nu*nv table
+  std::vector<int> nv_;         // per slab
   std::vector<int64_t> dense_;  // dense (slab, u, v) -> cameras_ index or -1
   std::vector<double> pixel_size_;
 };

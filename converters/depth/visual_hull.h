@@ -54,9 +54,10 @@ class VoxelGrid {
   TriangleMesh surface() const;
 
  private:
-  // The walk from lambda t0 (inside the grid's box) to t1.
-  bool first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
-                      double* lambda) const;
+  // The walk from lambda `start` (inside the grid's box) to t1; hits enter at t0 or later.
+  // `inv`: the direction's inverses, 0 where the ray never leaves a slab.
+  bool first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, const double (&inv)[3], double start,
+                      double t0, double t1, double* lambda) const;
   size_t offset(int x, int y, int z) const { return (size_t(z) * n_[1] + y) * n_[0] + x; }
   glm::dvec3 lo_{0.0};
   double voxel_ = 1;
@@ -67,6 +68,8 @@ class VoxelGrid {
   // a ray that never meets it cannot hit, and one that has left it no longer can.
   bool has_box_ = false;
   glm::dvec3 box_lo_{0.0}, box_hi_{0.0};
+  glm::dvec3 sphere_centre_{0.0};  // and a sphere around them, one voxel wider
+  double sphere_radius_ = 0;
 };
 
 // How the background (what silhouettes are cut from) is known.
