@@ -15,6 +15,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr float kNoHit = std::numeric_limits<float>::infinity();
 
+constexpr double kHugeKey = 1e300;
+
+// c |c|: increasing in c, and computed from a dot product and a squared length alone.
+double signed_square(double c) { return c * std::fabs(c); }
+
 double angle_between(const glm::dvec3& a, const glm::dvec3& b) {
   return std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b));
 }
@@ -64,8 +69,13 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
   if (!(o.refine_depth >= 0) || !std::isfinite(o.refine_depth))
     return InvalidArgument("depth resampling: refine depth must be finite and >= 0");
   std::unique_ptr<DepthSource> src(new DepthSource(std::move(slabs), std::move(proxy), o));
+  for (const SourceCamera& c : src->rig_.cameras()) {
+    const SlabDescription& d = src->slabs_->pack().slabs[size_t(c.slab)].description();
+    src->image_size_.push_back({d.ns, d.nt});
+  }
   src->max_angle_ = o.max_angle_deg * kPi / 180.0;
   src->cos_max_angle_ = std::cos(src->max_angle_);
+  src->gate_key_ = signed_square(src->cos_max_angle_ - 1e-9) - 1e-12;
   if (src->rig_.cameras().empty()) return InvalidArgument("depth resampling: no cameras (all held out?)");
   if (o.occlusion) {
     const auto& cams = src->rig_.cameras();
@@ -99,12 +109,29 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
   return src;
 }
 
+// CameraRig::project() with the rig's projective shortcut where that is sure.
+bool DepthSource::sees(int64_t camera, const glm::dvec3& point, double margin, ImagePoint* p) const {
+  switch (rig_.sees(size_t(camera), point, p, margin)) {
+    case CameraRig::Seen::kYes: return true;
+    case CameraRig::Seen::kNo: return false;
+    case CameraRig::Seen::kUnsure: break;
+  }
+  return rig_.project(rig_.cameras()[size_t(camera)], point, p, margin);
+}
+
+// Continuous texel position of image point (s, t) in a camera's occlusion map.
+inline void DepthSource::shadow_position(int64_t camera, double s, double t, double* fi, double* fj) const {
+  const int n = shadow_size_;
+  const auto& size = image_size_[size_t(camera)];
+  *fi = (s + 0.5) * n / size[0] - 0.5;
+  *fj = (t + 0.5) * n / size[1] - 0.5;
+}
+
 bool DepthSource::visible(int64_t camera, const ImagePoint& p) const {
   if (shadow_.empty()) return true;
-  const SourceCamera& c = rig_.cameras()[size_t(camera)];
-  const SlabDescription& d = slabs_->pack().slabs[size_t(c.slab)].description();
+  double fi, fj;
+  shadow_position(camera, p.s, p.t, &fi, &fj);
   const int n = shadow_size_;
-  double fi = (p.s + 0.5) * n / d.ns - 0.5, fj = (p.t + 0.5) * n / d.nt - 0.5;
   int i0 = std::clamp(int(std::floor(fi)), 0, n - 1), j0 = std::clamp(int(std::floor(fj)), 0, n - 1);
   int i1 = std::min(i0 + 1, n - 1), j1 = std::min(j0 + 1, n - 1);
   const float* map = &shadow_[size_t(camera) * size_t(n) * size_t(n)];
@@ -118,13 +145,15 @@ bool DepthSource::visible(int64_t camera, const ImagePoint& p) const {
 int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const {
   const LightPack& pack = slabs_->pack();
   struct Option {
-    double cosine;
-    int64_t camera;
-    int order;
-    glm::dvec3 direction;
+    double key;  // signed_square of the cosine of the camera's angle, within rounding
+    int32_t camera;
+    int32_t order;
   };
+  // Room for every camera of every slab's 4 x 4 window: written whether it passes the gate
+  // or not, so that the loop below has no branch on it.
   thread_local std::vector<Option> options;
-  options.clear();
+  if (options.size() < 16 * pack.slabs.size() + 1) options.resize(16 * pack.slabs.size() + 1);
+  size_t found = 0;
   int order = 0;
   for (size_t k = 0; k < pack.slabs.size(); ++k) {
     const SlabGeometry& g = slabs_->geometry()[k];
@@ -153,35 +182,70 @@ int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candi
       for (int v = v0; v <= v1; ++v) {
         int64_t ci = rig_.index(int(k), u, v);
         if (ci < 0) continue;
-        glm::dvec3 dir;
-        if (!rig_.direction_to(rig_.cameras()[size_t(ci)], x, &dir)) continue;
-        // A cosine below the limit's by more than rounding (1e-9) means an angle above it.
-        const double cosine = glm::dot(dir, d);
-        if (cosine >= cos_max_angle_ - 1e-9) options.push_back({cosine, ci, order, dir});
-        ++order;
+        const SourceCamera& cam = rig_.cameras()[size_t(ci)];
+        double key;
+        if (cam.orthographic) {
+          key = signed_square(glm::dot(cam.axis, d));
+        } else {
+          const glm::dvec3 to = x - cam.position;
+          const double length2 = glm::dot(to, to);
+          if (!(length2 > 0) || !std::isfinite(length2)) continue;  // where direction_to() fails
+          key = signed_square(glm::dot(to, d)) / length2;
+        }
+        options[found] = {key, int32_t(ci), int32_t(order++)};
+        found += key >= gate_key_;
       }
   }
   // The result is the first `capacity` of the cameras that count, ordered by angle and then by
-  // the order met above: the same whatever order they are tried in. Tried from the largest
-  // cosine down, the rest are ruled out by their cosines alone once the list is full, before
-  // atan2, the projection and the occlusion test.
-  std::sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.cosine > b.cosine; });
+  // the order met above, whatever order they are tried in. Tried from the largest cosine down,
+  // the rest are ruled out by their cosines alone once the list is full (more than rounding,
+  // 1e-9, below the last one's), before the projection, atan2 and the occlusion test.
+  const int n = shadow_size_;
   int count = 0;
-  for (const Option& o : options) {
-    if (count == capacity && o.cosine < out[count - 1].cosine - 1e-9) break;
-    const double angle = angle_between(o.direction, d);
-    if (!(angle <= max_angle_)) continue;
-    auto precedes = [&](const Candidate& c) { return c.angle < angle || (c.angle == angle && c.order < o.order); };
-    if (count == capacity && precedes(out[count - 1])) continue;
+  double cut = -kHugeKey;  // keys below it cannot come before the list's last
+  for (size_t next = 0; next < found; ++next) {
+    // The largest key left (a full sort would order many that are never tried).
+    size_t best = next;
+    double best_key = options[next].key;
+    for (size_t i = next + 1; i < found; ++i) {
+      const bool larger = options[i].key > best_key;
+      best = larger ? i : best;
+      best_key = larger ? options[i].key : best_key;
+    }
+    std::swap(options[next], options[best]);
+    const Option& o = options[next];
+    if (count == capacity && o.key < cut) break;
+    const SourceCamera& cam = rig_.cameras()[size_t(o.camera)];
+    // The rig's projective shortcut decides whether x is in the image, and the occlusion
+    // texels, unless it is within rounding of an edge: there project() does.
     ImagePoint p;
-    if (!rig_.project(rig_.cameras()[size_t(o.camera)], x, &p)) continue;
+    CameraRig::Seen seen = rig_.sees(size_t(o.camera), x, &p);
+    if (seen == CameraRig::Seen::kNo) continue;
+    if (seen == CameraRig::Seen::kYes && !shadow_.empty()) {
+      double fi, fj;
+      shadow_position(o.camera, p.s, p.t, &fi, &fj);
+      auto near_whole = [](double f) {
+        double frac = f - std::floor(f);
+        return frac < CameraRig::kSeenGuard || frac > 1 - CameraRig::kSeenGuard;
+      };
+      if (near_whole(fi) || near_whole(fj)) seen = CameraRig::Seen::kUnsure;
+      else  // the texels are read after the tests below: start loading them now
+        __builtin_prefetch(&shadow_[(size_t(o.camera) * size_t(n) + size_t(std::clamp(int(std::floor(fj)), 0, n - 1))) *
+                                        size_t(n) + size_t(std::clamp(int(std::floor(fi)), 0, n - 1))]);
+    }
+    if (seen == CameraRig::Seen::kUnsure && !rig_.project(cam, x, &p)) continue;
+    const Candidate c{angle_between(p.direction, d), o.camera, o.order, p.s, p.t, glm::dot(p.direction, d)};
+    if (!(c.angle <= max_angle_)) continue;
+    auto precedes = [&](const Candidate& e) { return e.angle < c.angle || (e.angle == c.angle && e.order < c.order); };
+    if (count == capacity && precedes(out[count - 1])) continue;
     if (!visible(o.camera, p)) continue;
     int pos = count < capacity ? count++ : capacity - 1;
     while (pos > 0 && !precedes(out[pos - 1])) {
       out[pos] = out[pos - 1];
       --pos;
     }
-    out[pos] = Candidate{angle, o.camera, p.s, p.t, o.cosine, o.order};
+    out[pos] = c;
+    if (count == capacity) cut = signed_square(out[count - 1].cosine - 1e-9) - 1e-12;
   }
   return count;
 }
@@ -199,42 +263,58 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
   int n = nearest_cameras(x, d, cand, k + 1);
   if (n == 0) return slabs_->sample_one(ray);
 
-  if (options_.refine_steps > 0) {
-    // Photo-consistency along the ray, with the cameras chosen at the proxy's surface.
+  if (options_.refine_steps > 0 && std::min(n, k) >= 2) {
+    // Photo-consistency along the ray, with the cameras chosen at the proxy's surface. One
+    // camera at a time (its image stays in cache along the ray), each depth's sums still
+    // taken in camera order.
     const double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
-    const int m = std::min(n, k);
-    double best_cost = std::numeric_limits<double>::infinity(), best_lambda = lambda;
-    for (int step = 0; step <= options_.refine_steps && m >= 2; ++step) {
-      double l = lambda + range * step / options_.refine_steps;
-      glm::dvec3 y = ray.origin + d * l;
-      double sum[3] = {0, 0, 0}, sq = 0;
-      int seen = 0;
-      for (int i = 0; i < m; ++i) {
-        ImagePoint p;
-        if (!rig_.project(rig_.cameras()[size_t(cand[i].camera)], y, &p)) continue;
-        float c[4];
-        rig_.fetch(rig_.cameras()[size_t(cand[i].camera)], p.s, p.t, c);
-        for (int ch = 0; ch < 3; ++ch) {
-          sum[ch] += c[ch];
-          sq += double(c[ch]) * c[ch];
+    const int m = std::min(n, k), steps = options_.refine_steps;
+    double sum[257][3], sq[257];
+    int seen[257];
+    for (int step = 0; step <= steps; ++step) {
+      sum[step][0] = sum[step][1] = sum[step][2] = sq[step] = 0;
+      seen[step] = 0;
+    }
+    double depth[257], s_at[257], t_at[257];
+    CameraRig::Seen seen_at[257];
+    for (int step = 0; step <= steps; ++step) depth[step] = lambda + range * step / steps;
+    for (int i = 0; i < m; ++i) {
+      const SourceCamera& cam = rig_.cameras()[size_t(cand[i].camera)];
+      rig_.sees_along(size_t(cand[i].camera), ray.origin, d, depth, steps + 1, 0.0, seen_at, s_at, t_at);
+      for (int step = 0; step <= steps; ++step) {
+        if (seen_at[step] == CameraRig::Seen::kNo) continue;
+        if (seen_at[step] == CameraRig::Seen::kUnsure) {
+          ImagePoint p;
+          if (!rig_.project(cam, ray.origin + d * depth[step], &p)) continue;
+          s_at[step] = p.s;
+          t_at[step] = p.t;
         }
-        ++seen;
+        float c[4];
+        rig_.fetch(cam, s_at[step], t_at[step], c);
+        for (int ch = 0; ch < 3; ++ch) {
+          sum[step][ch] += c[ch];
+          sq[step] += double(c[ch]) * c[ch];
+        }
+        ++seen[step];
       }
-      if (seen < 2) continue;
-      double var = sq / seen;
-      for (double s : sum) var -= (s / seen) * (s / seen);
+    }
+    double best_cost = std::numeric_limits<double>::infinity(), best_lambda = lambda;
+    for (int step = 0; step <= steps; ++step) {
+      if (seen[step] < 2) continue;
+      double var = sq[step] / seen[step];
+      for (double s : sum[step]) var -= (s / seen[step]) * (s / seen[step]);
       // A small pull towards the proxy's surface decides flat (textureless) stretches.
       double cost = var + 1e-5 * step;
       if (cost < best_cost) {
         best_cost = cost;
-        best_lambda = l;
+        best_lambda = depth[step];
       }
     }
     if (best_lambda != lambda) {
       x = ray.origin + d * best_lambda;
       for (int i = 0; i < n; ++i) {
         ImagePoint p;
-        if (rig_.project(rig_.cameras()[size_t(cand[i].camera)], x, &p, 1.0)) {
+        if (sees(cand[i].camera, x, 1.0, &p)) {
           cand[i].s = p.s;
           cand[i].t = p.t;
         }

@@ -5,6 +5,7 @@
 // assumes every surface lies on the st plane, which ghosts whatever does not.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <memory>
 #include <vector>
@@ -48,13 +49,16 @@ class DepthSource final : public RadianceSource {
   DepthSource(std::shared_ptr<const SlabSource> slabs, VoxelGrid proxy, const DepthResampleOptions& options);
   struct Candidate {
     double angle;
-    int64_t camera;
-    double s, t;
-    double cosine;  // of the angle, as computed from the directions
-    int order;      // among the cameras met, in the order of the search (breaks ties)
+    int32_t camera;
+    int32_t order;  // among the cameras met, in the order of the search (breaks ties)
+    double s, t;    // where it sees x (CameraRig::sees(), within rounding of project())
+    double cosine;  // of the angle (the dot product atan2 takes)
   };
-  // The k + 1 cameras nearest in angle that see x (sorted; ties by slab, u, v); returns how many.
+  // The k + 1 cameras nearest in angle that see x (sorted; ties by slab, u, v); returns how
+  // many.
   int nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const;
+  bool sees(int64_t camera, const glm::dvec3& point, double margin, ImagePoint* p) const;
+  void shadow_position(int64_t camera, double s, double t, double* fi, double* fj) const;
   bool visible(int64_t camera, const ImagePoint& p) const;
 
   std::shared_ptr<const SlabSource> slabs_;
@@ -63,8 +67,10 @@ class DepthSource final : public RadianceSource {
   DepthResampleOptions options_;
   int shadow_size_ = 0;
   std::vector<float> shadow_;  // per camera shadow_size_^2 distances to the first proxy hit
+  std::vector<std::array<int, 2>> image_size_;  // per camera ns, nt
   double max_angle_ = 0;
   double cos_max_angle_ = 1;
+  double gate_key_ = -1;  // smallest signed square cosine a camera may have
   mutable std::atomic<uint64_t> hits_{0};
 };
 
