@@ -5,19 +5,27 @@
 // sphere from a few vertices of the fitted positional sphere.
 //   BM_Carve       fit_visual_hull (both carves), one thread
 //   BM_ShadowMaps  DepthSource::Create (the occlusion maps), one thread
-//   BM_Sample      DepthSource::sample and SlabSource::sample; depth_over_quad is their ratio
-// Arguments: cameras per slab side, pixels per image side.
+//   BM_FirstHit    VoxelGrid::first_hit (the proxy walk) on the same rays
+//   BM_Sample      DepthSource::sample (with slf convert's options) and SlabSource::sample;
+//                  depth_over_quad is their ratio, hit_ns / miss_ns the depth cost of rays that
+//                  meet / miss the proxy
+// Arguments: cameras per slab side, pixels per image side; 0, 0 is the source that
+// SLF_BENCH_DEPTH_LID names (e.g. a cube from slf render-scene --cube), if set.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <map>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include <glm/geometric.hpp>
 
+#include "converters/depth/conversion.h"
 #include "converters/depth/depth_source.h"
 #include "converters/depth/visual_hull.h"
 #include "converters/field_builder.h"
@@ -56,10 +64,11 @@ glm::vec4 ball_colour(const glm::dvec3& o, const glm::dvec3& d) {
 
 struct Cube {
   std::shared_ptr<const SlabSource> slabs;
+  glm::dvec3 box_lo{-1.0}, box_hi{1.0};  // the carve's search box
   HullFit fit;
   std::unique_ptr<DepthSource> depth;
   std::vector<Ray> rays;
-  size_t per_vertex = 0;  // directions per vertex: one sample() call each
+  size_t per_vertex = 0;  // directions per vertex
 };
 
 SilhouetteOptions silhouette_options() {
@@ -69,19 +78,24 @@ SilhouetteOptions silhouette_options() {
   return o;
 }
 
+// What slf convert samples with.
 DepthResampleOptions depth_options() {
-  DepthResampleOptions o;
+  DepthResampleOptions o = ConversionOptions{}.depth;
   o.threads = 1;
   o.progress = Progress::Mode::kQuiet;
   return o;
 }
 
-// Built once per (cameras, pixels) and kept: the benchmarks time their own stage only.
-Cube* cube(int cameras, int pixels) {
-  static std::map<std::pair<int, int>, std::unique_ptr<Cube>> cache;
-  auto& slot = cache[{cameras, pixels}];
-  if (slot) return slot.get();
-  auto c = std::make_unique<Cube>();
+// The search box of a conversion (prepare_conversion): the cube around the box-rule sphere.
+void search_box(const SlabSource& slabs, glm::dvec3* lo, glm::dvec3* hi) {
+  glm::dvec3 centre(0.0);
+  double radius = 1;
+  if (!derive_sphere(slabs, BuildOptions{}, &centre, &radius).ok()) return;
+  *lo = centre - glm::dvec3(radius);
+  *hi = centre + glm::dvec3(radius);
+}
+
+std::shared_ptr<const SlabSource> synthetic_cube(int cameras, int pixels) {
   auto pack = std::make_shared<LightPack>();
   int id = 0;
   for (const char* face : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
@@ -94,9 +108,32 @@ Cube* cube(int cameras, int pixels) {
   }
   auto src = SlabSource::Create(pack);
   if (!src.ok()) return nullptr;
-  c->slabs = std::shared_ptr<const SlabSource>(std::move(*src));
+  return std::shared_ptr<const SlabSource>(std::move(*src));
+}
+
+// SLF_BENCH_DEPTH_LID names a source of one's own (a rendered cube's cube.lid, say): the
+// benchmarks with arguments 0, 0 run on it.
+std::shared_ptr<const SlabSource> lid_source() {
+  const char* path = std::getenv("SLF_BENCH_DEPTH_LID");
+  if (!path) return nullptr;
+  auto pack = load_input(path);
+  if (!pack.ok()) return nullptr;
+  auto src = SlabSource::Create(std::make_shared<const LightPack>(std::move(*pack)));
+  if (!src.ok()) return nullptr;
+  return std::shared_ptr<const SlabSource>(std::move(*src));
+}
+
+// Built once per (cameras, pixels) and kept: the benchmarks time their own stage only.
+Cube* cube(int cameras, int pixels) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Cube>> cache;
+  auto& slot = cache[{cameras, pixels}];
+  if (slot) return slot.get();
+  auto c = std::make_unique<Cube>();
+  c->slabs = cameras > 0 ? synthetic_cube(cameras, pixels) : lid_source();
+  if (!c->slabs) return nullptr;
+  search_box(*c->slabs, &c->box_lo, &c->box_hi);
   CameraRig rig(*c->slabs);
-  auto fit = fit_visual_hull(rig, glm::dvec3(-1.8), glm::dvec3(1.8), silhouette_options());
+  auto fit = fit_visual_hull(rig, c->box_lo, c->box_hi, silhouette_options());
   if (!fit.ok() || !fit->fitted) return nullptr;
   c->fit = std::move(*fit);
   auto depth = DepthSource::Create(c->slabs, c->fit.proxy, depth_options());
@@ -119,7 +156,7 @@ Cube* cube(int cameras, int pixels) {
 
 Cube* cube_or_skip(benchmark::State& state) {
   Cube* c = cube(int(state.range(0)), int(state.range(1)));
-  if (!c) state.SkipWithError("the synthetic cube did not fit");
+  if (!c) state.SkipWithError("the cube did not load or fit");
   return c;
 }
 
@@ -132,7 +169,7 @@ void BM_Carve(benchmark::State& state) {
   uint64_t kept = 0;
   for (auto _ : state) {
     const double t0 = cpu_ns();
-    auto fit = fit_visual_hull(rig, glm::dvec3(-1.8), glm::dvec3(1.8), silhouette_options());
+    auto fit = fit_visual_hull(rig, c->box_lo, c->box_hi, silhouette_options());
     ns += cpu_ns() - t0;
     ++n;
     if (!fit.ok() || fit->proxy.occupied_count() != c->fit.proxy.occupied_count()) {
@@ -163,41 +200,83 @@ void BM_ShadowMaps(benchmark::State& state) {
   state.counters["create_ms"] = ns / double(n) * 1e-6;
 }
 
-void BM_Sample(benchmark::State& state) {
+// The proxy walk alone (VoxelGrid::first_hit) on the same rays.
+void BM_FirstHit(benchmark::State& state) {
   Cube* c = cube_or_skip(state);
   if (!c) return;
-  // One call per vertex, as build_field makes them.
-  const size_t per = c->per_vertex;
-  std::vector<RaySample> out(c->rays.size());
-  double depth_ns = 0, quad_ns = 0;
-  int64_t n = 0;
-  const uint64_t hits0 = c->depth->proxy_hits();
+  const VoxelGrid& proxy = c->depth->proxy();
+  double ns = 0;
+  int64_t n = 0, hits = 0;
   for (auto _ : state) {
     const double t0 = cpu_ns();
-    for (size_t b = 0; b < c->rays.size(); b += per)
-      c->depth->sample(std::span<const Ray>(c->rays).subspan(b, per), std::span<RaySample>(out).subspan(b, per));
-    benchmark::DoNotOptimize(out.data());
-    const double t1 = cpu_ns();
-    for (size_t b = 0; b < c->rays.size(); b += per)
-      c->slabs->sample(std::span<const Ray>(c->rays).subspan(b, per), std::span<RaySample>(out).subspan(b, per));
-    benchmark::DoNotOptimize(out.data());
-    const double t2 = cpu_ns();
-    depth_ns += t1 - t0;
-    quad_ns += t2 - t1;
+    for (const Ray& r : c->rays) {
+      double lambda;
+      hits += proxy.first_hit(r.origin, r.direction, 0.0, std::numeric_limits<double>::infinity(), &lambda);
+      benchmark::DoNotOptimize(lambda);
+    }
+    ns += cpu_ns() - t0;
     n += int64_t(c->rays.size());
   }
   state.SetItemsProcessed(n);
-  state.counters["depth_ns_per_ray"] = depth_ns / double(n);
+  state.counters["walk_ns_per_ray"] = ns / double(n);
+  state.counters["hit_share"] = double(hits) / double(n);
+}
+
+void BM_Sample(benchmark::State& state) {
+  Cube* c = cube_or_skip(state);
+  if (!c) return;
+  // The rays that meet the proxy and the rest, apart: their costs differ tenfold.
+  std::vector<Ray> hit, miss;
+  for (const Ray& r : c->rays) {
+    double lambda;
+    (c->depth->proxy().first_hit(r.origin, r.direction, 0.0, std::numeric_limits<double>::infinity(), &lambda)
+         ? hit
+         : miss)
+        .push_back(r);
+  }
+  std::vector<RaySample> out(c->rays.size());
+  double hit_ns = 0, miss_ns = 0, quad_ns = 0;
+  int64_t n = 0;
+  for (auto _ : state) {
+    const double t0 = cpu_ns();
+    c->depth->sample(hit, std::span<RaySample>(out).first(hit.size()));
+    const double t1 = cpu_ns();
+    c->depth->sample(miss, std::span<RaySample>(out).first(miss.size()));
+    const double t2 = cpu_ns();
+    c->slabs->sample(c->rays, out);
+    benchmark::DoNotOptimize(out.data());
+    const double t3 = cpu_ns();
+    hit_ns += t1 - t0;
+    miss_ns += t2 - t1;
+    quad_ns += t3 - t2;
+    n += int64_t(c->rays.size());
+  }
+  const double iterations = double(n) / double(c->rays.size());
+  state.SetItemsProcessed(n);
+  state.counters["depth_ns_per_ray"] = (hit_ns + miss_ns) / double(n);
   state.counters["quad_ns_per_ray"] = quad_ns / double(n);
-  state.counters["depth_over_quad"] = depth_ns / quad_ns;
-  state.counters["proxy_hit_share"] = double(c->depth->proxy_hits() - hits0) / double(n);
+  state.counters["depth_over_quad"] = (hit_ns + miss_ns) / quad_ns;
+  state.counters["hit_share"] = double(hit.size()) / double(c->rays.size());
+  state.counters["hit_ns"] = hit.empty() ? 0.0 : hit_ns / iterations / double(hit.size());
+  state.counters["miss_ns"] = miss.empty() ? 0.0 : miss_ns / iterations / double(miss.size());
 }
 
 // The larger cube is the fidelity benchmark's (8 x 8 cameras of 128 px); the smaller one
 // keeps a reduced run short.
-BENCHMARK(BM_Carve)->Args({4, 64})->Args({8, 128})->ArgNames({"cameras", "pixels"})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_ShadowMaps)->Args({4, 64})->Args({8, 128})->ArgNames({"cameras", "pixels"})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_Sample)->Args({4, 64})->Args({8, 128})->ArgNames({"cameras", "pixels"})->Unit(benchmark::kMillisecond);
+void register_all() {
+  std::vector<std::pair<int, int>> cubes = {{4, 64}, {8, 128}};
+  if (std::getenv("SLF_BENCH_DEPTH_LID")) cubes.push_back({0, 0});
+  for (auto [cameras, pixels] : cubes) {
+    const std::vector<int64_t> args = {cameras, pixels};
+    const std::vector<std::string> names = {"cameras", "pixels"};
+    // One run each of the carve and the maps: they take long, and what they compute is checked.
+    benchmark::RegisterBenchmark("BM_Carve", BM_Carve)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond)->Iterations(1);
+    benchmark::RegisterBenchmark("BM_ShadowMaps", BM_ShadowMaps)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond)->Iterations(1);
+    benchmark::RegisterBenchmark("BM_FirstHit", BM_FirstHit)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("BM_Sample", BM_Sample)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond);
+  }
+}
+const bool kRegistered = (register_all(), true);
 
 }  // namespace
 }  // namespace slf
