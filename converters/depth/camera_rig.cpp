@@ -168,6 +168,32 @@ void CameraRig::make_projective(const SourceCamera& camera, View* v) const {
       }
 }
 
+// The matrix's part of sees(): s, t and the verdict, the camera's tests before it passed.
+inline CameraRig::Seen CameraRig::matrix_verdict(const View& v, const glm::dvec3& point, double margin, double* s,
+                                                 double* t) const {
+  if (!v.projective) return Seen::kUnsure;
+  const glm::dvec3 q = point - v.origin;
+  // W's rounding is about 1e-16 of the sum of its terms' sizes.
+  const double w_scale = std::fabs(v.m[0][2] * q.x) + std::fabs(v.m[1][2] * q.y) + std::fabs(v.m[2][2] * q.z) +
+                         std::fabs(v.offset.z);
+  return image_verdict(v, v.m * q + v.offset, 1e-9 * w_scale, margin, s, t);
+}
+
+// (X, Y, W) to s, t and the verdict: W must be positive by more than `w_tolerance`, and the
+// point inside the image (with `margin`) by more than kSeenGuard.
+inline CameraRig::Seen CameraRig::image_verdict(const View& v, const glm::dvec3& h, double w_tolerance, double margin,
+                                                double* s, double* t) const {
+  if (!(h.z > w_tolerance)) return h.z < -w_tolerance ? Seen::kNo : Seen::kUnsure;
+  const double inv_w = 1.0 / h.z;
+  *s = h.x * inv_w;
+  *t = h.y * inv_w;
+  if (!std::isfinite(*s) || !std::isfinite(*t)) return Seen::kUnsure;
+  const double lo = -0.5 - margin, s_hi = v.ns - 0.5 + margin, t_hi = v.nt - 0.5 + margin, g = kSeenGuard;
+  if (*s < lo - g || *s > s_hi + g || *t < lo - g || *t > t_hi + g) return Seen::kNo;
+  if (*s < lo + g || *s > s_hi - g || *t < lo + g || *t > t_hi - g) return Seen::kUnsure;
+  return Seen::kYes;
+}
+
 CameraRig::Seen CameraRig::sees(size_t camera, const glm::dvec3& point, ImagePoint* out, double margin) const {
   return sees_with(views_[camera], cameras_[camera], point, out, margin);
 }
@@ -196,56 +222,57 @@ CameraRig::Seen CameraRig::sees_with(const View& v, const SourceCamera& camera, 
   return matrix_verdict(v, point, margin, &out->s, &out->t);
 }
 
-// The matrix's part of sees(): s, t and the verdict, the camera's tests before it passed.
-CameraRig::Seen CameraRig::matrix_verdict(const View& v, const glm::dvec3& point, double margin, double* s,
-                                          double* t) const {
-  if (!v.projective) return Seen::kUnsure;
-  const glm::dvec3 q = point - v.origin;
-  const glm::dvec3 h = v.m * q + v.offset;
-  // W's rounding is about 1e-16 of the sum of its terms' sizes.
-  const double w_scale = std::fabs(v.m[0][2] * q.x) + std::fabs(v.m[1][2] * q.y) + std::fabs(v.m[2][2] * q.z) +
-                         std::fabs(v.offset.z);
-  if (!(h.z > 1e-9 * w_scale)) return h.z < -1e-9 * w_scale ? Seen::kNo : Seen::kUnsure;
-  const double inv_w = 1.0 / h.z;
-  *s = h.x * inv_w;
-  *t = h.y * inv_w;
-  if (!std::isfinite(*s) || !std::isfinite(*t)) return Seen::kUnsure;
-  const double lo = -0.5 - margin, s_hi = v.ns - 0.5 + margin, t_hi = v.nt - 0.5 + margin, g = kSeenGuard;
-  if (*s < lo - g || *s > s_hi + g || *t < lo - g || *t > t_hi + g) return Seen::kNo;
-  if (*s < lo + g || *s > s_hi - g || *t < lo + g || *t > t_hi - g) return Seen::kUnsure;
-  return Seen::kYes;
-}
-
+// Along a line the matrix's numerators and the plane's side are linear in lambda: a few
+// multiply-adds per point. Sizes that bound rounding are taken once for the whole segment
+// (|terms| summed are convex in lambda, so the segment's ends bound them).
 void CameraRig::sees_along(size_t camera, const glm::dvec3& origin, const glm::dvec3& direction,
                            const double* lambda, int count, double margin, Seen* seen, double* s, double* t) const {
   const SourceCamera& c = cameras_[camera];
   const View& v = views_[camera];
+  if (count <= 0) return;
+  if (!v.projective || (c.orthographic && !(std::fabs(v.ortho_denom) > 1e-12))) {
+    std::fill(seen, seen + count, v.projective ? Seen::kNo : Seen::kUnsure);
+    return;
+  }
+  double l_lo = lambda[0], l_hi = lambda[0];
+  for (int i = 1; i < count; ++i) {
+    l_lo = std::min(l_lo, lambda[i]);
+    l_hi = std::max(l_hi, lambda[i]);
+  }
+  const glm::dvec3 q0 = origin - v.origin;
+  const glm::dvec3 h0 = v.m * q0 + v.offset, hd = v.m * direction;
+  auto w_scale = [&](double l) {
+    const glm::dvec3 q = q0 + direction * l;
+    return std::fabs(v.m[0][2] * q.x) + std::fabs(v.m[1][2] * q.y) + std::fabs(v.m[2][2] * q.z) + std::fabs(v.offset.z);
+  };
+  // Larger than the per-point tolerance: W's incremental form rounds a little differently.
+  const double w_tolerance = 1e-9 * (std::max(w_scale(l_lo), w_scale(l_hi)) + std::fabs(h0.z) + std::fabs(hd.z) * std::max(std::fabs(l_lo), std::fabs(l_hi)));
+  // project()'s tests before the plane, sure ones only: the point is not the camera and (onto
+  // a finite plane) its direction's cosine with the plane's normal is well above 1e-12, of
+  // the sign that puts the plane ahead.
+  const bool perspective = !c.orthographic, finite_st = !v.st->at_infinity();
+  const glm::dvec3 to0 = origin - c.position;
+  const double sign = v.plane_offset < 0 ? -1.0 : 1.0, f0 = sign * glm::dot(v.normal, to0),
+               fd = sign * glm::dot(v.normal, direction), r0 = glm::length(to0), rd = glm::length(direction);
   for (int i = 0; i < count; ++i) {
-    const glm::dvec3 y = origin + direction * lambda[i];
-    if (c.orthographic) {
-      if (!(std::fabs(v.ortho_denom) > 1e-12)) {
-        seen[i] = Seen::kNo;
-        continue;
-      }
-    } else {
-      // project()'s tests, sure ones only: the point is not the camera, and (onto a finite
-      // plane) its direction's cosine with the plane's normal is well above 1e-12 and of the
-      // sign that puts the plane ahead.
-      const glm::dvec3 to = y - c.position;
-      const double length2 = glm::dot(to, to);
-      if (!(length2 > 0) || !std::isfinite(length2)) {
-        seen[i] = Seen::kNo;
-        continue;
-      }
-      if (!v.st->at_infinity()) {
-        const double f = glm::dot(v.normal, to) * (v.plane_offset < 0 ? -1.0 : 1.0);
-        if (!(v.plane_offset != 0 && f > 0 && f * f > 1e-18 * length2)) {
-          seen[i] = Seen::kUnsure;
+    const double l = lambda[i];
+    if (perspective) {
+      if (finite_st) {
+        const double f = f0 + l * fd, r = r0 + std::fabs(l) * rd;  // r >= |point - position|
+        if (!(v.plane_offset != 0 && f > 0 && f * f > 1e-18 * r * r)) {
+          seen[i] = v.plane_offset != 0 && f < -1e-9 * r ? Seen::kNo : Seen::kUnsure;  // plane behind
+          continue;
+        }
+      } else {
+        const glm::dvec3 to = to0 + direction * l;
+        const double length2 = glm::dot(to, to);
+        if (!(length2 > 0) || !std::isfinite(length2)) {
+          seen[i] = Seen::kNo;
           continue;
         }
       }
     }
-    seen[i] = matrix_verdict(v, y, margin, &s[i], &t[i]);
+    seen[i] = image_verdict(v, h0 + hd * l, w_tolerance, margin, &s[i], &t[i]);
   }
 }
 

@@ -99,7 +99,9 @@ class CameraRig {
   void make_projective(const SourceCamera& camera, View* view) const;
   Seen sees_with(const View& view, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
                  double margin) const;
-  Seen matrix_verdict(const View& view, const glm::dvec3& point, double margin, double* s, double* t) const;
+  inline Seen matrix_verdict(const View& view, const glm::dvec3& point, double margin, double* s, double* t) const;
+  inline Seen image_verdict(const View& view, const glm::dvec3& h, double w_tolerance, double margin, double* s,
+                            double* t) const;
   bool project_with(const View& view, const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out,
                     double margin) const;
 
