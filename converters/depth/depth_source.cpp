@@ -109,16 +109,6 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
   return src;
 }
 
-// CameraRig::project() with the rig's projective shortcut where that is sure.
-bool DepthSource::sees(int64_t camera, const glm::dvec3& point, double margin, ImagePoint* p) const {
-  switch (rig_.sees(size_t(camera), point, p, margin)) {
-    case CameraRig::Seen::kYes: return true;
-    case CameraRig::Seen::kNo: return false;
-    case CameraRig::Seen::kUnsure: break;
-  }
-  return rig_.project(rig_.cameras()[size_t(camera)], point, p, margin);
-}
-
 // Continuous texel position of image point (s, t) in a camera's occlusion map.
 inline void DepthSource::shadow_position(int64_t camera, double s, double t, double* fi, double* fj) const {
   const int n = shadow_size_;
@@ -266,37 +256,52 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
   if (options_.refine_steps > 0 && std::min(n, k) >= 2) {
     // Photo-consistency along the ray, with the cameras chosen at the proxy's surface. One
     // camera at a time (its image stays in cache along the ray), each depth's sums still
-    // taken in camera order.
+    // taken in camera order; the first depth of every camera before the rest, so that their
+    // images' first reads miss the cache together rather than one after another.
     const double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
     const int m = std::min(n, k), steps = options_.refine_steps;
-    double sum[257][3], sq[257];
+    double sum[257][3], sq[257], depth[257];
     int seen[257];
     for (int step = 0; step <= steps; ++step) {
       sum[step][0] = sum[step][1] = sum[step][2] = sq[step] = 0;
       seen[step] = 0;
+      depth[step] = lambda + range * step / steps;
     }
-    double depth[257], s_at[257], t_at[257];
-    CameraRig::Seen seen_at[257];
-    for (int step = 0; step <= steps; ++step) depth[step] = lambda + range * step / steps;
-    for (int i = 0; i < m; ++i) {
+    // The colours camera i sees at depths first..last, into c[] (false where it does not).
+    auto colours = [&](int i, int first, int last, bool* ok, float (*c)[4]) {
+      double s_at[257], t_at[257];
+      CameraRig::Seen seen_at[257];
       const SourceCamera& cam = rig_.cameras()[size_t(cand[i].camera)];
-      rig_.sees_along(size_t(cand[i].camera), ray.origin, d, depth, steps + 1, 0.0, seen_at, s_at, t_at);
-      for (int step = 0; step <= steps; ++step) {
-        if (seen_at[step] == CameraRig::Seen::kNo) continue;
-        if (seen_at[step] == CameraRig::Seen::kUnsure) {
+      rig_.sees_along(size_t(cand[i].camera), ray.origin, d, depth + first, last - first + 1, 0.0, seen_at, s_at, t_at);
+      for (int j = 0; j <= last - first; ++j) {
+        ok[j] = seen_at[j] == CameraRig::Seen::kYes;
+        if (seen_at[j] == CameraRig::Seen::kUnsure) {
           ImagePoint p;
-          if (!rig_.project(cam, ray.origin + d * depth[step], &p)) continue;
-          s_at[step] = p.s;
-          t_at[step] = p.t;
+          ok[j] = rig_.project(cam, ray.origin + d * depth[first + j], &p);
+          s_at[j] = p.s;
+          t_at[j] = p.t;
         }
-        float c[4];
-        rig_.fetch(cam, s_at[step], t_at[step], c);
-        for (int ch = 0; ch < 3; ++ch) {
-          sum[step][ch] += c[ch];
-          sq[step] += double(c[ch]) * c[ch];
-        }
-        ++seen[step];
+        if (ok[j]) rig_.fetch(cam, s_at[j], t_at[j], c[j]);
       }
+    };
+    auto add = [&](int step, const float* c) {
+      for (int ch = 0; ch < 3; ++ch) {
+        sum[step][ch] += c[ch];
+        sq[step] += double(c[ch]) * c[ch];
+      }
+      ++seen[step];
+    };
+    bool ok0[16];
+    float c0[16][4];
+    for (int i = 0; i < m; ++i) colours(i, 0, 0, &ok0[i], &c0[i]);
+    for (int i = 0; i < m; ++i)
+      if (ok0[i]) add(0, c0[i]);
+    for (int i = 0; i < m && steps > 0; ++i) {
+      bool ok[256];
+      float c[256][4];
+      colours(i, 1, steps, ok, c);
+      for (int step = 1; step <= steps; ++step)
+        if (ok[step - 1]) add(step, c[step - 1]);
     }
     double best_cost = std::numeric_limits<double>::infinity(), best_lambda = lambda;
     for (int step = 0; step <= steps; ++step) {
@@ -313,10 +318,18 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
     if (best_lambda != lambda) {
       x = ray.origin + d * best_lambda;
       for (int i = 0; i < n; ++i) {
+        CameraRig::Seen seen_x;
+        double s_x, t_x;
+        rig_.sees_along(size_t(cand[i].camera), ray.origin, d, &best_lambda, 1, 1.0, &seen_x, &s_x, &t_x);
         ImagePoint p;
-        if (sees(cand[i].camera, x, 1.0, &p)) {
-          cand[i].s = p.s;
-          cand[i].t = p.t;
+        if (seen_x == CameraRig::Seen::kUnsure && rig_.project(rig_.cameras()[size_t(cand[i].camera)], x, &p, 1.0)) {
+          seen_x = CameraRig::Seen::kYes;
+          s_x = p.s;
+          t_x = p.t;
+        }
+        if (seen_x == CameraRig::Seen::kYes) {
+          cand[i].s = s_x;
+          cand[i].t = t_x;
         }
       }
     }

@@ -57,7 +57,6 @@ class DepthSource final : public RadianceSource {
   // The k + 1 cameras nearest in angle that see x (sorted; ties by slab, u, v); returns how
   // many.
   int nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candidate* out, int capacity) const;
-  bool sees(int64_t camera, const glm::dvec3& point, double margin, ImagePoint* p) const;
   void shadow_position(int64_t camera, double s, double t, double* fi, double* fj) const;
   bool visible(int64_t camera, const ImagePoint& p) const;
 
