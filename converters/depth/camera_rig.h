@@ -3,11 +3,9 @@
 // ask where a point of space falls in a camera's image; slab coordinates alone cannot say.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
 #include <vector>
 
-#include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
@@ -48,19 +46,6 @@ class CameraRig {
   // False if the point is behind the camera, on its horizon, or outside its image by more
   // than `margin` samples; never produces NaN.
   bool project(const SourceCamera& camera, const glm::dvec3& point, ImagePoint* out, double margin = 0.0) const;
-  // project()'s direction alone (the same value), and false where project() fails before it
-  // computes one: cheap, for ruling cameras out before projecting.
-  bool direction_to(const SourceCamera& camera, const glm::dvec3& point, glm::dvec3* direction) const {
-    if (camera.orthographic) {
-      *direction = camera.axis;
-      return true;
-    }
-    const glm::dvec3 to = point - camera.position;
-    const double distance = glm::length(to);
-    if (!(distance > 0) || !std::isfinite(distance)) return false;
-    *direction = to / distance;
-    return true;
-  }
   // How sure sees() is of project()'s answer.
   enum class Seen : uint8_t { kNo, kYes, kUnsure };
   static constexpr double kSeenGuard = 1e-6;  // samples

@@ -179,7 +179,7 @@ int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candi
         } else {
           const glm::dvec3 to = x - cam.position;
           const double length2 = glm::dot(to, to);
-          if (!(length2 > 0) || !std::isfinite(length2)) continue;  // where direction_to() fails
+          if (!(length2 > 0) || !std::isfinite(length2)) continue;  // where project() fails too
           key = signed_square(glm::dot(to, d)) / length2;
         }
         options[found] = {key, int32_t(ci), int32_t(order++)};
