@@ -140,8 +140,9 @@ bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction,
 }
 
 // A 3-D DDA from `start`. Where the distances say that every voxel within chessboard
-// distance d - 1 of this one is free (d >= 2), the walk leaps to where the ray leaves that
-// cube of voxels. The lambda of a hit is where the ray enters the voxel (at least t0),
+// distance d - 1 of this one is free, the walk leaps to where the ray leaves that cube of
+// voxels (from d = 3 on: a leap out of a 3^3 cube costs more than the steps it saves).
+// The lambda of a hit is where the ray enters the voxel (at least t0),
 // computed from the voxel itself: it does not depend on where the walk started or leapt.
 bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direction, const double (&inv)[3],
                                double start, double t0, double t1, double* lambda) const {
@@ -173,7 +174,7 @@ bool VoxelGrid::first_hit_from(const glm::dvec3& origin, const glm::dvec3& direc
         hit = true;
         break;
       }
-      if (d >= 2) {
+      if (d >= 3) {
         double exit = std::numeric_limits<double>::infinity();
         for (int a = 0; a < 3; ++a)
           if (step[a]) exit = std::min(exit, plane(a, step[a] > 0 ? cell[a] + d : cell[a] - d + 1));
