@@ -140,9 +140,12 @@ int DepthSource::nearest_cameras(const glm::dvec3& x, const glm::dvec3& d, Candi
     int32_t order;
   };
   // Room for every camera of every slab's 4 x 4 window: written whether it passes the gate
-  // or not, so that the loop below has no branch on it.
-  thread_local std::vector<Option> options;
-  if (options.size() < 16 * pack.slabs.size() + 1) options.resize(16 * pack.slabs.size() + 1);
+  // or not, so that the loop below has no branch on it. On the stack for a few slabs (a
+  // thread_local buffer costs a TLS lookup per call in position-independent code).
+  const size_t room = 16 * pack.slabs.size() + 1;
+  Option stack_options[16 * 8 + 1];
+  std::vector<Option> heap_options(room > std::size(stack_options) ? room : 0);
+  Option* options = heap_options.empty() ? stack_options : heap_options.data();
   size_t found = 0;
   int order = 0;
   for (size_t k = 0; k < pack.slabs.size(); ++k) {
