@@ -28,7 +28,7 @@ struct FidelityBenchOptions {
   int cube_pixels = 0;              // 0: 128 (small: 64)
   std::string out_dir;              // report.json / report.md; empty: print the markdown
   std::string check;                // a committed report to compare PSNR with
-  double psnr_tolerance = 0.5;
+  double psnr_tolerance = 0.3;
   int threads = 0;
   Progress::Mode progress = Progress::Mode::kAuto;
 };
