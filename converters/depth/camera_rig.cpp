@@ -222,6 +222,28 @@ CameraRig::Seen CameraRig::sees_with(const View& v, const SourceCamera& camera, 
   return matrix_verdict(v, point, margin, &out->s, &out->t);
 }
 
+// sees() without the direction and distance: the plane's side from a dot product, no division.
+CameraRig::Seen CameraRig::sees_point(size_t camera, const glm::dvec3& point, double margin, double* s,
+                                      double* t) const {
+  const SourceCamera& c = cameras_[camera];
+  const View& v = views_[camera];
+  if (c.orthographic) {
+    if (!(std::fabs(v.ortho_denom) > 1e-12)) return Seen::kNo;
+  } else {
+    const glm::dvec3 to = point - c.position;
+    const double length2 = glm::dot(to, to);
+    if (!(length2 > 0) || !std::isfinite(length2)) return Seen::kNo;
+    if (!v.st->at_infinity()) {
+      // The direction's cosine with the plane's normal well above 1e-12, of the sign that
+      // puts the plane ahead; well below zero, the plane is behind.
+      const double f = glm::dot(v.normal, to) * (v.plane_offset < 0 ? -1.0 : 1.0);
+      if (!(v.plane_offset != 0 && f > 0 && f * f > 1e-18 * length2))
+        return v.plane_offset != 0 && f < 0 && f * f > 1e-18 * length2 ? Seen::kNo : Seen::kUnsure;
+    }
+  }
+  return matrix_verdict(v, point, margin, s, t);
+}
+
 // Along a line the matrix's numerators and the plane's side are linear in lambda: a few
 // multiply-adds per point. Sizes that bound rounding are taken once for the whole segment
 // (|terms| summed are convex in lambda, so the segment's ends bound them).

@@ -55,6 +55,8 @@ class CameraRig {
   // distance exactly and its s, t within about 1e-9 samples. kUnsure within kSeenGuard samples
   // of the image's edge, near a horizon, or for a camera without a matrix: ask project().
   Seen sees(size_t camera, const glm::dvec3& point, ImagePoint* out, double margin = 0.0) const;
+  // sees() for image indices alone: s, t where it is kYes.
+  Seen sees_point(size_t camera, const glm::dvec3& point, double margin, double* s, double* t) const;
   // sees() for the points origin + lambda[i] * direction, i < count, image indices alone:
   // seen[i], and s[i], t[i] where it is kYes.
   void sees_along(size_t camera, const glm::dvec3& origin, const glm::dvec3& direction, const double* lambda,
