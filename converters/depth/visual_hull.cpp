@@ -483,30 +483,29 @@ Silhouette make_silhouette(const CameraRig& rig, const SourceCamera& c, const Ba
         if (x == 0 || t == 0 || x == d.ns - 1 || t == d.nt - 1) s.closed = false;
       }
     }
-  // Chessboard distance transform, two passes.
-  auto at = [&](int x, int t) -> uint16_t& { return s.distance[size_t(t) * d.ns + x]; };
-  for (int t = 0; t < d.nt; ++t)
+  // Chessboard distance transform, two passes. Each row takes the row before it (independent
+  // along the row, so vectorised), then its own left (right) neighbour: the same minima as
+  // taking all four neighbours sample by sample.
+  auto row = [&](int t) { return &s.distance[size_t(t) * d.ns]; };
+  auto from_row = [&](uint16_t* r, const uint16_t* prev) {
     for (int x = 0; x < d.ns; ++x) {
-      uint16_t v = at(x, t);
-      if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t) + 1));
-      if (t > 0) {
-        v = std::min<uint16_t>(v, uint16_t(at(x, t - 1) + 1));
-        if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t - 1) + 1));
-        if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t - 1) + 1));
-      }
-      at(x, t) = std::min<uint16_t>(v, kFar);
+      uint16_t m = prev[x];
+      if (x > 0) m = std::min(m, prev[x - 1]);
+      if (x + 1 < d.ns) m = std::min(m, prev[x + 1]);
+      r[x] = std::min<uint16_t>(r[x], uint16_t(m + 1));
     }
-  for (int t = d.nt - 1; t >= 0; --t)
-    for (int x = d.ns - 1; x >= 0; --x) {
-      uint16_t v = at(x, t);
-      if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t) + 1));
-      if (t + 1 < d.nt) {
-        v = std::min<uint16_t>(v, uint16_t(at(x, t + 1) + 1));
-        if (x + 1 < d.ns) v = std::min<uint16_t>(v, uint16_t(at(x + 1, t + 1) + 1));
-        if (x > 0) v = std::min<uint16_t>(v, uint16_t(at(x - 1, t + 1) + 1));
-      }
-      at(x, t) = std::min<uint16_t>(v, kFar);
-    }
+  };
+  for (int t = 0; t < d.nt; ++t) {
+    uint16_t* r = row(t);
+    if (t > 0) from_row(r, row(t - 1));
+    for (int x = 1; x < d.ns; ++x) r[x] = std::min<uint16_t>(r[x], uint16_t(r[x - 1] + 1));
+  }
+  for (int t = d.nt - 1; t >= 0; --t) {
+    uint16_t* r = row(t);
+    if (t + 1 < d.nt) from_row(r, row(t + 1));
+    for (int x = d.ns - 2; x >= 0; --x) r[x] = std::min<uint16_t>(r[x], uint16_t(r[x + 1] + 1));
+  }
+  auto at = [&](int x, int t) { return row(t)[x]; };
   // Samples per unit length of a voxel seen from the camera: at distance r a length h covers
   // h * D / (r * pixel) samples on the st quad at distance D (orthographic: h / pixel).
   double pixel = rig.pixel_size(c.slab);
@@ -569,31 +568,37 @@ class Carver {
   enum class Verdict { kKeepsAll, kRejectsAll, kMixed };
 
   // Whether camera c sees q (project() with no margin), through the rig's projective
-  // shortcut where that is sure; `exact_indices` asks for s and t whose rounding to whole
-  // samples is project()'s too.
-  bool sees(const Camera& c, const glm::dvec3& q, ImagePoint* p, bool exact_indices) const {
-    switch (rig_.sees(c.index, q, p, 0.0)) {
+  // shortcut where that is sure, and where; `exact_indices` asks for s and t whose rounding
+  // to whole samples is project()'s too.
+  bool sees(const Camera& c, const glm::dvec3& q, double* s, double* t, bool exact_indices) const {
+    switch (rig_.sees_point(c.index, q, 0.0, s, t)) {
       case CameraRig::Seen::kNo: return false;
       case CameraRig::Seen::kYes:
-        if (!exact_indices || !(near_half(p->s) || near_half(p->t))) return true;
+        if (!exact_indices || !(near_half(*s) || near_half(*t))) return true;
         [[fallthrough]];
       case CameraRig::Seen::kUnsure: break;
     }
-    return rig_.project(*c.sil->camera, q, p, 0.0);
+    ImagePoint p;
+    if (!rig_.project(*c.sil->camera, q, &p, 0.0)) return false;
+    *s = p.s;
+    *t = p.t;
+    return true;
   }
   static bool near_half(double x) { return std::fabs(x - std::floor(x) - 0.5) < CameraRig::kSeenGuard; }
 
   // The per-voxel test of rule 1: true if camera c sees q and finds only background.
   bool rejects(const Camera& c, const glm::dvec3& q) const {
     const Silhouette& s = *c.sil;
-    ImagePoint p;
-    if (!sees(c, q, &p, true)) return false;
-    double r = s.camera->orthographic ? half_diag_ * s.footprint_scale
-                                      : half_diag_ * s.footprint_scale / std::max(p.distance, 1e-300);
+    double ps, pt;
+    if (!sees(c, q, &ps, &pt, true)) return false;
+    // project()'s distance, computed as it does.
+    double r = s.camera->orthographic
+                   ? half_diag_ * s.footprint_scale
+                   : half_diag_ * s.footprint_scale / std::max(glm::length(q - s.camera->position), 1e-300);
     // Oblique views stretch the footprint; 1.5 and one sample more keep the carve
     // conservative at anti-aliased edges.
     r = 1.5 * r + 1.0;
-    int is = std::clamp(int(std::lround(p.s)), 0, s.ns - 1), it = std::clamp(int(std::lround(p.t)), 0, s.nt - 1);
+    int is = std::clamp(int(std::lround(ps)), 0, s.ns - 1), it = std::clamp(int(std::lround(pt)), 0, s.nt - 1);
     return double(s.distance[size_t(it) * s.ns + is]) > r;
   }
 
@@ -602,8 +607,8 @@ class Carver {
     bool seen_closed = false, triangulated = false;
     glm::dvec3 first_axis(0.0);
     for (const Camera& c : cams_) {
-      ImagePoint p;
-      if (!sees(c, q, &p, false)) continue;
+      double ps, pt;
+      if (!sees(c, q, &ps, &pt, false)) continue;
       if (c.sil->closed) seen_closed = true;
       // Cameras that all look one way bound no depth, nor do two facing slabs: behind the
       // object their cones meet in spikes along the axis that no other slab sees. A voxel
