@@ -100,7 +100,10 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
           if (!src->proxy_.first_hit(r.origin, r.direction, 0.0, std::numeric_limits<double>::infinity(), &lambda))
             continue;
           ImagePoint p;
-          if (src->rig_.project(c, r.origin + r.direction * lambda, &p, 1e9)) map[size_t(j) * size + i] = float(p.distance);
+          const glm::dvec3 x = r.origin + r.direction * lambda;
+          CameraRig::Seen seen = src->rig_.sees(size_t(ci), x, &p, 1e9);
+          if (seen == CameraRig::Seen::kYes || (seen == CameraRig::Seen::kUnsure && src->rig_.project(c, x, &p, 1e9)))
+            map[size_t(j) * size + i] = float(p.distance);
         }
       progress.advance();
     }, o.threads);
