@@ -3,8 +3,8 @@
 // background, as a rendered cube loaded from PNG), carved at the conversion's default
 // resolutions. Rays come as build_field casts them: every direction of the directional
 // sphere from a few vertices of the fitted positional sphere.
-//   BM_Carve       fit_visual_hull (both carves), one thread
-//   BM_ShadowMaps  DepthSource::Create (the occlusion maps), one thread
+//   BM_Carve       fit_visual_hull (both carves), one thread, timed once
+//   BM_ShadowMaps  DepthSource::Create (the occlusion maps), one thread, timed once
 //   BM_FirstHit    VoxelGrid::first_hit (the proxy walk) on the same rays
 //   BM_Sample      DepthSource::sample (with slf convert's options) and SlabSource::sample;
 //                  depth_over_quad is their ratio, hit_ns / miss_ns the depth cost of rays that
@@ -67,6 +67,7 @@ struct Cube {
   glm::dvec3 box_lo{-1.0}, box_hi{1.0};  // the carve's search box
   HullFit fit;
   std::unique_ptr<DepthSource> depth;
+  double carve_ns = 0, create_ns = 0;  // CPU time of fit_visual_hull, DepthSource::Create
   std::vector<Ray> rays;
   size_t per_vertex = 0;  // directions per vertex
 };
@@ -132,13 +133,20 @@ Cube* cube(int cameras, int pixels) {
   c->slabs = cameras > 0 ? synthetic_cube(cameras, pixels) : lid_source();
   if (!c->slabs) return nullptr;
   search_box(*c->slabs, &c->box_lo, &c->box_hi);
+  // The carve and the occlusion maps are timed here, once: they take long, and the other
+  // benchmarks need their results anyway.
   CameraRig rig(*c->slabs);
+  const double t0 = cpu_ns();
   auto fit = fit_visual_hull(rig, c->box_lo, c->box_hi, silhouette_options());
+  const double t1 = cpu_ns();
   if (!fit.ok() || !fit->fitted) return nullptr;
   c->fit = std::move(*fit);
   auto depth = DepthSource::Create(c->slabs, c->fit.proxy, depth_options());
+  const double t2 = cpu_ns();
   if (!depth.ok()) return nullptr;
   c->depth = std::move(*depth);
+  c->carve_ns = t1 - t0;
+  c->create_ns = t2 - t1;
   // Four vertices of the fitted sphere, every direction of the default directional sphere.
   BuildOptions bo;
   auto dir = DirectionalSphere::Create(bo.directional_level, bo.directional_map);
@@ -163,41 +171,16 @@ Cube* cube_or_skip(benchmark::State& state) {
 void BM_Carve(benchmark::State& state) {
   Cube* c = cube_or_skip(state);
   if (!c) return;
-  CameraRig rig(*c->slabs);
-  double ns = 0;
-  int64_t n = 0;
-  uint64_t kept = 0;
-  for (auto _ : state) {
-    const double t0 = cpu_ns();
-    auto fit = fit_visual_hull(rig, c->box_lo, c->box_hi, silhouette_options());
-    ns += cpu_ns() - t0;
-    ++n;
-    if (!fit.ok() || fit->proxy.occupied_count() != c->fit.proxy.occupied_count()) {
-      state.SkipWithError("the carve changed between runs");
-      return;
-    }
-    kept = fit->proxy.occupied_count();
-  }
-  state.counters["carve_ms"] = ns / double(n) * 1e-6;
-  state.counters["proxy_voxels"] = double(kept);
+  for (auto _ : state) benchmark::DoNotOptimize(c->fit.proxy.voxel_count());
+  state.counters["carve_ms"] = c->carve_ns * 1e-6;
+  state.counters["proxy_voxels"] = double(c->fit.proxy.occupied_count());
 }
 
 void BM_ShadowMaps(benchmark::State& state) {
   Cube* c = cube_or_skip(state);
   if (!c) return;
-  double ns = 0;
-  int64_t n = 0;
-  for (auto _ : state) {
-    const double t0 = cpu_ns();
-    auto depth = DepthSource::Create(c->slabs, c->fit.proxy, depth_options());
-    ns += cpu_ns() - t0;
-    ++n;
-    if (!depth.ok()) {
-      state.SkipWithError("DepthSource::Create failed");
-      return;
-    }
-  }
-  state.counters["create_ms"] = ns / double(n) * 1e-6;
+  for (auto _ : state) benchmark::DoNotOptimize(c->depth.get());
+  state.counters["create_ms"] = c->create_ns * 1e-6;
 }
 
 // The proxy walk alone (VoxelGrid::first_hit) on the same rays.
@@ -269,7 +252,6 @@ void register_all() {
   for (auto [cameras, pixels] : cubes) {
     const std::vector<int64_t> args = {cameras, pixels};
     const std::vector<std::string> names = {"cameras", "pixels"};
-    // One run each of the carve and the maps: they take long, and what they compute is checked.
     benchmark::RegisterBenchmark("BM_Carve", BM_Carve)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond)->Iterations(1);
     benchmark::RegisterBenchmark("BM_ShadowMaps", BM_ShadowMaps)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond)->Iterations(1);
     benchmark::RegisterBenchmark("BM_FirstHit", BM_FirstHit)->Args(args)->ArgNames(names)->Unit(benchmark::kMillisecond);
