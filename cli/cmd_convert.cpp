@@ -40,17 +40,6 @@ struct ConvertArgs {
   std::vector<std::string> hold_out;
 };
 
-// "U,V" -> {U, V}.
-bool parse_camera(const std::string& text, std::array<int, 2>* out) {
-  std::vector<double> v;
-  if (!parse_number_list(text, &v) || v.size() != 2) return false;
-  for (int i = 0; i < 2; ++i) {
-    if (!(v[size_t(i)] >= 0 && v[size_t(i)] <= 65535) || v[size_t(i)] != std::floor(v[size_t(i)])) return false;
-    (*out)[size_t(i)] = int(v[size_t(i)]);
-  }
-  return true;
-}
-
 template <typename E>
 CLI::Option* choice(CLI::App& sub, const std::string& name, std::string& target, const std::map<std::string, E>& m,
                     const std::string& help) {
@@ -159,12 +148,7 @@ int run_convert(const ConvertArgs& a) {
     co.proxy_mesh = std::move(proxy);
   }
   std::vector<std::array<int, 2>> held_out;
-  for (const auto& h : a.hold_out) {
-    std::array<int, 2> c;
-    if (!parse_camera(h, &c))
-      return report_error("convert", InvalidArgument("--hold-out: expected U,V (camera indices), got \"" + h + "\""));
-    held_out.push_back(c);
-  }
+  if (Status st = parse_cameras("--hold-out", a.hold_out, &held_out); !st.ok()) return report_error("convert", st);
 
   auto pack = load_input(a.input, in);
   if (!pack.ok()) return report_error("convert", pack.status());

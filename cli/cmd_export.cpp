@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli/command.h"
+#include "cli/options.h"
 #include "converters/exporters.h"
 #include "converters/inputs.h"
 #include "converters/lif.h"
@@ -28,19 +29,6 @@ struct ExportArgs {
   int bits = 8, threads = 0;
 };
 
-// "U,V" (camera indices) into a camera of the filter.
-Status parse_cameras(const std::vector<std::string>& texts, CameraFilter* cameras) {
-  for (const std::string& text : texts) {
-    std::vector<double> v;
-    const bool good = parse_number_list(text, &v) && v.size() == 2 && v[0] >= 0 && v[1] >= 0 && v[0] <= 1e6 &&
-                      v[1] <= 1e6 && v[0] == std::floor(v[0]) && v[1] == std::floor(v[1]);
-    if (!good) return InvalidArgument("--only: expected U,V (two camera indices >= 0), got \"" + text + "\"");
-    const std::array<int, 2> c = {int(v[0]), int(v[1])};
-    if (std::find(cameras->only.begin(), cameras->only.end(), c) == cameras->only.end()) cameras->only.push_back(c);
-  }
-  return Status::Ok();
-}
-
 std::string camera_list(const CameraFilter& cameras) {
   std::string s;
   for (const auto& c : cameras.only) s += (s.empty() ? "" : " ") + std::to_string(c[0]) + "," + std::to_string(c[1]);
@@ -49,7 +37,7 @@ std::string camera_list(const CameraFilter& cameras) {
 
 int export_slab(const ExportArgs& a, const Field& field, Filter filter) {
   CameraFilter cameras;
-  if (Status st = parse_cameras(a.only, &cameras); !st.ok()) return report_error("export", st);
+  if (Status st = parse_cameras("--only", a.only, &cameras.only); !st.ok()) return report_error("export", st);
   const std::string ext = lower_extension(a.slab);
   std::vector<SlabDescription> geometry;
   SlabConventions conv;
