@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <nlohmann/json.hpp>
 
 #include "format/core/progress.h"
 #include "format/core/status.h"
@@ -34,6 +35,11 @@ StatusOr<Views> render_truth_views(const RadianceSource& scene, const Camera& ba
 
 // PSNR (dB) of the frame's RGB codes against the truth over the masked pixels.
 double masked_psnr(const RgbaImage& frame, const std::vector<uint8_t>& truth, const std::vector<uint8_t>& mask);
+
+// Writes a report atomically (no half-written report is left behind).
+Status write_text(const std::filesystem::path& path, const std::string& text);
+// A committed report, for --check; errors name the file.
+StatusOr<nlohmann::json> read_json(const std::string& path);
 
 // printf-style formatting of one number, for report tables.
 std::string fmt(const char* format, double value);

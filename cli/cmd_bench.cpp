@@ -448,12 +448,6 @@ std::string markdown(const json& report) {
   return md.str();
 }
 
-Status write_text(const fs::path& path, const std::string& text) {
-  SLF_ASSIGN_OR_RETURN(std::unique_ptr<AtomicFile> f, AtomicFile::Create(path.string()));
-  SLF_RETURN_IF_ERROR(f->write(text.data(), text.size()));
-  return f->commit();
-}
-
 // Compares sizes and PSNR (never times) with a committed report; returns the differences.
 std::vector<std::string> compare_reports(const json& now, const json& ref, double size_tol, double psnr_tol_db) {
   std::vector<std::string> diffs;
@@ -603,14 +597,7 @@ StatusOr<int> run_bench(const Options& o) {
   }
 
   if (!o.check.empty()) {
-    std::ifstream in(o.check);
-    if (!in) return IoError("'" + o.check + "': cannot open");
-    json ref;
-    try {
-      ref = json::parse(in);
-    } catch (const json::exception& e) {
-      return FormatError("'" + o.check + "': " + e.what());
-    }
+    SLF_ASSIGN_OR_RETURN(json ref, read_json(o.check));
     std::vector<std::string> diffs;
     try {
       diffs = compare_reports(report, ref, o.size_tolerance, o.psnr_tolerance);

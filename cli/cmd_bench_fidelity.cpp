@@ -66,6 +66,40 @@ StatusOr<Score> score_field(const std::string& path, RenderBackend* backend, con
   return s;
 }
 
+// The codec settings of every field in the report, at the given levels and sphere.
+BuildOptions field_options(const FidelityBenchOptions& o, int positional_level, int directional_level, double alpha,
+                           const glm::dvec3& centre, double radius, int threads) {
+  BuildOptions b;
+  b.positional_level = positional_level;
+  b.directional_level = directional_level;
+  b.alpha = alpha;
+  b.centre = centre;
+  b.radius = radius;
+  b.threads = threads;
+  b.progress = o.progress;
+  return b;
+}
+
+struct Measured {
+  BuildReport build;
+  double seconds = 0;  // building the field
+  uint64_t bytes = 0;
+  Score score;
+};
+
+// Builds `path` from `source` and scores its views against the truth.
+StatusOr<Measured> build_and_score(const RadianceSource& source, const BuildOptions& options, const fs::path& path,
+                                   RenderBackend* backend, const Views& views, int threads) {
+  Measured m;
+  const auto t0 = std::chrono::steady_clock::now();
+  SLF_ASSIGN_OR_RETURN(m.build, build_field(source, options, path.string()));
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::error_code ec;
+  m.bytes = fs::file_size(path, ec);
+  SLF_ASSIGN_OR_RETURN(m.score, score_field(path.string(), backend, views, threads));
+  return m;
+}
+
 // PSNR of the field against the held-out cameras' own images (every sample of them).
 StatusOr<double> held_out_psnr(const std::string& path, const LightPack& reference, const CameraFilter& cameras,
                                int threads) {
@@ -216,81 +250,61 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         co.silhouette.threads = co.depth.threads = threads;
         co.silhouette.progress = co.depth.progress = o.progress;
         SLF_ASSIGN_OR_RETURN(PreparedConversion prep, prepare_conversion(slabs, co));
-        BuildOptions bo;
-        bo.positional_level = o.positional_level;
-        bo.directional_level = o.directional_level;
-        bo.alpha = alpha;
-        bo.centre = prep.centre;
-        bo.radius = prep.radius;
-        bo.threads = threads;
-        bo.progress = o.progress;
+        const double prepare_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const fs::path field = work / "field.slf";
-        SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(*prep.source, bo, field.string()));
-        double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        SLF_ASSIGN_OR_RETURN(Score sc, score_field(field.string(), backend.get(), views, threads));
+        SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(*prep.source,
+                                                          field_options(o, o.positional_level, o.directional_level,
+                                                                        alpha, prep.centre, prep.radius, threads),
+                                                          field, backend.get(), views, threads));
         SLF_ASSIGN_OR_RETURN(double held_psnr, held_out_psnr(field.string(), reference, held, threads));
         if (v.fit == FitMode::kSilhouette) {
           fitted_centre = prep.centre;
           fitted_radius = prep.radius;
         }
         if (v.resample == ResampleMode::kDepth) depth_source = prep.source;
+        // The conversion's time: the fit and the proxy's occlusion maps, then the field.
+        const double seconds = prepare_s + m.seconds;
         json row = {{"scene", scene_name},          {"cameras", n},         {"variant", v.name},
-                    {"radius", prep.radius},    {"psnr_db", sc.mean},   {"psnr_min_db", sc.worst},
-                    {"convert_s", seconds},     {"rays", br.rays},      {"rays_per_s", double(br.rays) / seconds},
-                    {"coverage", br.coverage()}, {"held_out_psnr_db", held_psnr}};
+                    {"radius", prep.radius},    {"psnr_db", m.score.mean},   {"psnr_min_db", m.score.worst},
+                    {"convert_s", seconds},     {"rays", m.build.rays},      {"rays_per_s", double(m.build.rays) / seconds},
+                    {"coverage", m.build.coverage()}, {"held_out_psnr_db", held_psnr}};
         scene_rows.push_back(row);
         std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), held-out %.2f dB, %.1f s\n", scene_name, n,
-                     n, v.name, sc.mean, sc.worst, held_psnr, seconds);
+                     n, v.name, m.score.mean, m.score.worst, held_psnr, seconds);
       }
       // The bound: exact rays at the fitted sphere.
-      auto t0 = std::chrono::steady_clock::now();
-      BuildOptions bo;
-      bo.positional_level = o.positional_level;
-      bo.directional_level = o.directional_level;
-      bo.alpha = alpha;
-      bo.centre = fitted_centre;
-      bo.radius = fitted_radius;
-      bo.threads = threads;
-      bo.progress = o.progress;
-      const fs::path field = work / "exact.slf";
-      SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(*scene, bo, field.string()));
-      double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      SLF_ASSIGN_OR_RETURN(Score exact, score_field(field.string(), backend.get(), views, threads));
-      SLF_ASSIGN_OR_RETURN(double exact_held, held_out_psnr(field.string(), reference, held, threads));
-      std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", scene_name, n, n, exact.mean, exact.worst);
+      const fs::path exact_field = work / "exact.slf";
+      SLF_ASSIGN_OR_RETURN(Measured exact, build_and_score(*scene,
+                                                            field_options(o, o.positional_level, o.directional_level,
+                                                                          alpha, fitted_centre, fitted_radius, threads),
+                                                            exact_field, backend.get(), views, threads));
+      SLF_ASSIGN_OR_RETURN(double exact_held, held_out_psnr(exact_field.string(), reference, held, threads));
+      std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", scene_name, n, n, exact.score.mean,
+                   exact.score.worst);
       scene_rows.push_back({{"scene", scene_name}, {"cameras", n}, {"variant", "exact rays"}, {"radius", fitted_radius},
-                            {"psnr_db", exact.mean}, {"psnr_min_db", exact.worst}, {"convert_s", seconds},
-                            {"rays", br.rays}, {"rays_per_s", double(br.rays) / seconds}, {"coverage", br.coverage()},
-                            {"held_out_psnr_db", exact_held}});
+                            {"psnr_db", exact.score.mean}, {"psnr_min_db", exact.score.worst},
+                            {"convert_s", exact.seconds}, {"rays", exact.build.rays},
+                            {"rays_per_s", double(exact.build.rays) / exact.seconds},
+                            {"coverage", exact.build.coverage()}, {"held_out_psnr_db", exact_held}});
       for (json& r : scene_rows) {
-        r["vs_exact_db"] = r["psnr_db"].get<double>() - exact.mean;
+        r["vs_exact_db"] = r["psnr_db"].get<double>() - exact.score.mean;
         rows.push_back(r);
       }
       if (name == "textured-mesh" && n == 8 && depth_source) {
         for (const auto& [pl, dl] : o.levels) {
           for (bool exact_rays : {false, true}) {
-            auto t1 = std::chrono::steady_clock::now();
-            BuildOptions lo;
-            lo.positional_level = pl;
-            lo.directional_level = dl;
-            lo.alpha = alpha;
-            lo.centre = fitted_centre;
-            lo.radius = fitted_radius;
-            lo.threads = threads;
-            lo.progress = o.progress;
-            const fs::path lf = work / "level.slf";
             const RadianceSource& src = exact_rays ? static_cast<const RadianceSource&>(*scene) : *depth_source;
-            SLF_ASSIGN_OR_RETURN(BuildReport lr, build_field(src, lo, lf.string()));
-            double ls = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-            SLF_ASSIGN_OR_RETURN(Score sc, score_field(lf.string(), backend.get(), views, threads));
-            uint64_t bytes = fs::file_size(lf, ec);
+            SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(src,
+                                                              field_options(o, pl, dl, alpha, fitted_centre,
+                                                                            fitted_radius, threads),
+                                                              work / "level.slf", backend.get(), views, threads));
             std::fprintf(stderr, "fidelity: levels %d/%d %s: %.2f dB, %.1f MB, %.1f s\n", pl, dl,
-                         exact_rays ? "exact" : "depth", sc.mean, double(bytes) / 1e6, ls);
+                         exact_rays ? "exact" : "depth", m.score.mean, double(m.bytes) / 1e6, m.seconds);
             level_rows.push_back({{"positional_level", pl}, {"directional_level", dl},
                                   {"variant", exact_rays ? "exact rays" : "silhouette, depth"},
-                                  {"vertices", lr.vertex_count}, {"bytes", bytes}, {"psnr_db", sc.mean},
-                                  {"psnr_min_db", sc.worst}, {"convert_s", ls},
-                                  {"rays_per_s", double(lr.rays) / ls}});
+                                  {"vertices", m.build.vertex_count}, {"bytes", m.bytes}, {"psnr_db", m.score.mean},
+                                  {"psnr_min_db", m.score.worst}, {"convert_s", m.seconds},
+                                  {"rays_per_s", double(m.build.rays) / m.seconds}});
           }
         }
       }
@@ -304,22 +318,15 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
   if (!o.out_dir.empty()) {
     fs::create_directories(o.out_dir, ec);
     if (ec) return IoError("'" + o.out_dir + "': " + ec.message());
-    std::ofstream(fs::path(o.out_dir) / "fidelity.json") << report.dump(2) << "\n";
-    std::ofstream(fs::path(o.out_dir) / "fidelity.md") << md;
+    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.json", report.dump(2) + "\n"));
+    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.md", md));
     std::printf("wrote %s/fidelity.json and fidelity.md\n", o.out_dir.c_str());
   } else {
     std::fputs(md.c_str(), stdout);
   }
   if (!o.check.empty()) {
     // PSNR only: times depend on the machine.
-    std::ifstream in(o.check);
-    if (!in) return IoError("'" + o.check + "': cannot open");
-    json ref;
-    try {
-      ref = json::parse(in);
-    } catch (const json::exception& e) {
-      return FormatError("'" + o.check + "': " + e.what());
-    }
+    SLF_ASSIGN_OR_RETURN(json ref, read_json(o.check));
     int diffs = 0;
     for (const json& r : rows) {
       const json* q = ref.contains("rows") ? find_row(ref["rows"], r["scene"], r["cameras"], r["variant"]) : nullptr;

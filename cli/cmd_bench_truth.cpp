@@ -1,14 +1,18 @@
 // Ground-truth views and PSNR shared by `slf bench`'s reports (see bench_truth.h).
 #include "cli/bench_truth.h"
 
-#include <algorithm>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <limits>
+#include <memory>
 #include <string>
+
+#include "format/core/file_io.h"
 
 namespace slf::cli {
 
@@ -75,6 +79,22 @@ double masked_psnr(const RgbaImage& frame, const std::vector<uint8_t>& truth, co
   }
   if (n == 0 || se == 0) return kPsnrCapDb;
   return std::min(kPsnrCapDb, 10.0 * std::log10(255.0 * 255.0 / (se / double(n))));
+}
+
+Status write_text(const std::filesystem::path& path, const std::string& text) {
+  SLF_ASSIGN_OR_RETURN(std::unique_ptr<AtomicFile> f, AtomicFile::Create(path.string()));
+  SLF_RETURN_IF_ERROR(f->write(text.data(), text.size()));
+  return f->commit();
+}
+
+StatusOr<nlohmann::json> read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return IoError("'" + path + "': cannot open");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    return FormatError("'" + path + "': " + e.what());
+  }
 }
 
 std::string fmt(const char* format, double value) {
