@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <limits>
@@ -240,21 +241,30 @@ TEST(SilhouetteFit, AlphaSilhouettesHugTheObject) {
   EXPECT_FALSE(f.proxy.empty());
 }
 
+// Rewrites every RGB sample of a slab in (u, v, t, s) order: edit(s, t, rgb) gets the sample
+// and changes it in place.
+void edit_rgb(LightSlab& slab, const std::function<void(int s, int t, float* rgb)>& edit) {
+  const SlabDescription& d = slab.description();
+  for (int u = 0; u < d.nu; ++u)
+    for (int v = 0; v < d.nv; ++v)
+      for (int t = 0; t < d.nt; ++t)
+        for (int x = 0; x < d.ns; ++x) {
+          float px[3];
+          for (int c = 0; c < 3; ++c) px[c] = slab.sample(u, v, x, t, c);
+          edit(x, t, px);
+          slab.set_sample(u, v, x, t, px);
+        }
+}
+
 TEST(SilhouetteFit, DetectsABackgroundColourThroughNoise) {
   Ball ball;
   ball.background = {0.2f, 0.3f, 0.4f};
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> noise(-0.02f, 0.02f);
   auto noisy = [&](LightSlab& s, int) {
-    const SlabDescription& d = s.description();
-    for (int u = 0; u < d.nu; ++u)
-      for (int v = 0; v < d.nv; ++v)
-        for (int t = 0; t < d.nt; ++t)
-          for (int x = 0; x < d.ns; ++x) {
-            float px[3];
-            for (int c = 0; c < 3; ++c) px[c] = s.sample(u, v, x, t, c) + noise(rng);
-            s.set_sample(u, v, x, t, px);
-          }
+    edit_rgb(s, [&](int, int, float* px) {
+      for (int c = 0; c < 3; ++c) px[c] += noise(rng);
+    });
   };
   HullFit f = fit(ball_cube(ball, 4, 48, false, noisy), quiet());
   expect_encloses(f, ball, 0.2);
@@ -268,15 +278,9 @@ TEST(SilhouetteFit, CamerasWhoseExposuresDisagreeKeepTheObject) {
   // background foreground and the others' object background.
   auto darker = [](LightSlab& s, int id) {
     if (id % 2) return;
-    const SlabDescription& d = s.description();
-    for (int u = 0; u < d.nu; ++u)
-      for (int v = 0; v < d.nv; ++v)
-        for (int t = 0; t < d.nt; ++t)
-          for (int x = 0; x < d.ns; ++x) {
-            float px[3];
-            for (int c = 0; c < 3; ++c) px[c] = 0.7f * s.sample(u, v, x, t, c);
-            s.set_sample(u, v, x, t, px);
-          }
+    edit_rgb(s, [](int, int, float* px) {
+      for (int c = 0; c < 3; ++c) px[c] *= 0.7f;
+    });
   };
   HullFit f = fit(ball_cube(ball, 4, 48, false, darker), quiet());
   expect_encloses(f, ball, 0.25);
@@ -334,14 +338,11 @@ TEST(SilhouetteFit, NoBackgroundFoundIsReported) {
   Ball ball;
   // Every border pixel different: no uniform border anywhere.
   auto scramble = [](LightSlab& s, int) {
-    const SlabDescription& d = s.description();
-    for (int u = 0; u < d.nu; ++u)
-      for (int v = 0; v < d.nv; ++v)
-        for (int t = 0; t < d.nt; ++t)
-          for (int x = 0; x < d.ns; ++x) {
-            float px[3] = {float((x * 37 + t * 11) % 17) / 16.f, float((x * 5 + t * 23) % 13) / 12.f, 0.5f};
-            s.set_sample(u, v, x, t, px);
-          }
+    edit_rgb(s, [](int x, int t, float* px) {
+      px[0] = float((x * 37 + t * 11) % 17) / 16.f;
+      px[1] = float((x * 5 + t * 23) % 13) / 12.f;
+      px[2] = 0.5f;
+    });
   };
   HullFit f = fit(ball_cube(ball, 2, 16, false, scramble), quiet());
   EXPECT_FALSE(f.fitted);
