@@ -164,6 +164,28 @@ typedef struct slf_ray_through_info {
 slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3],
                           const double x[3], int filter, int occlusion, uint8_t rgba[4],
                           slf_ray_through_info* info);
+/* Batched forms for renderers and bindings (Python's numpy calls): count independent items,
+ * arrays packed (3 doubles per point or direction, 4 bytes of rgba per item), the work of
+ * count single calls without their per-call overhead. On failure the message names the item
+ * at fault; the outputs of the items before it are written, the rest are unspecified. */
+/* (vertices[i], omegas[3i..3i+2]) pairs, e.g. a perspective view of vertex colours. */
+slf_error slf_lookup_pairs(const slf_field* field, slf_cursor* cursor, uint64_t count, const uint64_t* vertices,
+                           const double* omegas, int filter, uint8_t* rgba);
+/* slf_ray for each (points[i], omegas[i]). */
+slf_error slf_ray_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+                        const double* omegas, int filter, uint8_t* rgba);
+/* slf_ray_through for each (points[i], omegas[i], xs[i]). fell_back may be NULL; else it
+ * receives count bytes, 1 where every vertex was occluded (slf_ray_through_info.fell_back). */
+slf_error slf_ray_through_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+                                const double* omegas, const double* xs, int filter, int occlusion, uint8_t* rgba,
+                                uint8_t* fell_back);
+/* slf_proxy_intersect for each (origins[i], directions[i]). Each output may be NULL: hit
+ * (count bytes, 0 or 1), t (count doubles, +infinity on a miss), points (3 doubles each, NaN
+ * on a miss), triangles (count indices, UINT64_MAX on a miss). */
+slf_error slf_proxy_intersect_batch(const slf_field* field, uint64_t count, const double* origins,
+                                    const double* directions, uint8_t* hit, double* t, double* points,
+                                    uint64_t* triangles);
+
 uint64_t slf_metadata_count(const slf_field* field);
 /* Entry i in key order; the strings live as long as the field. */
 slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value);

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <initializer_list>
+#include <limits>
 #include <new>
 #include <string>
 
@@ -78,6 +80,32 @@ template <typename T>
 void copy_size_tagged(T* out, T value) {
   value.struct_size = std::min(out->struct_size, sizeof value);
   std::memcpy(out, &value, value.struct_size);
+}
+
+glm::dvec3 vec3_at(const double* a, uint64_t i) { return {a[3 * i], a[3 * i + 1], a[3 * i + 2]}; }
+
+// The batched calls: checks the arguments every one shares, then runs item(i) -> Status for
+// i = 0 .. count - 1, stopping at the first failure with "fn: item i: message".
+template <typename Item>
+slf_error for_each_item(const char* fn, const slf_field* field, slf_cursor* cursor, uint64_t count, int filter,
+                        std::initializer_list<const void*> arrays, Item&& item) {
+  const std::string name(fn);
+  if (!field) return fail(SLF_ERROR_INVALID_ARGUMENT, (name + ": NULL field").c_str());
+  if (count)
+    for (const void* a : arrays)
+      if (!a) return fail(SLF_ERROR_INVALID_ARGUMENT, (name + ": NULL array").c_str());
+  // 4 bytes and 3 doubles an item must be addressable.
+  if (count > (uint64_t(1) << 58)) return fail(SLF_ERROR_INVALID_ARGUMENT, (name + ": count too large").c_str());
+  if (!valid_filter(filter)) return fail(SLF_ERROR_INVALID_ARGUMENT, (name + ": unknown filter").c_str());
+  if (cursor && cursor->owner != field)
+    return fail(SLF_ERROR_INVALID_ARGUMENT, (name + ": cursor of another field").c_str());
+  return guarded([&] {
+    for (uint64_t i = 0; i < count; ++i) {
+      slf::Status s = item(i);
+      if (!s.ok()) return fail(s.with_context(name + ": item " + std::to_string(i)));
+    }
+    return SLF_OK;
+  });
 }
 
 }  // namespace
@@ -353,6 +381,66 @@ slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const doub
     }
     return SLF_OK;
   });
+}
+
+slf_error slf_lookup_pairs(const slf_field* field, slf_cursor* cursor, uint64_t count, const uint64_t* vertices,
+                           const double* omegas, int filter, uint8_t* rgba) {
+  return for_each_item("slf_lookup_pairs", field, cursor, count, filter, {vertices, omegas, rgba}, [&](uint64_t i) {
+    auto r = field->field->lookup(vertices[i], vec3_at(omegas, i), to_filter(filter), cursor_of(field, cursor));
+    if (r.ok()) std::memcpy(rgba + 4 * i, r->data(), 4);
+    return r.status();
+  });
+}
+
+slf_error slf_ray_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+                        const double* omegas, int filter, uint8_t* rgba) {
+  return for_each_item("slf_ray_batch", field, cursor, count, filter, {points, omegas, rgba}, [&](uint64_t i) {
+    auto r = field->field->ray(vec3_at(points, i), vec3_at(omegas, i), to_filter(filter), cursor_of(field, cursor));
+    if (r.ok()) std::memcpy(rgba + 4 * i, r->data(), 4);
+    return r.status();
+  });
+}
+
+slf_error slf_ray_through_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+                                const double* omegas, const double* xs, int filter, int occlusion, uint8_t* rgba,
+                                uint8_t* fell_back) {
+  const slf::MeshIntersector* occluder = nullptr;
+  if (field && occlusion) {
+    slf_error e = guarded([&] {
+      auto m = field->field->proxy_intersector();
+      if (!m.ok()) return fail(m.status());
+      occluder = *m;
+      return SLF_OK;
+    });
+    if (e) return e;
+  }
+  return for_each_item("slf_ray_through_batch", field, cursor, count, filter, {points, omegas, xs, rgba},
+                       [&](uint64_t i) {
+                         slf::SurfaceRayInfo ri;
+                         auto r = field->field->ray_through(vec3_at(points, i), vec3_at(omegas, i), vec3_at(xs, i),
+                                                            to_filter(filter), cursor_of(field, cursor), occluder, &ri);
+                         if (r.ok()) std::memcpy(rgba + 4 * i, r->data(), 4);
+                         if (r.ok() && fell_back) fell_back[i] = ri.fell_back ? 1 : 0;
+                         return r.status();
+                       });
+}
+
+slf_error slf_proxy_intersect_batch(const slf_field* field, uint64_t count, const double* origins,
+                                    const double* directions, uint8_t* hit, double* t, double* points,
+                                    uint64_t* triangles) {
+  return for_each_item("slf_proxy_intersect_batch", field, nullptr, count, SLF_FILTER_NEAREST, {origins, directions},
+                       [&](uint64_t i) {
+                         auto r = field->field->intersect_proxy(vec3_at(origins, i), vec3_at(directions, i));
+                         if (!r.ok()) return r.status();
+                         const bool h = r->has_value();
+                         constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+                         if (hit) hit[i] = h ? 1 : 0;
+                         if (t) t[i] = h ? (*r)->t : std::numeric_limits<double>::infinity();
+                         if (points)
+                           for (int k = 0; k < 3; ++k) points[3 * i + uint64_t(k)] = h ? (*r)->point[k] : kNaN;
+                         if (triangles) triangles[i] = h ? (*r)->triangle : std::numeric_limits<uint64_t>::max();
+                         return slf::Status::Ok();
+                       });
 }
 
 uint64_t slf_metadata_count(const slf_field* field) { return field ? field->field->metadata().size() : 0; }

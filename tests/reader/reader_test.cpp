@@ -1002,5 +1002,112 @@ TEST(ReaderDepthCorrection, TheFilesProxyIsIntersectedAndUsedThroughTheCApi) {
   slf_close(field);
 }
 
+// The batched C calls give what the single calls give, item by item, and name the item at fault.
+TEST(ReaderCApi, BatchedCallsEqualTheSingleCalls) {
+  const std::string path = proxy_file();
+  auto f = open_ok(path);
+  ASSERT_TRUE(f);
+  slf_field* field = nullptr;
+  ASSERT_EQ(slf_open(path.c_str(), nullptr, &field), SLF_OK) << slf_last_error_message();
+  slf_cursor* cursor = nullptr;
+  ASSERT_EQ(slf_cursor_create(field, &cursor), SLF_OK);
+  const glm::dvec3 c = f->description().centre;
+  const double r = f->description().radius;
+  // More items than one internal block (4096), so block boundaries are crossed; directions
+  // include the octant planes, the poles and a denormal component.
+  const uint64_t n = 5000;
+  std::vector<uint64_t> vertices(n);
+  std::vector<double> omegas(3 * n), points(3 * n), xs(3 * n);
+  for (uint64_t i = 0; i < n; ++i) {
+    vertices[i] = (i * 7919) % f->vertex_count();
+    glm::dvec3 w(std::sin(0.37 * double(i)), std::cos(0.91 * double(i)), std::sin(0.13 * double(i) + 1.0) - 0.2);
+    if (i % 11 == 0) w = {0.0, 0.0, i % 22 ? 1.0 : -1.0};
+    if (i % 13 == 0) w.x = 0.0;
+    if (i % 17 == 0) w.y = 4.9e-324;
+    const glm::dvec3 p = c - r * glm::normalize(w) + 0.01 * glm::dvec3(std::cos(double(i)), 0.0, std::sin(double(i)));
+    for (int k = 0; k < 3; ++k) {
+      omegas[3 * i + uint64_t(k)] = w[k];
+      points[3 * i + uint64_t(k)] = p[k];
+      xs[3 * i + uint64_t(k)] = c[k] + 0.1 * w[k];
+    }
+  }
+  for (int filter : {SLF_FILTER_NEAREST, SLF_FILTER_INTERPOLATED}) {
+    std::vector<uint8_t> got(4 * n), fell(n);
+    ASSERT_EQ(slf_lookup_pairs(field, cursor, n, vertices.data(), omegas.data(), filter, got.data()), SLF_OK)
+        << slf_last_error_message();
+    for (uint64_t i = 0; i < n; ++i) {
+      uint8_t one[4];
+      ASSERT_EQ(slf_lookup(field, nullptr, vertices[i], &omegas[3 * i], filter, one), SLF_OK);
+      ASSERT_EQ(std::memcmp(one, &got[4 * i], 4), 0) << "lookup " << i;
+    }
+    ASSERT_EQ(slf_ray_batch(field, cursor, n, points.data(), omegas.data(), filter, got.data()), SLF_OK)
+        << slf_last_error_message();
+    for (uint64_t i = 0; i < n; ++i) {
+      uint8_t one[4];
+      ASSERT_EQ(slf_ray(field, nullptr, &points[3 * i], &omegas[3 * i], filter, one), SLF_OK);
+      ASSERT_EQ(std::memcmp(one, &got[4 * i], 4), 0) << "ray " << i;
+    }
+    ASSERT_EQ(slf_ray_through_batch(field, cursor, n, points.data(), omegas.data(), xs.data(), filter, 1, got.data(),
+                                    fell.data()),
+              SLF_OK)
+        << slf_last_error_message();
+    for (uint64_t i = 0; i < n; ++i) {
+      uint8_t one[4];
+      slf_ray_through_info info;
+      std::memset(&info, 0, sizeof info);
+      info.struct_size = sizeof info;
+      ASSERT_EQ(slf_ray_through(field, nullptr, &points[3 * i], &omegas[3 * i], &xs[3 * i], filter, 1, one, &info),
+                SLF_OK);
+      ASSERT_EQ(std::memcmp(one, &got[4 * i], 4), 0) << "ray_through " << i;
+      ASSERT_EQ(fell[i], info.fell_back) << "ray_through " << i;
+    }
+  }
+  // Proxy hits from outside the sphere towards its centre; half of them point away (misses).
+  std::vector<double> origins(3 * n), dirs(3 * n), t(n), hit_points(3 * n);
+  std::vector<uint8_t> hits(n);
+  std::vector<uint64_t> tris(n);
+  for (uint64_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) {
+      origins[3 * i + uint64_t(k)] = c[k] - 3 * r * omegas[3 * i + uint64_t(k)];
+      dirs[3 * i + uint64_t(k)] = (i % 2 ? -1.0 : 1.0) * omegas[3 * i + uint64_t(k)];
+    }
+  ASSERT_EQ(slf_proxy_intersect_batch(field, n, origins.data(), dirs.data(), hits.data(), t.data(), hit_points.data(),
+                                      tris.data()),
+            SLF_OK)
+      << slf_last_error_message();
+  uint64_t hit_count = 0;
+  for (uint64_t i = 0; i < n; ++i) {
+    slf_proxy_hit h;
+    std::memset(&h, 0, sizeof h);
+    h.struct_size = sizeof h;
+    ASSERT_EQ(slf_proxy_intersect(field, &origins[3 * i], &dirs[3 * i], &h), SLF_OK);
+    ASSERT_EQ(hits[i], h.hit) << i;
+    hit_count += hits[i];
+    if (h.hit) {
+      EXPECT_EQ(t[i], h.t);
+      EXPECT_EQ(tris[i], h.triangle);
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(hit_points[3 * i + uint64_t(k)], h.point[k]);
+    } else {
+      EXPECT_TRUE(std::isinf(t[i]) && std::isnan(hit_points[3 * i]) && tris[i] == UINT64_MAX);
+    }
+  }
+  EXPECT_GT(hit_count, n / 10);
+  EXPECT_EQ(slf_proxy_intersect_batch(field, n, origins.data(), dirs.data(), nullptr, nullptr, nullptr, nullptr), SLF_OK);
+  // Errors: the message names the item; NULL arrays; zero items need no arrays.
+  std::vector<uint8_t> out(4 * n);
+  vertices[4321] = f->vertex_count();
+  EXPECT_EQ(slf_lookup_pairs(field, cursor, n, vertices.data(), omegas.data(), 0, out.data()), SLF_ERROR_OUT_OF_RANGE);
+  EXPECT_NE(std::string(slf_last_error_message()).find("item 4321"), std::string::npos) << slf_last_error_message();
+  omegas[3 * 77] = omegas[3 * 77 + 1] = omegas[3 * 77 + 2] = 0.0;
+  EXPECT_EQ(slf_ray_batch(field, cursor, n, points.data(), omegas.data(), 0, out.data()), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(slf_last_error_message()).find("item 77"), std::string::npos) << slf_last_error_message();
+  EXPECT_EQ(slf_ray_batch(field, cursor, n, nullptr, omegas.data(), 0, out.data()), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_ray_batch(field, cursor, n, points.data(), omegas.data(), 5, out.data()), SLF_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(slf_ray_through_batch(field, cursor, 0, nullptr, nullptr, nullptr, 0, 1, nullptr, nullptr), SLF_OK);
+  EXPECT_EQ(slf_lookup_pairs(nullptr, nullptr, 0, nullptr, nullptr, 0, nullptr), SLF_ERROR_INVALID_ARGUMENT);
+  slf_cursor_destroy(cursor);
+  slf_close(field);
+}
+
 }  // namespace
 }  // namespace slf
