@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev
   clang-14 libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes
   python3-matplotlib            # bench report plots
+  python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel  # python/ and its tests
 )
 
 missing=()

@@ -12,7 +12,7 @@ endfunction()
 
 set(SLF_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
-foreach(area core geometry codec image mesh container reader converters scene validator viewer cli bench)
+foreach(area core geometry codec image mesh container reader converters scene validator viewer cli bench python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
