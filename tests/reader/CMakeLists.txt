@@ -20,10 +20,13 @@ add_test(NAME reader.make_sample_field COMMAND slf_make_sample_field ${SLF_SAMPL
 set_tests_properties(reader.make_sample_field PROPERTIES FIXTURES_SETUP slf_sample LABELS reader)
 add_test(NAME reader.c_api_example COMMAND c_api_example ${SLF_SAMPLE_FIELD})
 set_tests_properties(reader.c_api_example PROPERTIES FIXTURES_REQUIRED slf_sample LABELS reader)
+# Debian's python3 (numpy) runs the README's Python program; tests/python finds the same one.
+find_program(SLF_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME reader.install_consumer
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test -DSAMPLE=${SLF_SAMPLE_FIELD}
-                 -DC_COMPILER=${CMAKE_C_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+                 -DC_COMPILER=${CMAKE_C_COMPILER} -DPYTHON=${SLF_SYSTEM_PYTHON3}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 # Needs libslf.so built (it is part of `all`); a consumer build takes a few seconds.
 set_tests_properties(reader.install_consumer PROPERTIES FIXTURES_REQUIRED slf_sample LABELS "reader;no-asan"
                      TIMEOUT 300)
