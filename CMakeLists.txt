@@ -56,6 +56,7 @@ add_subdirectory(scene)       # ray-cast scenes: ground truth and synthetic sour
 add_subdirectory(validator)   # independent byte-level checker of spec/slf.md
 add_subdirectory(viewer)      # object-space OpenGL renderer (OSMesa)
 add_subdirectory(cli)         # the `slf` tool
+add_subdirectory(python)      # the Python package's install rules (python/README.md)
 
 if(SLF_BUILD_TESTS)
   enable_testing()

@@ -2,8 +2,8 @@
 
 The libraries are looked for, in order: in the directory named by the environment variable
 SLF_LIBRARY_DIR; next to this file (``slf/_lib/``, where ``pip install`` puts copies when it
-finds a build); then by the system loader (``libslf.so.1``, e.g. after ``cmake --install`` into
-a prefix the loader searches).
+finds a build); where ``cmake --install`` put them (``slf/_install.py`` names the folder
+relative to this one); then by the system loader (``libslf.so.1``).
 """
 
 import ctypes
@@ -19,6 +19,11 @@ def _load(soname):
     if env:
         candidates.append(os.path.join(env, soname))
     candidates.append(os.path.join(_HERE, "_lib", soname))
+    try:
+        from . import _install
+        candidates.append(os.path.join(_HERE, _install.LIBRARY_DIR, soname))
+    except ImportError:
+        pass
     candidates.append(soname)
     errors = []
     for c in candidates:

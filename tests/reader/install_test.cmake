@@ -8,6 +8,7 @@ file(REMOVE_RECURSE ${WORK_DIR})
 include(${CMAKE_CURRENT_LIST_DIR}/../run_checked.cmake)
 
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component slf_reader)
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component slf_python)
 
 # The README's examples ("Reading fields in your own tools"): each is the fenced block after a
 # "<!-- tested: NAME -->" line, written to WORK_DIR/NAME.
@@ -62,8 +63,13 @@ run(${C_COMPILER} -std=c11 -Wall -Wextra -Wpedantic -Werror ${WORK_DIR}/readme_e
     ${flags} -Wl,-rpath,${libdir} -o ${WORK_DIR}/pkgconfig_readme_c)
 run(${WORK_DIR}/pkgconfig_readme_c ${SAMPLE})
 
-# 3. The README's Python program: the package from the source tree over the installed libraries.
+# 3. The README's Python program with the installed package, which finds the installed libraries
+# by itself.
 if(PYTHON)
-  run(${CMAKE_COMMAND} -E env PYTHONPATH=${SOURCE_DIR}/python SLF_LIBRARY_DIR=${libdir} PYTHONDONTWRITEBYTECODE=1
+  file(GLOB_RECURSE init ${prefix}/*.py)
+  list(FILTER init INCLUDE REGEX "/slf/__init__\\.py$")
+  get_filename_component(package ${init} DIRECTORY)
+  get_filename_component(site ${package} DIRECTORY)
+  run(${CMAKE_COMMAND} -E env --unset=SLF_LIBRARY_DIR PYTHONPATH=${site} PYTHONDONTWRITEBYTECODE=1
       ${PYTHON} ${WORK_DIR}/readme_example.py ${SAMPLE})
 endif()
