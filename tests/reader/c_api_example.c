@@ -81,6 +81,58 @@ static int read_with(const char* path, int mode) {
   free(proxy_vertices);
   free(proxy_triangles);
 
+  /* Depth correction: the ray straight down the z axis meets the proxy's apex (0, 0, 1.2). */
+  {
+    const double eye[3] = {0.0, 0.0, 10.0}, down[3] = {0.0, 0.0, -1.0}, top[3] = {0.0, 0.0, 2.0};
+    slf_proxy_hit hit;
+    slf_ray_through_info through;
+    uint8_t sharp[4];
+    memset(&hit, 0, sizeof hit);
+    hit.struct_size = sizeof hit;
+    memset(&through, 0, sizeof through);
+    through.struct_size = sizeof through;
+    CHECK(slf_proxy_intersect(field, eye, down, &hit) == SLF_OK);
+    CHECK(hit.hit == 1 && hit.point[2] > 1.19 && hit.point[2] < 1.21);
+    CHECK(slf_ray_through(field, cursor, top, down, hit.point, SLF_FILTER_NEAREST, 1, sharp, &through) == SLF_OK);
+    CHECK(through.vertices >= 1 && through.fell_back == 0);
+  }
+
+  /* The batched calls equal the single ones, item by item. */
+  {
+    enum { kItems = 64 };
+    double omegas[3 * kItems], points[3 * kItems], xs[3 * kItems];
+    uint64_t which[kItems];
+    uint8_t got[4 * kItems], fell[kItems], hits[kItems], one[4];
+    double t[kItems];
+    int i, k;
+    for (i = 0; i < kItems; ++i) {
+      which[i] = (uint64_t)(i * 7) % info.vertex_count;
+      for (k = 0; k < 3; ++k) {
+        omegas[3 * i + k] = (k == 2 ? -1.0 : 0.02 * (double)(i % 9 - 4 + k));
+        points[3 * i + k] = (k == 2 ? 1.9 : 0.03 * (double)(i % 5 - 2 - k));
+        xs[3 * i + k] = (k == 2 ? 0.5 : 0.0);
+      }
+    }
+    CHECK(slf_lookup_pairs(field, cursor, kItems, which, omegas, SLF_FILTER_INTERPOLATED, got) == SLF_OK);
+    for (i = 0; i < kItems; ++i) {
+      CHECK(slf_lookup(field, NULL, which[i], omegas + 3 * i, SLF_FILTER_INTERPOLATED, one) == SLF_OK);
+      CHECK(memcmp(one, got + 4 * i, 4) == 0);
+    }
+    CHECK(slf_ray_batch(field, cursor, kItems, points, omegas, SLF_FILTER_NEAREST, got) == SLF_OK);
+    for (i = 0; i < kItems; ++i) {
+      CHECK(slf_ray(field, NULL, points + 3 * i, omegas + 3 * i, SLF_FILTER_NEAREST, one) == SLF_OK);
+      CHECK(memcmp(one, got + 4 * i, 4) == 0);
+    }
+    CHECK(slf_ray_through_batch(field, cursor, kItems, points, omegas, xs, SLF_FILTER_NEAREST, 1, got, fell) == SLF_OK);
+    for (i = 0; i < kItems; ++i) {
+      CHECK(slf_ray_through(field, NULL, points + 3 * i, omegas + 3 * i, xs + 3 * i, SLF_FILTER_NEAREST, 1, one, NULL) ==
+            SLF_OK);
+      CHECK(memcmp(one, got + 4 * i, 4) == 0);
+    }
+    CHECK(slf_proxy_intersect_batch(field, kItems, points, omegas, hits, t, NULL, NULL) == SLF_OK);
+    for (i = 0; i < kItems; ++i) CHECK(hits[i] == 1 && t[i] > 0.0);  /* all start above the apex, heading down */
+  }
+
   CHECK(slf_metadata_count(field) >= 1);
   CHECK(slf_metadata_get(field, "creator", &value) == SLF_OK && value && strlen(value) > 0);
   CHECK(slf_metadata_get(field, "no such key", &value) == SLF_ERROR_NOT_FOUND);
@@ -88,6 +140,7 @@ static int read_with(const char* path, int mode) {
   /* Errors are values with messages. */
   CHECK(slf_lookup(field, cursor, info.vertex_count, omega, SLF_FILTER_NEAREST, rgba) == SLF_ERROR_OUT_OF_RANGE);
   CHECK(strlen(slf_last_error_message()) > 0);
+  CHECK(strcmp(slf_error_name(SLF_ERROR_OUT_OF_RANGE), "") != 0);
   {
     const double zero[3] = {0, 0, 0};
     CHECK(slf_lookup(field, cursor, 0, zero, SLF_FILTER_NEAREST, rgba) == SLF_ERROR_INVALID_ARGUMENT);
