@@ -19,6 +19,7 @@ import ctypes
 import dataclasses
 import enum
 import json
+import os
 import threading
 from typing import Dict, Iterator, List, Optional, Tuple
 
@@ -200,8 +201,8 @@ def open(path, mode="mmap", verify_checksums=True, eager=False, **limits) -> "Fi
             raise _bad(f"{key}: {value!r} is not a count in range")
         setattr(options, key, int(value))
     handle = ctypes.c_void_p()
-    _check(_capi.lib.slf_open(str(path).encode(), ctypes.byref(options), ctypes.byref(handle)))
-    return Field(handle, str(path))
+    _check(_capi.lib.slf_open(os.fsencode(path), ctypes.byref(options), ctypes.byref(handle)))
+    return Field(handle, os.fsdecode(path))
 
 
 class Field:
@@ -257,8 +258,11 @@ class Field:
         self.close()
 
     def __del__(self):
-        if getattr(self, "_handle", None):
-            self.close()
+        try:
+            if getattr(self, "_handle", None):
+                self.close()
+        except Exception:  # interpreter shutdown: the library may be gone already
+            pass
 
     def __repr__(self):
         d = self.description
@@ -458,7 +462,7 @@ def validate(path) -> List[Issue]:
     alone leave it valid). Raises :class:`Error` only when the file cannot be read."""
     v = _capi.validate_lib()
     text = ctypes.c_void_p()
-    rc = v.slf_validate_json(str(path).encode(), ctypes.byref(text))
+    rc = v.slf_validate_json(os.fsencode(path), ctypes.byref(text))
     if rc != 0:
         raise Error(rc, (v.slf_validate_last_error_message() or b"").decode("utf-8", "replace"))
     try:
