@@ -11,6 +11,7 @@ packages=(
   clang-14 libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes
   python3-matplotlib            # bench report plots
   python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel  # python/ and its tests
+  parallel                      # GNU parallel: the sharded-conversion recipe and its test
 )
 
 missing=()
