@@ -15,6 +15,7 @@
 #include "format/image/image.h"
 #include "format/mesh/mesh.h"
 #include "scene/camera.h"
+#include "viewer/animated_png.h"
 #include "viewer/depth_corrected_view.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/loaded_field.h"
@@ -76,6 +77,9 @@ struct Options {
   std::string background = "0,0,0,1";
   int turntable = 0;
   std::string frames_dir;
+  std::string animation;
+  int fps = 25;
+  int lod = 0;
   std::vector<std::string> meshes;
   std::vector<std::string> mesh_transforms;
   std::string mesh_colour = "0.8,0.8,0.8";
@@ -84,6 +88,54 @@ struct Options {
   bool depth_correct = false;
   std::string proxy;
   bool no_occlusion = false;
+};
+
+// Where turntable frames go: --frames-dir (one PNG each) and/or --animation (one APNG).
+class TurntableSink {
+ public:
+  static StatusOr<TurntableSink> Create(const Options& o, const Camera& camera, const OutputEncoding& encoding,
+                                        float background_alpha) {
+    TurntableSink sink;
+    sink.dir_ = o.frames_dir;
+    sink.encoding_ = encoding;
+    if (!sink.dir_.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(sink.dir_, ec);
+      if (ec) return IoError("--frames-dir '" + sink.dir_ + "': " + ec.message());
+    }
+    if (!o.animation.empty()) {
+      // An opaque background makes every frame opaque: RGB is a quarter smaller.
+      AnimationOptions a;
+      a.channels = background_alpha == 1.f ? 3 : 4;
+      a.delay_den = uint16_t(o.fps);
+      SLF_ASSIGN_OR_RETURN(sink.animation_, AnimatedPngWriter::Create(o.animation, camera.width, camera.height,
+                                                                      uint32_t(o.turntable), encoding, a));
+    }
+    return sink;
+  }
+  bool wanted() const { return !dir_.empty() || animation_ != nullptr; }
+  Status add(int k, const RgbaImage& image) {
+    if (!dir_.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%05d.png", k);
+      SLF_RETURN_IF_ERROR(write_rgba_image((std::filesystem::path(dir_) / name).string(), image, encoding_));
+    }
+    return animation_ ? animation_->add_frame(image) : Status::Ok();
+  }
+  Status finish(const Options& o) {
+    if (!animation_) return Status::Ok();
+    SLF_RETURN_IF_ERROR(animation_->finish());
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(o.animation, ec);
+    std::printf("animation: %s (APNG, %d frames at %d frames/s, %llu bytes)\n", o.animation.c_str(), o.turntable,
+                o.fps, ec ? 0ull : (unsigned long long)bytes);
+    return Status::Ok();
+  }
+
+ private:
+  std::string dir_;
+  OutputEncoding encoding_;
+  std::unique_ptr<AnimatedPngWriter> animation_;
 };
 
 StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, const Camera& camera,
@@ -123,18 +175,12 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
   if (o.turntable > 0) {
     double first = 0, steady = 0, lo = 1e300, hi = 0;
     DepthCorrectStats s;
+    SLF_ASSIGN_OR_RETURN(TurntableSink sink, TurntableSink::Create(o, camera, encoding, dc.background[3]));
     for (int k = 0; k < o.turntable; ++k) {
       Camera c = camera;
       c.azimuth_deg = camera.azimuth_deg + 360.0 * k / o.turntable;
       SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(c, dc, &s));
-      if (!o.frames_dir.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(o.frames_dir, ec);
-        if (ec) return IoError("--frames-dir '" + o.frames_dir + "': " + ec.message());
-        char name[32];
-        std::snprintf(name, sizeof name, "frame_%05d.png", k);
-        SLF_RETURN_IF_ERROR(write_rgba_image((std::filesystem::path(o.frames_dir) / name).string(), image, encoding));
-      }
+      SLF_RETURN_IF_ERROR(sink.add(k, image));
       if (k == 0) first = s.seconds;
       if (k > 0 || o.turntable == 1) {
         steady += s.seconds;
@@ -148,6 +194,7 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
     std::printf("first frame:  %8.3f ms\nsteady state: %8.3f ms (min %.3f, max %.3f)  %.1f frames/s  [%d frames]\n",
                 1e3 * first, 1e3 * steady / n, 1e3 * lo, 1e3 * hi, steady > 0 ? n / steady : 0.0, n);
     print("last frame:", s);
+    SLF_RETURN_IF_ERROR(sink.finish(o));
   }
   if (!o.output.empty()) {
     DepthCorrectStats s;
@@ -163,11 +210,15 @@ StatusOr<int> run_view(const Options& o) {
   if (o.input.empty() == !o.demo) return InvalidArgument("give a FILE.slf or --demo (one of them)");
   if (o.output.empty() && o.turntable == 0)
     return InvalidArgument("nothing to do: give -o/--output and/or --turntable N");
+  if (!o.animation.empty() && o.turntable == 0) return InvalidArgument("--animation goes with --turntable N");
+  if (!o.animation.empty() && image_type_from_path(o.animation) != ImageFileType::kPng)
+    return InvalidArgument("--animation '" + o.animation + "': an animated PNG must be named .png");
   if (o.mesh_transforms.size() > o.meshes.size())
     return InvalidArgument("more --mesh-transform than --mesh options");
   if ((!o.proxy.empty() || o.no_occlusion) && !o.depth_correct)
     return InvalidArgument("--proxy and --no-occlusion go with --depth-correct");
   if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
+  if (o.depth_correct && o.lod != 0) return InvalidArgument("--lod goes with the GL path, not --depth-correct");
   if (o.depth_correct && !o.meshes.empty())
     return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
   ColourFilter filter;
@@ -191,6 +242,14 @@ StatusOr<int> run_view(const Options& o) {
   } else {
     SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(o.input, {.threads = o.threads, .open = {}}));
     field = std::make_unique<LoadedField>(std::move(loaded));
+  }
+  if (o.lod != 0) {
+    auto* reader = dynamic_cast<ReaderColourSource*>(field->source.get());
+    if (!reader) return InvalidArgument("--lod needs a FILE.slf (the demo field is not wavelet-coded)");
+    SLF_RETURN_IF_ERROR(reader->set_level_of_detail(o.lod));
+    field->summary += ", served at directional level " +
+                      std::to_string(reader->field().description().directional_level - o.lod) + " (--lod " +
+                      std::to_string(o.lod) + ")";
   }
   SLF_ASSIGN_OR_RETURN(FieldRenderer renderer, FieldRenderer::Create(field->geometry, field->source.get()));
 
@@ -247,18 +306,9 @@ StatusOr<int> run_view(const Options& o) {
   const OutputEncoding encoding{.field_srgb = field->srgb};
 
   if (o.turntable > 0) {
-    if (!o.frames_dir.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(o.frames_dir, ec);
-      if (ec) return IoError("--frames-dir '" + o.frames_dir + "': " + ec.message());
-    }
+    SLF_ASSIGN_OR_RETURN(TurntableSink sink, TurntableSink::Create(o, camera, encoding, view_options.background[3]));
     std::function<Status(int, const RgbaImage&)> save;
-    if (!o.frames_dir.empty())
-      save = [&](int k, const RgbaImage& image) {
-        char name[32];
-        std::snprintf(name, sizeof name, "frame_%05d.png", k);
-        return write_rgba_image((std::filesystem::path(o.frames_dir) / name).string(), image, encoding);
-      };
+    if (sink.wanted()) save = [&](int k, const RgbaImage& image) { return sink.add(k, image); };
     SLF_ASSIGN_OR_RETURN(TurntableReport report, run_turntable(view, camera, o.turntable, view_options, save));
     std::printf("%s\n%s\n", field->summary.c_str(), backend->description().c_str());
     std::printf("turntable: %d frames, %.4g degrees apart, %dx%d, %s, %s filter\n", o.turntable,
@@ -276,6 +326,7 @@ StatusOr<int> run_view(const Options& o) {
     const FrameTiming& last = report.frames.back();
     std::printf("last frame: %lld front triangles, %lld vertices looked up\n",
                 (long long)last.front_triangles, (long long)last.looked_up_vertices);
+    SLF_RETURN_IF_ERROR(sink.finish(o));
   }
   if (!o.output.empty()) {
     SLF_ASSIGN_OR_RETURN(FrameTiming t, view.render(camera, view_options));
@@ -318,6 +369,10 @@ std::function<int()> setup_view(CLI::App& sub) {
                  "per-frame time split into lookup (CPU) and drawing (GL, to glFinish), first "
                  "frame and steady state apart")->check(CLI::Range(1, 1000000));
   sub.add_option("--frames-dir", o->frames_dir, "With --turntable: save frame_NNNNN.png there");
+  sub.add_option("--animation", o->animation,
+                 "With --turntable: write every frame into one animated PNG (APNG; viewers without "
+                 "APNG support show frame 0), RGB when the background is opaque, else RGBA");
+  sub.add_option("--fps", o->fps, "Frames per second of --animation")->capture_default_str()->check(CLI::Range(1, 1000));
   sub.add_option("--mesh", o->meshes,
                  "Polygon mesh (.ply, .obj, .drc) drawn in the same frame with a shared depth "
                  "buffer (hybrid rendering); repeatable. Correct only outside the field's "
@@ -330,6 +385,10 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("--light", o->light,
                  "World direction X,Y,Z towards the light that shades the meshes (two-sided "
                  "Lambert, 30 % ambient; fixed in the world like the field's own lighting)")->capture_default_str();
+  sub.add_option("--lod", o->lod,
+                 "Level of detail: serve lookups at directional level L - K from the codec's coarser "
+                 "wavelet averages (K = 3: the LL3 averages alone, no detail decoding; 0: full detail)")
+      ->capture_default_str()->check(CLI::Range(0, 3));
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
   sub.add_flag("--depth-correct", o->depth_correct,
                "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "

@@ -2,7 +2,7 @@
 #   slf        STATIC, used inside this project (alias slf::slf), like every other slf_* layer.
 #   slf_shared SHARED libslf.so, what `cmake --install` ships: find_package(slf) -> slf::slf,
 #              pkg-config slf. Same objects; its static dependencies are linked in privately.
-add_library(slf_reader_objects OBJECT src/field.cpp src/mesh_intersector.cpp src/triangle_locator.cpp src/c_api.cpp)
+add_library(slf_reader_objects OBJECT src/field.cpp src/lod.cpp src/mesh_intersector.cpp src/triangle_locator.cpp src/c_api.cpp)
 target_include_directories(slf_reader_objects PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(slf_reader_objects PUBLIC slf_container slf_codec slf_geometry slf_mesh slf_core glm::glm)

@@ -1,6 +1,8 @@
 # slf_viewer: object-space OpenGL rendering of spherical light fields (spec/viewer.md).
 # OSMesa only: libGL (glvnd) must never be linked into the same binary.
+find_package(ZLIB REQUIRED)  # APNG frames (animated_png.cpp); zlib1g-dev comes with libpng-dev
 add_library(slf_viewer STATIC
+  animated_png.cpp
   osmesa_backend.cpp
   field_renderer.cpp
   depth_corrected_view.cpp
@@ -11,5 +13,5 @@ add_library(slf_viewer STATIC
   output_image.cpp
   reader_colour_source.cpp)
 target_link_libraries(slf_viewer PUBLIC slf slf_geometry slf_mesh slf_image slf_core glm::glm
-                      PRIVATE PkgConfig::OSMESA)
+                      PRIVATE PkgConfig::OSMESA ZLIB::ZLIB)
 slf_target_defaults(slf_viewer)

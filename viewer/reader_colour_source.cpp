@@ -30,6 +30,17 @@ ReaderColourSource::ReaderColourSource(std::unique_ptr<Field> field, int threads
   block_ = (n + uint64_t(workers_) - 1) / uint64_t(workers_);
   for (int w = 0; w < workers_; ++w) cursors_.push_back(std::make_unique<LookupCursor>(*field_));
   premultiplied_ = field_->description().alpha_mode == AlphaMode::kPremultiplied;
+  lod_.emplace(*FieldLevelOfDetail::Create(*field_, 0));  // coarsening 0 is valid for every field
+}
+
+Status ReaderColourSource::set_level_of_detail(int coarsening) {
+  SLF_ASSIGN_OR_RETURN(FieldLevelOfDetail lod, FieldLevelOfDetail::Create(*field_, coarsening));
+  lod_.emplace(lod);
+  return Status::Ok();
+}
+
+int ReaderColourSource::max_level_of_detail() const {
+  return std::min(kMaxLodCoarsening, field_->description().directional_level);
 }
 
 DecodeStats ReaderColourSource::decode_stats() const {
@@ -75,7 +86,7 @@ Status ReaderColourSource::colours_for_direction(const glm::dvec3& direction,
       size_t j = i + 1;
       while (j < end && vertices[j] == vertices[j - 1] + 1) ++j;
       out.resize(j - i);
-      SLF_RETURN_IF_ERROR(field_->lookup_vertices(direction, vertices[i], out, f, &cursor));
+      SLF_RETURN_IF_ERROR(lod_->lookup_vertices(direction, vertices[i], out, f, &cursor));
       std::memcpy(&rgba_out[i * 4], out.data(), out.size() * 4);
       i = j;
     }
@@ -93,7 +104,7 @@ Status ReaderColourSource::colours_for_directions(std::span<const glm::dvec3> di
   return run(vertices, rgba_out, [&](size_t begin, size_t end, LookupCursor& cursor) -> Status {
     std::vector<uint64_t> ids(vertices.begin() + begin, vertices.begin() + end);
     std::vector<Rgba> out(end - begin);
-    SLF_RETURN_IF_ERROR(field_->lookup_pairs(ids, directions.subspan(begin, end - begin), out, f, &cursor));
+    SLF_RETURN_IF_ERROR(lod_->lookup_pairs(ids, directions.subspan(begin, end - begin), out, f, &cursor));
     std::memcpy(&rgba_out[begin * 4], out.data(), out.size() * 4);
     return Status::Ok();
   });

@@ -4,11 +4,13 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "format/core/status.h"
 #include "slf/field.h"
+#include "slf/lod.h"
 #include "viewer/loaded_field.h"
 
 namespace slf {
@@ -28,6 +30,11 @@ class ReaderColourSource final : public VertexColourSource {
                                 std::span<uint8_t> rgba_out) override;
 
   const Field& field() const { return *field_; }
+  // Level of detail (slf/lod.h): lookups served at directional level L - coarsening, from the
+  // coarser wavelet averages only; 0 (the default) is the full field through the cursors.
+  Status set_level_of_detail(int coarsening);
+  int level_of_detail() const { return lod_->coarsening(); }
+  int max_level_of_detail() const;
   // Summed over every worker's cursor since the source was made.
   DecodeStats decode_stats() const;
 
@@ -36,6 +43,7 @@ class ReaderColourSource final : public VertexColourSource {
   Status run(std::span<const uint32_t> vertices, std::span<uint8_t> rgba_out, const Batch& batch);
 
   std::unique_ptr<Field> field_;
+  std::optional<FieldLevelOfDetail> lod_;  // always set; coarsening 0 goes straight to field_
   int workers_ = 1;
   uint64_t block_ = 1;  // vertices per worker
   std::vector<std::unique_ptr<LookupCursor>> cursors_;

@@ -287,11 +287,13 @@ inline void children(const UnitView& u, int level, int i, int j, const int32_t* 
 
 inline uint8_t clamp_byte(int32_t v) { return uint8_t(v < 0 ? 0 : v > 255 ? 255 : v); }
 
+// Levels kHaarLevels .. finest are added: finest = 1 is the pixel, finest = m + 1 the average
+// of its aligned 2^m x 2^m block (level of detail), kHaarLevels + 1 the LL3 average alone.
 template <int CH, bool VQ, RankMethod R>
-void decode_pixel_impl(const UnitView& u, int row, int col, uint8_t* out) {
+void decode_pixel_impl(const UnitView& u, int row, int col, uint8_t* out, int finest = 1) {
   int32_t v[4];
   fetch<CH, VQ, R, true>(u, row >> kHaarLevels, col >> kHaarLevels, v);
-  for (int level = kHaarLevels; level >= 1; --level) {
+  for (int level = kHaarLevels; level >= finest; --level) {
     const int i = row >> level, j = col >> level;
     const int side = kUnitSize >> level;
     int32_t hl[4], lh[4], hh[4];
@@ -362,8 +364,8 @@ inline void dispatch(const UnitView& u, RankMethod rank, Args&&... args) {
 
 template <int CH, bool VQ, RankMethod R>
 struct PixelOp {
-  static void run(const UnitView& u, int row, int col, uint8_t* out) {
-    decode_pixel_impl<CH, VQ, R>(u, row, col, out);
+  static void run(const UnitView& u, int row, int col, uint8_t* out, int finest) {
+    decode_pixel_impl<CH, VQ, R>(u, row, col, out, finest);
   }
 };
 template <int CH, bool VQ, RankMethod R>
@@ -500,7 +502,12 @@ Status check_unit(const UnitView& u) {
 }
 
 void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out, RankMethod rank) {
-  dispatch<PixelOp>(unit, rank, row & (kUnitSize - 1), col & (kUnitSize - 1), out);
+  dispatch<PixelOp>(unit, rank, row & (kUnitSize - 1), col & (kUnitSize - 1), out, 1);
+}
+
+void decode_block_average(const UnitView& unit, int row, int col, int coarsening, uint8_t* out, RankMethod rank) {
+  const int m = coarsening < 0 ? 0 : coarsening > kHaarLevels ? kHaarLevels : coarsening;
+  dispatch<PixelOp>(unit, rank, row & (kUnitSize - 1), col & (kUnitSize - 1), out, m + 1);
 }
 
 void decode_pixel_incremental(const UnitView& unit, int row, int col, PathCursor& cursor,

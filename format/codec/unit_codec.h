@@ -104,6 +104,13 @@ enum class RankMethod : uint8_t { kPopcount, kTable16 };
 void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out,
                   RankMethod rank = RankMethod::kPopcount);
 
+// Level of detail (spec/codec.md section 6): the reconstructed average of the aligned
+// 2^m x 2^m block holding pixel (row, col), m = `coarsening` in 0..3 (clamped): the LL3
+// average plus the details of tree levels 3 .. m + 1 (1 + 3 (3 - m) coefficients), clamped
+// to [0, 255] at the end. m = 0 is decode_pixel; m = 3 reads the LL3 average alone.
+void decode_block_average(const UnitView& unit, int row, int col, int coarsening, uint8_t* out,
+                          RankMethod rank = RankMethod::kPopcount);
+
 // Incremental decoding state for one directional sphere: the last root-to-leaf path.
 // Level index 0, 1, 2 = tree levels 3, 2, 1. key: node id (row * side + col) of the node
 // on the last path at that level, -1 = empty; value: the node's four reconstructed

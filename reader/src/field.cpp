@@ -18,6 +18,7 @@
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
 #include "format/geometry/direction.h"
+#include "reader/src/stencil_blend.h"
 #include "reader/src/triangle_locator.h"
 
 namespace slf {
@@ -27,10 +28,6 @@ using namespace container;
 namespace {
 
 Status bad_direction(const glm::dvec3& d) { return InvalidArgument(describe_bad_direction(d)); }
-
-uint8_t round_channel(float v) {
-  return uint8_t(std::clamp(std::lround(v), 0l, 255l));
-}
 
 // A chunk's content, loaded, checked and (if zstd) decoded on first use, exactly once.
 struct LazyChunk {
@@ -481,24 +478,14 @@ Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cur
   DecodeStats* stats = cursor ? &cursor->stats : nullptr;
   out = {0, 0, 0, 255};
   if (filter == Filter::kNearest) return decode_sample(vertex, probe.nearest, path, stats, out.data());
-  // Straight alpha: colours are blended weighted by their alpha (premultiplied, then divided
-  // back), so that a transparent or uncovered sample adds no colour.
-  const bool straight = desc.alpha_mode == AlphaMode::kStraight;
-  float acc[4] = {0, 0, 0, 0};
-  float colour_weight = 0;
+  detail::StencilBlend blend(desc.alpha_mode == AlphaMode::kStraight);
   const CellStencil& st = probe.stencil;
   for (int i = 0; i < st.count; ++i) {
     uint8_t px[4] = {0, 0, 0, 255};
     SLF_RETURN_IF_ERROR(decode_sample(vertex, st.cells[size_t(i)], path, stats, px));
-    const float w = st.weights[size_t(i)];
-    const float wc = straight ? w * float(px[3]) / 255.0f : w;
-    for (int c = 0; c < 3; ++c) acc[c] += wc * float(px[c]);
-    acc[3] += w * float(px[3]);
-    colour_weight += wc;
+    blend.add(st.weights[size_t(i)], px);
   }
-  if (straight)
-    for (int c = 0; c < 3; ++c) acc[c] = colour_weight > 0 ? acc[c] / colour_weight : 0.0f;
-  for (int c = 0; c < desc.channels; ++c) out[size_t(c)] = round_channel(acc[c]);
+  blend.result(desc.channels, out);
   return Status::Ok();
 }
 

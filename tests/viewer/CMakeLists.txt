@@ -1,6 +1,7 @@
+find_package(ZLIB REQUIRED)  # animation_test parses the APNG chunks itself
 slf_add_gtest(viewer_test
-  SOURCES backend_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp reader_test.cpp
-  LIBS slf_viewer slf_image slf_converters slf_scene)
+  SOURCES animation_test.cpp backend_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp lod_test.cpp reader_test.cpp
+  LIBS slf_viewer slf_image slf_converters slf_scene ZLIB::ZLIB)
 
 # `slf view` end to end on the synthetic field: a turntable and an image.
 if(TARGET slf_tool)
@@ -22,4 +23,17 @@ if(TARGET slf_tool)
                    --mesh-transform 1,0,0,-1.2 -o ${CMAKE_CURRENT_BINARY_DIR}/cli_hybrid.exr
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(viewer.cli_demo_hybrid_floor PROPERTIES LABELS viewer)
+endif()
+if(TARGET slf_tool)
+  # A turntable written as one animated PNG (animation_test parses such files frame by frame).
+  add_test(NAME viewer.cli_demo_animation
+           COMMAND slf_tool view --demo --size 40x30 --turntable 3 --fps 12
+                   --animation ${CMAKE_CURRENT_BINARY_DIR}/cli_turntable.png
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_demo_animation PROPERTIES LABELS viewer
+                       PASS_REGULAR_EXPRESSION "animation: .*cli_turntable.png \\(APNG, 3 frames at 12 frames/s")
+  add_test(NAME viewer.cli_lod_needs_a_file
+           COMMAND slf_tool view --demo --lod 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_lod.png
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_lod_needs_a_file PROPERTIES LABELS viewer WILL_FAIL TRUE)
 endif()
