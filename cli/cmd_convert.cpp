@@ -164,13 +164,13 @@ int run_convert(const ConvertArgs& a) {
   if (!prepared.ok()) return report_error("convert", prepared.status().with_context(a.input));
   for (const auto& w : prepared->warnings) std::fprintf(stderr, "slf convert: warning: %s\n", w.c_str());
   const HullFit& hull = prepared->hull;
-  if (hull.fitted)
+  if (hull.fitted && !a.quiet)
     std::printf("fit: silhouette hull (background %s) from %d cameras (%d closed), %llu of %llu voxels kept -> "
                 "centre (%g, %g, %g) radius %g%s\n",
                 hull.background.c_str(), hull.cameras_used, hull.cameras_closed, (unsigned long long)hull.voxels_kept,
                 (unsigned long long)hull.voxels_total, hull.centre.x, hull.centre.y, hull.centre.z, hull.radius,
                 prepared->fit == "silhouette" ? "" : " (not used for the sphere)");
-  std::printf("sphere: %s, resampling: %s\n", prepared->fit.c_str(), prepared->resample.c_str());
+  if (!a.quiet) std::printf("sphere: %s, resampling: %s\n", prepared->fit.c_str(), prepared->resample.c_str());
   o.centre = prepared->centre;
   o.radius = prepared->radius;
   o.radius_scale = 1.0;
@@ -183,6 +183,7 @@ int run_convert(const ConvertArgs& a) {
   auto report = build_field(*prepared->source, o, a.output);
   if (!report.ok()) return report_error("convert", report.status());
   const BuildReport& r = *report;
+  if (a.quiet) return kExitOk;
   std::printf("wrote %s: %llu vertices, %llu units, groups %llu..%llu of %llu, sphere centre (%g, %g, %g) radius %g\n",
               a.output.c_str(), (unsigned long long)r.vertex_count, (unsigned long long)r.unit_count,
               (unsigned long long)r.first_group, (unsigned long long)r.end_group, (unsigned long long)r.group_count,
@@ -297,7 +298,8 @@ std::function<int()> setup_convert(CLI::App& sub) {
   sub.add_option("--threads", a->threads, "Worker threads (0: all cores; the output does not depend on it)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   sub.add_option("--shard", a->shard, "Convert only shard k of N (0-based, group-aligned vertex range); join with 'slf merge'");
-  sub.add_flag("-q,--quiet", a->quiet, "No progress output");
+  sub.add_flag("-q,--quiet", a->quiet, "No progress and no report (fit, sphere, coverage, time): only warnings "
+                                       "and errors");
   return [a]() { return run_convert(*a); };
 }
 

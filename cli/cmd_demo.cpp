@@ -72,21 +72,6 @@ class Stopwatch {
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
 
-// The ground truth as the viewer's frame format: 8-bit codes of the composited colour.
-RgbaImage to_frame(const Image& image) {
-  RgbaImage frame;
-  frame.width = image.width;
-  frame.height = image.height;
-  frame.rgba.resize(size_t(image.width) * image.height * 4);
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      uint8_t* p = &frame.rgba[(size_t(y) * image.width + x) * 4];
-      for (int c = 0; c < 3; ++c) p[c] = to_u8(image.at(x, y, std::min(c, image.channels - 1)));
-      p[3] = 255;
-    }
-  return frame;
-}
-
 StatusOr<RgbaImage> view_field(const std::string& path, const Camera& camera, int threads,
                                FrameTiming* timing) {
   OpenFieldOptions open;
@@ -182,7 +167,7 @@ int run_demo(const DemoOptions& o) {
   render.progress = Progress::Mode::kQuiet;
   auto truth_image = render_image(*scene, camera, render);
   if (!truth_image.ok()) return report_error("demo", truth_image.status());
-  RgbaImage truth = to_frame(*truth_image);
+  RgbaImage truth = image_to_frame(*truth_image);
   const std::string view_path = (fs::path(dir) / "view.png").string();
   const std::string truth_path = (fs::path(dir) / "truth.png").string();
   if (Status s = write_rgba_image(view_path, *frame, {}); !s.ok()) return report_error("demo", s);

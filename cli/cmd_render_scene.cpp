@@ -3,15 +3,19 @@
 // sampled from exact rays.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include "cli/command.h"
 #include "cli/options.h"
 #include "converters/field_builder.h"
+#include "format/core/checked.h"
+#include "format/core/memory.h"
+#include "format/core/parallel.h"
+#include "format/image/image.h"
 #include "scene/scene.h"
 
 namespace slf::cli {
@@ -25,10 +29,11 @@ struct RenderSceneOptions {
   bool describe = false;
   std::string image;
   std::string projection = "perspective";
-  double azimuth = 0, elevation = 0, distance = 4, fov = 40, ortho_height = 2.4;
-  std::string size = "256x256";
+  double azimuth = CameraDefaults::kAzimuth, elevation = CameraDefaults::kElevation, fov = CameraDefaults::kFov;
+  double distance = 0, ortho_height = 0;  // 0: Camera::fit_sphere to the sphere --slf would sample
+  std::string size = CameraDefaults::kSize;
   std::string up = "z";
-  std::vector<double> target = {0, 0, 0};
+  std::vector<double> target;  // empty: that sphere's centre
   std::string cube_dir, slab_dir, slab_face = "px", format = "png";
   int cube_uv = 8, cube_st = 64;
   double st_distance = 0.0, st_half = 1.8, uv_distance = 3.0, uv_half = 4.5;
@@ -43,15 +48,27 @@ struct RenderSceneOptions {
   bool quiet = false;
 };
 
-Status parse_size(const std::string& text, int& w, int& h) {
-  char x = 0;
-  std::istringstream s(text);
-  if (!(s >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0 || w > 32768 || h > 32768 || !s.eof())
-    return InvalidArgument("--size: expected WIDTHxHEIGHT (1..32768), got \"" + text + "\"");
-  return Status::Ok();
+// About how many bytes one image of `pixels` takes from rendering to its file: the float
+// RGBA render, write_render's RGB copy and the encoder's samples and output.
+uint64_t image_job_bytes(uint64_t pixels, ImageFileType type) {
+  const uint64_t per_pixel = type == ImageFileType::kExr ? 64 : type == ImageFileType::kTiff ? 40 : 34;
+  return checked_mul(pixels, per_pixel).value_or(UINT64_MAX);
 }
 
-StatusOr<Camera> make_camera(const RenderSceneOptions& o) {
+// The sphere `--slf` would sample (derive_sphere): the default camera aims at it.
+StatusOr<std::pair<glm::dvec3, double>> field_sphere(const RadianceSource& scene, const RenderSceneOptions& o) {
+  BuildOptions bo;
+  if (o.radius > 0.0) {
+    bo.centre = glm::dvec3(0.0);
+    bo.radius = o.radius;
+  }
+  glm::dvec3 centre(0.0);
+  double radius = 0;
+  SLF_RETURN_IF_ERROR(derive_sphere(scene, bo, &centre, &radius));
+  return std::pair{centre, radius};
+}
+
+StatusOr<Camera> make_camera(const RenderSceneOptions& o, const RadianceSource& scene) {
   Camera c;
   if (o.projection == "parallel") c.projection = Projection::kParallel;
   else if (o.projection == "perspective") c.projection = Projection::kPerspective;
@@ -59,14 +76,19 @@ StatusOr<Camera> make_camera(const RenderSceneOptions& o) {
   if (o.up == "z") c.up_axis = UpAxis::kZ;
   else if (o.up == "y") c.up_axis = UpAxis::kY;
   else return InvalidArgument("--up: expected z or y");
-  if (o.target.size() != 3) return InvalidArgument("--target: expected 3 numbers");
-  c.target = {o.target[0], o.target[1], o.target[2]};
+  SLF_ASSIGN_OR_RETURN(auto wh, parse_image_size(o.size));
+  c.width = wh.first;
+  c.height = wh.second;
   c.azimuth_deg = o.azimuth;
   c.elevation_deg = o.elevation;
-  c.distance = o.distance;
   c.fov_y_deg = o.fov;
-  c.ortho_height = o.ortho_height;
-  SLF_RETURN_IF_ERROR(parse_size(o.size, c.width, c.height));
+  if (o.target.empty() || o.distance <= 0 || o.ortho_height <= 0) {
+    SLF_ASSIGN_OR_RETURN(auto sphere, field_sphere(scene, o));
+    c.fit_sphere(sphere.first, sphere.second);
+  }
+  if (!o.target.empty()) c.target = {o.target[0], o.target[1], o.target[2]};
+  if (o.distance > 0) c.distance = o.distance;
+  if (o.ortho_height > 0) c.ortho_height = o.ortho_height;
   if (const std::string why = c.check(); !why.empty()) return InvalidArgument(why);
   return c;
 }
@@ -118,8 +140,11 @@ int run(const RenderSceneOptions& o) {
   ro.progress = o.quiet ? Progress::Mode::kQuiet : Progress::Mode::kAuto;
 
   if (!o.image.empty()) {
-    auto camera = make_camera(o);
+    auto camera = make_camera(o, *scene);
     if (!camera.ok()) return report_error(cmd, camera.status());
+    const uint64_t pixels = uint64_t(camera->width) * uint64_t(camera->height);
+    if (Status s = check_memory("a " + o.size + " image", image_job_bytes(pixels, image_type_from_path(o.image))); !s.ok())
+      return report_error(cmd, s);
     auto image = render_image(*scene, *camera, ro);
     if (!image.ok()) return report_error(cmd, image.status());
     if (Status s = write_render(*image, o.image); !s.ok()) return report_error(cmd, s);
@@ -134,6 +159,17 @@ int run(const RenderSceneOptions& o) {
   co.samples_st = o.cube_st;
   co.extension = o.format;
   co.render = ro;
+  // Each worker holds one slab image at a time: refuse before the folder exists.
+  if (!o.cube_dir.empty() || !o.slab_dir.empty()) {
+    const uint64_t images = uint64_t(o.cube_uv) * uint64_t(o.cube_uv);
+    const uint64_t workers = std::min<uint64_t>(uint64_t(resolve_thread_count(o.threads)), images);
+    const uint64_t pixels = uint64_t(o.cube_st) * uint64_t(o.cube_st);
+    const std::string job = "rendering " + std::to_string(workers) + " slab image(s) of " + std::to_string(o.cube_st) +
+                            " x " + std::to_string(o.cube_st) + " at once (one per worker)";
+    if (Status s = check_memory(job, checked_mul(workers, image_job_bytes(pixels, image_type_from_path("x." + o.format))).value_or(UINT64_MAX));
+        !s.ok())
+      return report_error(cmd, s);
+  }
   if (!o.cube_dir.empty()) {
     if (Status s = render_cube(*scene, co, o.cube_dir); !s.ok()) return report_error(cmd, s);
     if (!o.quiet) std::cerr << "wrote " << o.cube_dir << "/cube.lid and 6 x " << co.samples_uv * co.samples_uv
@@ -214,19 +250,24 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (up z: 0 = eye on +x, 90 = on +y)")
       ->capture_default_str();
   sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees (90 = above)")->capture_default_str();
-  sub.add_option("--distance", o->distance, "Eye distance from the target")->capture_default_str();
+  sub.add_option("--distance", o->distance,
+                 "Eye distance from the target (default: the sphere --slf samples fills 90 % of the view, "
+                 "as 'slf view' fits a field's sphere)");
   sub.add_option("--fov", o->fov, "Perspective: full vertical field of view in degrees")->capture_default_str();
-  sub.add_option("--ortho-height", o->ortho_height, "Parallel: full vertical extent of the view")
-      ->capture_default_str();
-  sub.add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  sub.add_option("--ortho-height", o->ortho_height,
+                 "Parallel: full vertical extent of the view (default: fit that sphere)");
+  sub.add_option("--size", o->size, "Image size WxH, at most " + std::to_string(CameraDefaults::kMaxSide) +
+                                     " a side (as 'slf view')")->capture_default_str();
   sub.add_option("--up", o->up, "Up axis: z or y (spec/scene.md, camera model)")->capture_default_str();
-  sub.add_option("--target", o->target, "Orbit centre x y z")->expected(3);
+  sub.add_option("--target", o->target, "Orbit centre x y z (default: the centre of that sphere)")->expected(3);
   sub.add_option("--cube", o->cube_dir, "Write a lumigraph cube (6 slabs, cube.lid + images) into this folder");
   sub.add_option("--slab", o->slab_dir, "Write one slab (slab.lid + images), the cube face --face");
   sub.add_option("--face", o->slab_face, "With --slab: px, nx, py, ny, pz or nz")->capture_default_str();
   sub.add_option("--format", o->format, "Slab image format: png, exr or tif")->capture_default_str();
-  sub.add_option("--cube-uv", o->cube_uv, "Cameras per side of each slab")->capture_default_str();
-  sub.add_option("--cube-st", o->cube_st, "Pixels per side of each slab image")->capture_default_str();
+  sub.add_option("--cube-uv", o->cube_uv, "Cameras per side of each slab")
+      ->check(CLI::Range(1, kMaxSlabCameras))->capture_default_str();
+  sub.add_option("--cube-st", o->cube_st, "Pixels per side of each slab image")
+      ->check(CLI::Range(1, kMaxSlabPixels))->capture_default_str();
   sub.add_option("--st-distance", o->st_distance,
                  "Distance of each face's st plane from the centre (0: all through the centre)")
       ->capture_default_str();

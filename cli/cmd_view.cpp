@@ -12,6 +12,9 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "cli/options.h"
+#include "format/core/checked.h"
+#include "format/core/memory.h"
 #include "format/image/image.h"
 #include "format/mesh/mesh.h"
 #include "scene/camera.h"
@@ -50,29 +53,19 @@ StatusOr<std::vector<double>> parse_numbers(const std::string& option, const std
   return values;
 }
 
-StatusOr<std::pair<int, int>> parse_size(const std::string& text) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
-      w < 1 || h < 1 || w > kMaxFrameSide || h > kMaxFrameSide)
-    return InvalidArgument("--size: expected WxH with 1 <= W, H <= " +
-                           std::to_string(kMaxFrameSide) + ", got \"" + text + "\"");
-  return std::pair{w, h};
-}
-
 struct Options {
   std::string input;
   bool demo = false;
   std::string output;
-  double azimuth = 30, elevation = 20;
+  double azimuth = CameraDefaults::kAzimuth, elevation = CameraDefaults::kElevation;
   double distance = 0;  // 0: fit the field (or meshes) into the view
   std::string target;
-  double fov = 40;
+  double fov = CameraDefaults::kFov;
   bool parallel = false;
   bool perspective = false;
   double ortho_height = 0;  // 0: fit
   std::string up = "z";
-  std::string size = "512x512";
+  std::string size = CameraDefaults::kSize;
   std::string filter = "nearest";
   std::string background = "0,0,0,1";
   int turntable = 0;
@@ -88,6 +81,7 @@ struct Options {
   bool depth_correct = false;
   std::string proxy;
   bool no_occlusion = false;
+  std::string compare;  // ground truth to print the PSNR against
 };
 
 // Where turntable frames go: --frames-dir (one PNG each) and/or --animation (one APNG).
@@ -137,6 +131,25 @@ class TurntableSink {
   OutputEncoding encoding_;
   std::unique_ptr<AnimatedPngWriter> animation_;
 };
+
+// The memory a frame takes: the GL colour and depth buffers, the read-back frame, its file
+// encoding (float samples, 8-bit samples, the compressed bytes) and a --compare truth.
+Status check_frame_memory(int width, int height, bool compare) {
+  const uint64_t per_pixel = 4 + 4 + 4 + 16 + 4 + 4 + (compare ? 16 + 4 : 0);
+  return check_memory("a " + std::to_string(width) + "x" + std::to_string(height) + " frame",
+                      checked_mul3(uint64_t(width), uint64_t(height), per_pixel).value_or(UINT64_MAX));
+}
+
+// PSNR of the frame's RGB against the truth image (render-scene's: the colour over black).
+Status print_compare(const std::string& truth_path, const RgbaImage& frame) {
+  SLF_ASSIGN_OR_RETURN(Image truth, read_image(truth_path));
+  if (truth.width != frame.width || truth.height != frame.height)
+    return InvalidArgument("--compare: '" + truth_path + "' is " + std::to_string(truth.width) + "x" +
+                           std::to_string(truth.height) + ", the view " + std::to_string(frame.width) + "x" +
+                           std::to_string(frame.height));
+  std::printf("PSNR against '%s': %.2f dB\n", truth_path.c_str(), psnr_rgb(frame, image_to_frame(truth)));
+  return Status::Ok();
+}
 
 StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, const Camera& camera,
                                   const ViewOptions& view_options) {
@@ -201,6 +214,7 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
     SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(camera, dc, &s));
     SLF_RETURN_IF_ERROR(write_rgba_image(o.output, image, encoding));
     print("frame:", s);
+    if (!o.compare.empty()) SLF_RETURN_IF_ERROR(print_compare(o.compare, image));
   }
   return kExitOk;
 }
@@ -225,7 +239,9 @@ StatusOr<int> run_view(const Options& o) {
   if (o.filter == "nearest") filter = ColourFilter::kNearest;
   else if (o.filter == "linear") filter = ColourFilter::kLinear;
   else return InvalidArgument("--filter: expected nearest or linear, got \"" + o.filter + "\"");
-  SLF_ASSIGN_OR_RETURN(auto wh, parse_size(o.size));
+  if (!o.compare.empty() && o.output.empty()) return InvalidArgument("--compare goes with -o/--output");
+  SLF_ASSIGN_OR_RETURN(auto wh, parse_image_size(o.size));
+  SLF_RETURN_IF_ERROR(check_frame_memory(wh.first, wh.second, !o.compare.empty()));
   SLF_ASSIGN_OR_RETURN(auto bg, parse_numbers("--background", o.background, 3, 4));
   ViewOptions view_options;
   view_options.filter = filter;
@@ -286,17 +302,13 @@ StatusOr<int> run_view(const Options& o) {
   camera.azimuth_deg = o.azimuth;
   camera.elevation_deg = o.elevation;
   camera.fov_y_deg = o.fov;
-  camera.target = renderer.world_centre();
+  camera.fit_sphere(renderer.world_centre(), renderer.world_radius());
   if (!o.target.empty()) {
     SLF_ASSIGN_OR_RETURN(auto t, parse_numbers("--target", o.target, 3, 3));
     camera.target = {t[0], t[1], t[2]};
   }
-  // Fit: the bounding sphere fills 90 % of the smaller image side.
-  const double fit = renderer.world_radius() / 0.9 / std::min(1.0, camera.aspect());
-  camera.ortho_height = o.ortho_height > 0 ? o.ortho_height : 2.0 * fit;
-  camera.distance = o.distance > 0 ? o.distance
-                                   : (o.parallel ? 2.0 * fit
-                                                 : fit / std::sin(0.5 * o.fov * 3.14159265358979323846 / 180.0));
+  if (o.ortho_height > 0) camera.ortho_height = o.ortho_height;
+  if (o.distance > 0) camera.distance = o.distance;
   if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
 
   if (o.depth_correct) return run_depth_corrected(o, *field, camera, view_options);
@@ -333,6 +345,7 @@ StatusOr<int> run_view(const Options& o) {
     (void)t;
     SLF_ASSIGN_OR_RETURN(RgbaImage image, view.image());
     SLF_RETURN_IF_ERROR(write_rgba_image(o.output, image, encoding));
+    if (!o.compare.empty()) SLF_RETURN_IF_ERROR(print_compare(o.compare, image));
   }
   return kExitOk;
 }
@@ -350,7 +363,7 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees")->capture_default_str();
   sub.add_option("--distance", o->distance,
                  "Eye distance from the target (default: the field's bounding sphere fills 90 % "
-                 "of the view); the eye must stay outside the bounding sphere");
+                 "of the view, as in 'slf render-scene'); the eye must stay outside the bounding sphere");
   sub.add_option("--target", o->target, "Orbit target X,Y,Z (default: the field's centre)");
   sub.add_option("--fov", o->fov, "Perspective: full vertical field of view, degrees")->capture_default_str();
   sub.add_flag("--parallel", o->parallel, "Parallel projection (one lookup direction per frame)");
@@ -358,7 +371,11 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("--ortho-height", o->ortho_height,
                  "Parallel: world height of the view (default: fit the bounding sphere)");
   sub.add_option("--up", o->up, "World up axis: z or y")->capture_default_str();
-  sub.add_option("--size", o->size, "Image size WxH")->capture_default_str();
+  sub.add_option("--size", o->size, "Image size WxH, at most " + std::to_string(CameraDefaults::kMaxSide) +
+                                     " a side (as 'slf render-scene')")->capture_default_str();
+  sub.add_option("--compare", o->compare,
+                 "Print the PSNR of the -o image's RGB against this ground truth (e.g. 'slf render-scene "
+                 "--image' of the same scene: both commands share the camera defaults)");
   sub.add_option("--filter", o->filter,
                  "Directional lookup: nearest (the paper's choice) or linear (weighted over the "
                  "neighbouring directional samples)")->capture_default_str();

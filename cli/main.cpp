@@ -5,10 +5,12 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <new>
 #include <sstream>
 #include <vector>
 
 #include "cli/command.h"
+#include "format/core/file_io.h"
 
 namespace slf::cli {
 namespace {
@@ -76,7 +78,17 @@ int main(int argc, char** argv) {
     int rc = app.exit(e);
     return rc == 0 ? kExitOk : kExitUsage;
   }
-  for (auto& [sub, run] : runners)
-    if (sub->parsed()) return run();
+  // An interrupted command leaves no "<output>.tmp-XXXXXX" behind.
+  slf::remove_temporaries_on_signals();
+  for (auto& [sub, run] : runners) {
+    if (!sub->parsed()) continue;
+    // Commands check the memory a job needs before they start (format/core/memory.h); this
+    // is the backstop for what no check foresaw: a message and an exit status, not an abort.
+    try {
+      return run();
+    } catch (const std::bad_alloc&) {
+      return report_error(sub->get_name(), slf::LimitExceeded("out of memory (std::bad_alloc)"));
+    }
+  }
   return kExitUsage;
 }

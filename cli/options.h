@@ -6,12 +6,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "converters/text_tokens.h"
 #include "format/container/field_description.h"
 #include "format/core/status.h"
+#include "viewer/render_backend.h"
 
 namespace slf::cli {
 
@@ -41,6 +44,29 @@ inline Status parse_cameras(const std::string& option, const std::vector<std::st
     if (std::find(cameras->begin(), cameras->end(), c) == cameras->end()) cameras->push_back(c);
   }
   return Status::Ok();
+}
+
+// One camera default for `slf view` and `slf render-scene` (spec/viewer.md, spec/scene.md),
+// so that a view and its ground truth need no camera options at all: orbit azimuth 30,
+// elevation 20, fov 40, 512 x 512, and the eye placed by Camera::fit_sphere (the bounding
+// sphere fills 90 % of the smaller side; view: the field's positional sphere, render-scene:
+// the sphere `--slf` would sample).
+struct CameraDefaults {
+  static constexpr double kAzimuth = 30, kElevation = 20, kFov = 40;
+  static constexpr const char* kSize = "512x512";
+  // Both commands take up to OSMesa's largest frame, so every view has a truth of its size.
+  static constexpr int kMaxSide = kMaxFrameSide;
+};
+
+// "WxH" (or "WXH") with 1 <= W, H <= CameraDefaults::kMaxSide.
+inline StatusOr<std::pair<int, int>> parse_image_size(const std::string& text) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1 ||
+      w > CameraDefaults::kMaxSide || h > CameraDefaults::kMaxSide)
+    return InvalidArgument("--size: expected WxH with 1 <= W, H <= " + std::to_string(CameraDefaults::kMaxSide) +
+                           ", got \"" + text + "\"");
+  return std::pair{w, h};
 }
 
 }  // namespace slf::cli

@@ -17,6 +17,7 @@
 //  - Horizontal extent = vertical extent * width / height (square pixels).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -80,6 +81,19 @@ struct Camera {
   }
 
   double aspect() const { return double(width) / double(height); }
+
+  // Aims at a bounding sphere so that it fills `fill` of the smaller image side: target its
+  // centre, the distance (perspective: the sphere's silhouette fills the view; parallel:
+  // twice the fitted half height) and the ortho height from its radius. `slf view` and
+  // `slf render-scene` both default to this fit, so a view and its ground truth line up.
+  void fit_sphere(const glm::dvec3& centre, double radius, double fill = 0.9) {
+    target = centre;
+    const double half = radius / fill / std::min(1.0, aspect());
+    ortho_height = 2.0 * half;
+    distance = projection == Projection::kParallel
+                   ? 2.0 * half
+                   : half / std::sin(0.5 * fov_y_deg * 3.14159265358979323846 / 180.0);
+  }
 
   // The viewing ray through image point (x, y) in pixel units (pixel centres at +0.5).
   void ray(double x, double y, glm::dvec3& origin, glm::dvec3& direction) const {

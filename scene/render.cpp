@@ -54,9 +54,12 @@ std::string image_name(const SlabLayout& slab, int u, int v, const std::string& 
 Status check_slab(const SlabLayout& s) {
   if (s.name.empty() || s.name.find('/') != std::string::npos)
     return InvalidArgument("slab: name must be a plain file name, got \"" + s.name + "\"");
-  if (s.nu < 1 || s.nv < 1 || s.ns < 1 || s.nt < 1 || s.nu > 4096 || s.nv > 4096 || s.ns > 32768 ||
-      s.nt > 32768)
-    return InvalidArgument("slab '" + s.name + "': sample counts must be positive (uv <= 4096, st <= 32768)");
+  if (s.nu < 1 || s.nv < 1 || s.ns < 1 || s.nt < 1 || s.nu > kMaxSlabCameras || s.nv > kMaxSlabCameras ||
+      s.ns > kMaxSlabPixels || s.nt > kMaxSlabPixels)
+    return InvalidArgument("slab '" + s.name + "': sample counts must be 1.." + std::to_string(kMaxSlabCameras) +
+                           " cameras and 1.." + std::to_string(kMaxSlabPixels) + " pixels per side, got " +
+                           std::to_string(s.nu) + " x " + std::to_string(s.nv) + " cameras of " +
+                           std::to_string(s.ns) + " x " + std::to_string(s.nt) + " pixels");
   for (int k = 0; k < 4; ++k)
     for (int c = 0; c < 3; ++c)
       if (!std::isfinite(s.uv[k][c]) || !std::isfinite(s.st[k][c]))

@@ -142,6 +142,8 @@ Status render_image(const Scene& scene, const Camera& camera, const std::string&
 // A two-plane slab with finite planes: corners in order (0,0) (1,0) (1,1) (0,1) of (u,v)
 // resp. (s,t). Camera (u, v) sits at uv(u / (nu - 1), v / (nv - 1)); image pixel (i, j),
 // row 0 at the top, looks through st((i + 0.5) / ns, 1 - (j + 0.5) / nt).
+constexpr int kMaxSlabCameras = 4096;  // nu, nv
+constexpr int kMaxSlabPixels = 32768;  // ns, nt
 struct SlabLayout {
   std::string name;  // basename of the images
   glm::dvec3 uv[4];

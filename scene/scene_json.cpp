@@ -321,6 +321,8 @@ StatusOr<std::vector<scene_detail::MeshPart>> parse_meshes(const Fields& f, cons
     auto mesh = read_mesh(file, limits.mesh);
     if (!mesh.ok()) return mesh.status().with_context("'" + f.file() + "': " + where);
     const Mesh& me = *mesh;
+    // A mesh without triangles would render black and leave the scene without bounds.
+    if (me.triangles.empty()) return f.error(where, "'" + file + "' has 0 triangles (a scene mesh needs at least one)");
     for (const auto& t : me.triangles)
       for (uint32_t v : t)
         if (v >= me.positions.size())

@@ -1,5 +1,6 @@
 #include "viewer/field_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -25,6 +26,27 @@ bool finite(const glm::dmat4& m) {
     for (int r = 0; r < 4; ++r)
       if (!std::isfinite(m[c][r])) return false;
   return true;
+}
+
+// sqrt of the largest eigenvalue of L^T L, in closed form (Smith 1961, symmetric 3 x 3);
+// never above the Frobenius norm, which bounds it.
+double largest_singular_value(const glm::dmat3& l) {
+  const glm::dmat3 a = glm::transpose(l) * l;
+  double frob = 0;
+  for (int c = 0; c < 3; ++c) frob += glm::dot(l[c], l[c]);
+  const double p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+  const double q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+  const double p2 = (a[0][0] - q) * (a[0][0] - q) + (a[1][1] - q) * (a[1][1] - q) + (a[2][2] - q) * (a[2][2] - q) +
+                    2.0 * p1;
+  double largest = q;
+  if (p2 > 0) {
+    const double p = std::sqrt(p2 / 6.0);
+    const glm::dmat3 b = (a - q * glm::dmat3(1.0)) / p;
+    const double phi = std::acos(std::clamp(glm::determinant(b) / 2.0, -1.0, 1.0)) / 3.0;
+    largest = q + 2.0 * p * std::cos(phi);
+  }
+  // A relative margin for the rounding above: the value bounds the field's image.
+  return std::min(std::sqrt(std::max(largest, 0.0)) * (1.0 + 1e-12), std::sqrt(frob));
 }
 
 uint8_t premultiply(uint8_t c, uint8_t a) { return uint8_t((unsigned(c) * a + 127u) / 255u); }
@@ -80,10 +102,9 @@ StatusOr<FieldRenderer> FieldRenderer::Create(FieldGeometry geometry, VertexColo
   }
   r.world_centre_ = glm::dvec3(m * glm::dvec4(geometry.centre, 1.0));
   // The sphere's image is an ellipsoid whose largest semi-axis is the largest singular value
-  // of the linear part; the Frobenius norm bounds it from above.
-  double frob = 0;
-  for (int c = 0; c < 3; ++c) frob += glm::dot(linear[c], linear[c]);
-  r.world_radius_ = geometry.radius * std::sqrt(frob);
+  // of the linear part (the Frobenius norm, sqrt(3) too large for a rotation, would make the
+  // default camera frame the field at 58 % of its size).
+  r.world_radius_ = geometry.radius * largest_singular_value(linear);
   r.colours_.assign(n * 4, 0);
   r.stamp_.assign(n, 0);
   r.front_indices_.reserve(geometry.triangles.size() * 3);

@@ -1,5 +1,6 @@
 #include "viewer/output_image.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -46,6 +47,20 @@ Status write_rgba_image(const std::string& path, const RgbaImage& frame, const O
   ImageWriteOptions options;
   options.bits = type == ImageFileType::kExr ? 16 : 8;
   return write_image(path, frame_to_image(frame, type, encoding), options);
+}
+
+RgbaImage image_to_frame(const Image& image) {
+  RgbaImage frame;
+  frame.width = image.width;
+  frame.height = image.height;
+  frame.rgba.resize(size_t(image.width) * image.height * 4);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      uint8_t* p = &frame.rgba[(size_t(y) * image.width + x) * 4];
+      for (int c = 0; c < 3; ++c) p[c] = to_u8(image.at(x, y, std::min(c, image.channels - 1)));
+      p[3] = 255;
+    }
+  return frame;
 }
 
 double psnr_rgb(const RgbaImage& a, const RgbaImage& b) {

@@ -17,6 +17,10 @@ struct OutputEncoding {
 // The frame as an Image for `type`: 3 channels if it is opaque everywhere, else 4.
 Image frame_to_image(const RgbaImage& frame, ImageFileType type, const OutputEncoding& encoding);
 
+// The inverse for an image read from a file: 8-bit codes of its first three channels (grey
+// repeated), opaque -- a ground truth as the viewer's frame, for psnr_rgb.
+RgbaImage image_to_frame(const Image& image);
+
 // By extension; atomic.
 Status write_rgba_image(const std::string& path, const RgbaImage& frame, const OutputEncoding& encoding);
 

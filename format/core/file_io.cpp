@@ -5,7 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 
 namespace slf {
@@ -15,7 +17,46 @@ std::string os_error(const std::string& what, const std::string& path) {
   return what + " '" + path + "': " + std::strerror(errno);
 }
 
+// The temporaries of live AtomicFiles, in fixed slots a signal handler can read without
+// locking or allocating: a slot's path is written before it is marked live and unmarked
+// before it is reused. Paths too long for a slot are not registered (nor cleaned up).
+struct TemporarySlot {
+  std::atomic<int> state{0};  // 0 free, 1 claimed (being written), 2 live
+  char path[4096];
+};
+constexpr int kTemporarySlots = 256;
+TemporarySlot g_temporaries[kTemporarySlots];
+
+int register_temporary(const std::string& path) {
+  if (path.size() >= sizeof g_temporaries[0].path) return -1;
+  for (int i = 0; i < kTemporarySlots; ++i) {
+    int expected = 0;
+    if (!g_temporaries[i].state.compare_exchange_strong(expected, 1)) continue;
+    std::memcpy(g_temporaries[i].path, path.c_str(), path.size() + 1);
+    g_temporaries[i].state.store(2);
+    return i;
+  }
+  return -1;
+}
+
+void unregister_temporary(int slot) {
+  if (slot >= 0) g_temporaries[slot].state.store(0);
+}
+
+extern "C" void remove_temporaries_and_die(int signal_number) {
+  for (TemporarySlot& slot : g_temporaries)
+    if (slot.state.load() == 2) unlink(slot.path);  // async-signal-safe
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
 }  // namespace
+
+void remove_temporaries_on_signals() {
+  // A signal ignored when the program started (nohup's SIGHUP, SIGINT for `cmd &`) stays so.
+  for (int s : {SIGINT, SIGTERM, SIGHUP})
+    if (std::signal(s, remove_temporaries_and_die) == SIG_IGN) std::signal(s, SIG_IGN);
+}
 
 StatusOr<std::unique_ptr<AtomicFile>> AtomicFile::Create(const std::string& path) {
   std::string tmpl = path + ".tmp-XXXXXX";
@@ -24,12 +65,15 @@ StatusOr<std::unique_ptr<AtomicFile>> AtomicFile::Create(const std::string& path
   int fd = mkstemp(buf.data());
   if (fd < 0) return IoError(os_error("cannot create temporary file for", path));
   fchmod(fd, 0644);
-  return std::unique_ptr<AtomicFile>(new AtomicFile(path, std::string(buf.data()), fd));
+  auto file = std::unique_ptr<AtomicFile>(new AtomicFile(path, std::string(buf.data()), fd));
+  file->slot_ = register_temporary(file->tmp_);
+  return file;
 }
 
 AtomicFile::~AtomicFile() {
   if (fd_ >= 0) close(fd_);
   if (!committed_) unlink(tmp_.c_str());
+  unregister_temporary(slot_);
 }
 
 Status AtomicFile::write(const void* data, size_t n) {
@@ -72,6 +116,8 @@ Status AtomicFile::commit() {
   fd_ = -1;
   if (rename(tmp_.c_str(), path_.c_str()) != 0) return IoError(os_error("cannot rename into", path_));
   committed_ = true;
+  unregister_temporary(slot_);
+  slot_ = -1;
   return Status::Ok();
 }
 

@@ -35,7 +35,13 @@ class AtomicFile {
   int fd_ = -1;
   uint64_t size_ = 0;
   bool committed_ = false;
+  int slot_ = -1;  // in the table remove_temporaries_on_signals() cleans up
 };
+
+// Makes SIGINT, SIGTERM and SIGHUP delete every AtomicFile temporary still open, then end
+// the process by that signal as before (so the exit status says which). For programs (the
+// `slf` tool), not libraries: it replaces those signals' handlers.
+void remove_temporaries_on_signals();
 
 // Read-only random access: pread on a descriptor, or a private read-only mapping.
 class RandomAccessFile {

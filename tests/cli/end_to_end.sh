@@ -17,7 +17,7 @@ done
   || fail "render-scene --cube"
 [ -f "$work/cube/cube.lid" ] || fail "no cube.lid"
 
-common=(--positional-level 3 --directional-level 3 --centre 0,0,0 --radius 1.2 -q)
+common=(--positional-level 3 --directional-level 3 --centre 0,0,0 --radius 1.2)
 "$slf" convert "$work/cube/cube.lid" -o "$work/one.slf" "${common[@]}" > "$work/convert.txt" \
   || fail "convert"
 grep -qi coverage "$work/convert.txt" || fail "convert prints no coverage"
@@ -87,7 +87,7 @@ set -e
 grep -q "outside slab 0 'cube_px' (4 x 4 cameras" "$work/err.txt" || fail "the --only error does not name the slab and its grid"
 [ $rc_builtin -ne 0 ] || fail "render-scene --builtin teapot succeeded"
 # Sphere fitting, depth-aware resampling, the stored proxy and held-out cameras.
-small=(--positional-level 3 --directional-level 3 -q)
+small=(--positional-level 3 --directional-level 3)
 "$slf" convert "$work/cube/cube.lid" -o "$work/fit.slf" "${small[@]}" --hold-out 1,2 >"$work/fit.txt" \
   || fail "convert with the default fit"
 grep -q "^fit: silhouette hull (background detected" "$work/fit.txt" || fail "convert prints no silhouette fit"

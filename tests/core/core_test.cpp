@@ -8,6 +8,7 @@
 #include "format/core/checked.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
+#include "format/core/memory.h"
 #include "format/core/parallel.h"
 #include "format/core/status.h"
 
@@ -132,3 +133,18 @@ TEST(Parallel, NestedLoopsRunSeriallyInside) {
 
 }  // namespace
 }  // namespace slf
+
+// A job is refused with both numbers when it cannot fit; what fits passes.
+TEST(Memory, BudgetRefusesWhatCannotFit) {
+  const slf::MemoryBudget budget = slf::memory_budget();
+  EXPECT_GT(budget.bytes, uint64_t(1) << 20);
+  EXPECT_FALSE(budget.limit.empty());
+  EXPECT_TRUE(slf::check_memory("a small job", 4096).ok());
+  const slf::Status s = slf::check_memory("a huge job", UINT64_MAX);
+  EXPECT_EQ(s.code(), slf::ErrorCode::kLimitExceeded);
+  EXPECT_NE(s.message().find("a huge job needs more than 16 EiB of memory, more than the "), std::string::npos)
+      << s.message();
+  EXPECT_EQ(slf::format_bytes(uint64_t(17) << 29), "8.5 GiB");
+  EXPECT_EQ(slf::format_bytes(uint64_t(3) << 20), "3.0 MiB");
+  EXPECT_EQ(slf::format_bytes(12), "12 bytes");
+}
