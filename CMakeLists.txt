@@ -16,6 +16,7 @@ option(SLF_BUILD_TESTS "Build the test suite" ON)
 option(SLF_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(SLF_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(SLF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SLF_SANITIZE_THREAD "Build with ThreadSanitizer (the tsan preset: the reader's concurrency stress test)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/SlfWarnings.cmake)
@@ -46,6 +47,10 @@ endif()
 if(SLF_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(SLF_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Layers, bottom first: each folder depends only on the ones above it in this list.

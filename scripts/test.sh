@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The README's second command: every test. Builds what is missing first.
-#   scripts/test.sh           release suite, ASan+UBSan suite, fuzzers (scripts/fuzz.sh --ci)
+#   scripts/test.sh           release suite, ASan+UBSan suite, TSan stress test, fuzzers (scripts/fuzz.sh --ci)
 #   scripts/test.sh --quick   release suite only
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +22,11 @@ echo "== ASan + UBSan build and test suite =="
 cmake --preset asan >/dev/null
 cmake --build --preset asan -j"$jobs"
 ctest --preset asan -j"$jobs" -LE no-asan
+
+echo "== ThreadSanitizer: many threads on one field (tsan preset: the reader and its stress test only) =="
+cmake --preset tsan >/dev/null
+cmake --build --preset tsan -j"$jobs"
+ctest --preset tsan
 
 if [ -x scripts/fuzz.sh ]; then
   echo "== fuzzers =="

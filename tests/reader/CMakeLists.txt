@@ -20,6 +20,13 @@ add_test(NAME reader.make_sample_field COMMAND slf_make_sample_field ${SLF_SAMPL
 set_tests_properties(reader.make_sample_field PROPERTIES FIXTURES_SETUP slf_sample LABELS reader)
 add_test(NAME reader.c_api_example COMMAND c_api_example ${SLF_SAMPLE_FIELD})
 set_tests_properties(reader.c_api_example PROPERTIES FIXTURES_REQUIRED slf_sample LABELS reader)
+# Many threads, each with its own cursor, on one field through the C++ and the C API; the
+# tsan preset builds and runs only this and the sample field (scripts/test.sh).
+add_executable(reader_concurrency_stress concurrency_stress.cpp)
+target_link_libraries(reader_concurrency_stress PRIVATE slf Threads::Threads)
+slf_target_defaults(reader_concurrency_stress)
+add_test(NAME reader.concurrency_stress COMMAND reader_concurrency_stress ${SLF_SAMPLE_FIELD})
+set_tests_properties(reader.concurrency_stress PROPERTIES FIXTURES_REQUIRED slf_sample LABELS reader TIMEOUT 120)
 # Debian's python3 (numpy) runs the README's Python program; tests/python finds the same one.
 find_program(SLF_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME reader.install_consumer
