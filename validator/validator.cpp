@@ -119,16 +119,14 @@ class Checker {
 
  private:
   // ---- reporting
-  void add(int code, uint64_t offset, std::string message) {
-    size_t& n = per_code_[code];
+  void add(CataloguedCode code, uint64_t offset, std::string message) {
+    size_t& n = per_code_[code.code];
     if (n >= limits_.max_issues_per_code) {
       ++report_.suppressed;
       return;
     }
     ++n;
-    const IssueKind* kind = find_issue_kind(code);
-    report_.issues.push_back(
-        {code, kind ? kind->severity : Severity::kError, offset, std::move(message)});
+    report_.issues.push_back({code.code, code.severity, offset, std::move(message)});
   }
   bool has_fatal() const {
     return std::any_of(report_.issues.begin(), report_.issues.end(),
@@ -429,7 +427,7 @@ class Checker {
     d.vq = b[7];
     d.channels = b[8];
     bool ok = true;
-    const auto field = [&](int code, uint64_t rel, bool good, const std::string& msg) {
+    const auto field = [&](CataloguedCode code, uint64_t rel, bool good, const std::string& msg) {
       if (!good) {
         add(code, at(e, rel), where(e, rel) + ": " + msg);
         ok = false;
@@ -696,7 +694,7 @@ class Checker {
 
   // PMSH and prxy (sections 6 and 11) store a mesh the same way; each reports under its own codes.
   struct MeshCodes {
-    int raw_length, draco_decode, draco_counts, limit;
+    CataloguedCode raw_length, draco_decode, draco_counts, limit;
     uint64_t max_vertices, max_triangles;
   };
   struct MeshPayload {
@@ -768,8 +766,9 @@ class Checker {
   };
   // The 24-byte head both chunks share: encoding (byte 0), reserved bytes from
   // `first_reserved` to 7, counts at 8 and 16. Nothing when the chunk is shorter (reported).
-  std::optional<MeshHead> read_mesh_head(const Entry& e, std::span<const uint8_t> bytes, int truncated_code,
-                                         int encoding_code, int reserved_code, int first_reserved) {
+  std::optional<MeshHead> read_mesh_head(const Entry& e, std::span<const uint8_t> bytes,
+                                         CataloguedCode truncated_code, CataloguedCode encoding_code,
+                                         CataloguedCode reserved_code, int first_reserved) {
     if (bytes.size() < 24) {
       add(truncated_code, e.entry_offset + 32, e.name() + " raw_length is " + to_string(bytes.size()) + ", below 24");
       return std::nullopt;
@@ -792,7 +791,7 @@ class Checker {
   }
 
   // Reports each triangle with an index >= V or a repeated index; false when there was one.
-  bool check_indices(const Entry& e, int code, bool raw, uint64_t v, const std::vector<std::array<uint32_t, 3>>& ts) {
+  bool check_indices(const Entry& e, CataloguedCode code, bool raw, uint64_t v, const std::vector<std::array<uint32_t, 3>>& ts) {
     bool ok = true;
     for (uint64_t i = 0; i < ts.size(); ++i) {
       const auto& tri = ts[i];

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -219,6 +220,27 @@ TEST(ValidatorSpec, SpecListsEveryCode) {
                             " | `" + kind.name + "` |";
     EXPECT_NE(spec.find(row), std::string::npos) << "spec/validator.md lacks: " << row;
   }
+}
+
+// ... and nothing else: every row of its code table is a catalogue row, word for word
+// (code, severity, name, meaning), so the spec and the constexpr table cannot drift apart.
+TEST(ValidatorSpec, SpecTableIsTheCatalogue) {
+  auto text = read_file("spec/validator.md", 1 << 20);
+  ASSERT_TRUE(text.ok()) << text.status().to_string();
+  std::istringstream lines(std::string(text->begin(), text->end()));
+  std::string line;
+  size_t rows = 0;
+  while (std::getline(lines, line)) {
+    if (line.size() < 8 || line.compare(0, 2, "| ") != 0 || !std::isdigit(uint8_t(line[2])) || line[6] != ' ') continue;
+    ++rows;
+    const int code = std::stoi(line.substr(2, 4));
+    const validator::IssueKind* kind = validator::find_issue_kind(code);
+    ASSERT_NE(kind, nullptr) << "spec/validator.md lists code " << code << ", which the catalogue lacks";
+    const std::string want = "| " + std::to_string(kind->code) + " | " + validator::severity_name(kind->severity) +
+                             " | `" + kind->name + "` | " + kind->summary + " |";
+    EXPECT_EQ(line, want) << "spec/validator.md and validator/issue_codes.h disagree on code " << code;
+  }
+  EXPECT_EQ(rows, validator::issue_catalogue().size()) << "spec/validator.md lists a code twice or misses one";
 }
 
 }  // namespace
