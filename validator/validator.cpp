@@ -409,23 +409,24 @@ class Checker {
   }
 
   void check_description(const Entry& e, Description& d) {
+    namespace f = fdsc;
     auto bytes = content(e);
     if (!bytes) return;
     const uint64_t n = bytes->size();
-    if (n < 256 || (version_minor_ == 0 && n != 256)) {
+    if (n < f::kSize || (version_minor_ == 0 && n != f::kSize)) {
       add(c::kFdscLength, e.entry_offset + 32,
-          "FDSC raw_length is " + to_string(n) + ", expected 256" + (version_minor_ ? " or more" : ""));
-      if (n < 256) return;
+          "FDSC raw_length is " + to_string(n) + ", expected " + to_string(f::kSize) + (version_minor_ ? " or more" : ""));
+      if (n < f::kSize) return;
     }
     const uint8_t* b = bytes->data();
     d.present = true;
-    d.kind = b[0];
-    d.base = b[1];
-    d.level = b[2];
-    d.dir_level = b[3];
-    d.group_size = b[6];
-    d.vq = b[7];
-    d.channels = b[8];
+    d.kind = b[f::kPositionalKind];
+    d.base = b[f::kPositionalBase];
+    d.level = b[f::kPositionalLevel];
+    d.dir_level = b[f::kDirectionalLevel];
+    d.group_size = b[f::kGroupSize];
+    d.vq = b[f::kVq];
+    d.channels = b[f::kChannels];
     bool ok = true;
     const auto field = [&](CataloguedCode code, uint64_t rel, bool good, const std::string& msg) {
       if (!good) {
@@ -433,37 +434,41 @@ class Checker {
         ok = false;
       }
     };
-    field(c::kPositionalKind, 0, d.kind <= 1, "positional_kind is " + to_string(d.kind) + ", expected 0 or 1");
-    field(c::kPositionalBase, 1, d.kind == 0 ? d.base <= 2 : d.base == 0,
+    field(c::kPositionalKind, f::kPositionalKind, d.kind <= 1, "positional_kind is " + to_string(d.kind) + ", expected 0 or 1");
+    field(c::kPositionalBase, f::kPositionalBase, d.kind == 0 ? d.base <= 2 : d.base == 0,
           "positional_base is " + to_string(d.base) + (d.kind == 0 ? ", expected 0..2" : ", expected 0 for an explicit mesh"));
-    field(c::kPositionalLevel, 2, d.kind == 0 ? d.level <= kMaxPositionalLevel : d.level == 0,
+    field(c::kPositionalLevel, f::kPositionalLevel, d.kind == 0 ? d.level <= kMaxPositionalLevel : d.level == 0,
           "positional_level is " + to_string(d.level) + (d.kind == 0 ? ", expected 0..10" : ", expected 0 for an explicit mesh"));
     d.generated_valid = d.kind == 0 && d.base <= 2 && d.level <= kMaxPositionalLevel;
-    field(c::kDirectionalLevel, 3, d.dir_level <= 8, "directional_level is " + to_string(d.dir_level) + ", expected 0..8");
-    field(c::kDirectionalMap, 4, b[4] <= 1, "directional_map is " + to_string(b[4]) + ", expected 0 or 1");
-    field(c::kUnitPlacement, 5, b[5] == 0, "unit_placement is " + to_string(b[5]) + ", expected 0");
-    field(c::kGroupSize, 6, d.group_size >= 1 && d.group_size <= 8, "group_size is " + to_string(d.group_size) + ", expected 1..8");
-    field(c::kVqFlag, 7, d.vq <= 1, "vq is " + to_string(d.vq) + ", expected 0 or 1");
-    field(c::kChannels, 8, d.channels == 3 || d.channels == 4, "channels is " + to_string(d.channels) + ", expected 3 or 4");
-    field(c::kColourSpace, 9, b[9] <= 1, "colour_space is " + to_string(b[9]) + ", expected 0 or 1");
+    field(c::kDirectionalLevel, f::kDirectionalLevel, d.dir_level <= 8, "directional_level is " + to_string(d.dir_level) + ", expected 0..8");
+    field(c::kDirectionalMap, f::kDirectionalMap, b[f::kDirectionalMap] <= 1,
+          "directional_map is " + to_string(b[f::kDirectionalMap]) + ", expected 0 or 1");
+    field(c::kUnitPlacement, f::kUnitPlacement, b[f::kUnitPlacement] == 0,
+          "unit_placement is " + to_string(b[f::kUnitPlacement]) + ", expected 0");
+    field(c::kGroupSize, f::kGroupSize, d.group_size >= 1 && d.group_size <= 8, "group_size is " + to_string(d.group_size) + ", expected 1..8");
+    field(c::kVqFlag, f::kVq, d.vq <= 1, "vq is " + to_string(d.vq) + ", expected 0 or 1");
+    field(c::kChannels, f::kChannels, d.channels == 3 || d.channels == 4, "channels is " + to_string(d.channels) + ", expected 3 or 4");
+    field(c::kColourSpace, f::kColourSpace, b[f::kColourSpace] <= 1,
+          "colour_space is " + to_string(b[f::kColourSpace]) + ", expected 0 or 1");
     if (d.channels == 3 || d.channels == 4)
-      field(c::kAlphaMode, 10, d.channels == 3 ? b[10] == 0 : (b[10] == 1 || b[10] == 2),
-            "alpha_mode is " + to_string(b[10]) + (d.channels == 3 ? ", expected 0 for RGB" : ", expected 1 or 2 for RGBA"));
-    for (uint64_t rel : {11, 12, 13, 14, 15})
+      field(c::kAlphaMode, f::kAlphaMode,
+            d.channels == 3 ? b[f::kAlphaMode] == 0 : (b[f::kAlphaMode] == 1 || b[f::kAlphaMode] == 2),
+            "alpha_mode is " + to_string(b[f::kAlphaMode]) + (d.channels == 3 ? ", expected 0 for RGB" : ", expected 1 or 2 for RGBA"));
+    for (uint64_t rel = f::kReserved0; rel < f::kReserved0End; ++rel)
       if (b[rel]) { field(c::kFdscReserved, rel, false, "reserved byte is " + to_string(b[rel])); break; }
-    for (uint64_t rel = 232; rel < 256; ++rel)
+    for (uint64_t rel = f::kReserved1; rel < f::kSize; ++rel)
       if (b[rel]) { field(c::kFdscReserved, rel, false, "reserved byte is " + to_string(b[rel])); break; }
 
-    d.vertices = load_u64le(b + 16);
-    d.units = load_u64le(b + 24);
+    d.vertices = load_u64le(b + f::kVertexCount);
+    d.units = load_u64le(b + f::kUnitCount);
     bool counts_ok = true;
     if (d.vertices == 0) {
-      field(c::kVertexCount, 16, false, "vertex_count is 0");
+      field(c::kVertexCount, f::kVertexCount, false, "vertex_count is 0");
       counts_ok = false;
     } else if (d.generated_valid) {
       const uint64_t expected = uint64_t(positional_vertex_count(PositionalBase(d.base), d.level));
       if (d.vertices != expected) {
-        field(c::kVertexCount, 16, false,
+        field(c::kVertexCount, f::kVertexCount, false,
               "vertex_count is " + to_string(d.vertices) + ", the generated sphere has " + to_string(expected));
         counts_ok = false;
       }
@@ -477,7 +482,7 @@ class Checker {
         expected_units = checked_mul(d.vertices, (uint64_t(1) << (2 * (d.dir_level - 5))) / 2);
       }
       if (!expected_units || d.units != *expected_units) {
-        field(c::kUnitCount, 24, false,
+        field(c::kUnitCount, f::kUnitCount, false,
               "unit_count is " + to_string(d.units) + ", placement 0 gives " +
                   (expected_units ? to_string(*expected_units) : std::string("more than 2^64")));
         counts_ok = false;
@@ -486,8 +491,8 @@ class Checker {
       counts_ok = false;
     }
     if (counts_ok && (d.vertices > limits_.max_vertices || d.units > limits_.max_units)) {
-      add(c::kFieldLimit, at(e, 16),
-          where(e, 16) + ": vertex_count " + to_string(d.vertices) + " / unit_count " + to_string(d.units) +
+      add(c::kFieldLimit, at(e, f::kVertexCount),
+          where(e, f::kVertexCount) + ": vertex_count " + to_string(d.vertices) + " / unit_count " + to_string(d.units) +
               " exceed the limits (" + to_string(limits_.max_vertices) + " / " + to_string(limits_.max_units) +
               "): units not checked");
       counts_ok = false;
@@ -497,42 +502,43 @@ class Checker {
     // Bounds of spec/slf.md: every model- and world-frame distance and its square stay finite.
     constexpr double kMaxCoordinate = 1e15, kMinRadius = 1e-15;
     const auto bounded_at = [&](uint64_t rel) { return std::fabs(load_f64le(b + rel)) <= kMaxCoordinate; };
-    if (!(finite_at(32) && finite_at(40) && finite_at(48)))
-      field(c::kCentre, 32, false, "centre is not finite");
+    if (!(finite_at(f::kCentre) && finite_at(f::kCentre + 8) && finite_at(f::kCentre + 16)))
+      field(c::kCentre, f::kCentre, false, "centre is not finite");
     else
-      field(c::kCentre, 32, bounded_at(32) && bounded_at(40) && bounded_at(48), "centre has a component outside [-1e15, 1e15]");
-    const double radius = load_f64le(b + 56);
-    field(c::kRadius, 56, radius >= kMinRadius && radius <= kMaxCoordinate,
+      field(c::kCentre, f::kCentre, bounded_at(f::kCentre) && bounded_at(f::kCentre + 8) && bounded_at(f::kCentre + 16),
+            "centre has a component outside [-1e15, 1e15]");
+    const double radius = load_f64le(b + f::kRadius);
+    field(c::kRadius, f::kRadius, radius >= kMinRadius && radius <= kMaxCoordinate,
           "radius is " + format_double(radius) + ", expected in [1e-15, 1e15]");
     double m[16];
     bool finite = true;
     for (int i = 0; i < 16; ++i) {
-      m[i] = load_f64le(b + 64 + 8 * i);
+      m[i] = load_f64le(b + f::world_transform_element(i / 4, i % 4));
       finite = finite && std::isfinite(m[i]);
     }
     const bool bounded = std::all_of(m, m + 16, [&](double v) { return std::fabs(v) <= kMaxCoordinate; });
     if (!finite) {
-      field(c::kWorldTransform, 64, false, "world_transform has a non-finite element");
+      field(c::kWorldTransform, f::kWorldTransform, false, "world_transform has a non-finite element");
     } else if (!bounded) {
-      field(c::kWorldTransform, 64, false, "world_transform has an element outside [-1e15, 1e15]");
+      field(c::kWorldTransform, f::kWorldTransform, false, "world_transform has an element outside [-1e15, 1e15]");
     } else if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1) {
-      field(c::kWorldTransform, 160, false, "world_transform's last row is not 0 0 0 1 (not affine)");
+      field(c::kWorldTransform, f::world_transform_element(3, 0), false, "world_transform's last row is not 0 0 0 1 (not affine)");
     } else {
       const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
                          m[2] * (m[4] * m[9] - m[5] * m[8]);
-      field(c::kWorldTransform, 64, std::isfinite(det) && std::fabs(det) > 1e-300,
+      field(c::kWorldTransform, f::kWorldTransform, std::isfinite(det) && std::fabs(det) > 1e-300,
             "world_transform's 3 x 3 block is singular");
     }
-    d.alpha = load_f64le(b + 192);
-    d.beta = load_f64le(b + 200);
-    d.ratio = load_f64le(b + 208);
+    d.alpha = load_f64le(b + f::kStatedAlpha);
+    d.beta = load_f64le(b + f::kStatedBeta);
+    d.ratio = load_f64le(b + f::kStatedRatio);
     d.stated_finite = std::isfinite(d.alpha) && std::isfinite(d.beta) && std::isfinite(d.ratio);
     if (!d.stated_finite) {
-      const uint64_t rel = !std::isfinite(d.alpha) ? 192 : !std::isfinite(d.beta) ? 200 : 208;
+      const uint64_t rel = !std::isfinite(d.alpha) ? f::kStatedAlpha : !std::isfinite(d.beta) ? f::kStatedBeta : f::kStatedRatio;
       add(c::kStatedNotFinite, at(e, rel), where(e, rel) + ": a stated figure is not finite");
     }
-    d.coefficient_total = load_u64le(b + 216);
-    d.nonnull_total = load_u64le(b + 224);
+    d.coefficient_total = load_u64le(b + f::kCoefficientTotal);
+    d.nonnull_total = load_u64le(b + f::kNonnullTotal);
     d.usable = counts_ok && d.dir_level <= 8 && d.group_size >= 1 && d.group_size <= 8 && d.vq <= 1 &&
                (d.channels == 3 || d.channels == 4);
     (void)ok;

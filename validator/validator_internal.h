@@ -21,6 +21,19 @@ struct DecodeResult {
 DecodeResult decode_zstd_exact(const uint8_t* src, size_t size, uint8_t* out, uint64_t raw_length,
                                int window_log_max);
 
+// FDSC field offsets (spec/slf.md section 5), the validator's own copy of the layout: it
+// reads the bytes without the container parser. A test checks them against the spec's table.
+namespace fdsc {
+constexpr uint64_t kPositionalKind = 0, kPositionalBase = 1, kPositionalLevel = 2, kDirectionalLevel = 3;
+constexpr uint64_t kDirectionalMap = 4, kUnitPlacement = 5, kGroupSize = 6, kVq = 7, kChannels = 8;
+constexpr uint64_t kColourSpace = 9, kAlphaMode = 10, kReserved0 = 11, kReserved0End = 16;
+constexpr uint64_t kVertexCount = 16, kUnitCount = 24, kCentre = 32, kRadius = 56, kWorldTransform = 64;
+constexpr uint64_t kStatedAlpha = 192, kStatedBeta = 200, kStatedRatio = 208, kCoefficientTotal = 216;
+constexpr uint64_t kNonnullTotal = 224, kReserved1 = 232, kSize = 256;
+// world_transform element M[row][col], row-major.
+constexpr uint64_t world_transform_element(int row, int col) { return kWorldTransform + 8 * uint64_t(4 * row + col); }
+}  // namespace fdsc
+
 // RFC 3629 UTF-8: no overlong forms, no surrogates, nothing above U+10FFFF.
 bool valid_utf8(std::string_view s);
 

@@ -222,6 +222,34 @@ TEST(ValidatorSpec, SpecListsEveryCode) {
   }
 }
 
+// The validator's FDSC offsets are spec/slf.md section 5's table.
+TEST(ValidatorSpec, DescriptionOffsetsAreTheSpecs) {
+  auto text = read_file("spec/slf.md", 1 << 20);
+  ASSERT_TRUE(text.ok()) << text.status().to_string();
+  const std::string spec(text->begin(), text->end());
+  const size_t section = spec.find("## 5. `FDSC`");
+  ASSERT_NE(section, std::string::npos);
+  namespace f = validator::fdsc;
+  const std::pair<uint64_t, const char*> rows[] = {
+      {f::kPositionalKind, "u8 | positional_kind"}, {f::kPositionalBase, "u8 | positional_base"},
+      {f::kPositionalLevel, "u8 | positional_level"}, {f::kDirectionalLevel, "u8 | directional_level"},
+      {f::kDirectionalMap, "u8 | directional_map"}, {f::kUnitPlacement, "u8 | unit_placement"},
+      {f::kGroupSize, "u8 | group_size"}, {f::kVq, "u8 | vq"}, {f::kChannels, "u8 | channels"},
+      {f::kColourSpace, "u8 | colour_space"}, {f::kAlphaMode, "u8 | alpha_mode"},
+      {f::kReserved0, "u8[5] | reserved"}, {f::kVertexCount, "u64 | vertex_count"},
+      {f::kUnitCount, "u64 | unit_count"}, {f::kCentre, "f64[3] | centre"}, {f::kRadius, "f64 | radius"},
+      {f::kWorldTransform, "f64[16] | world_transform"}, {f::kStatedAlpha, "f64 | stated_alpha"},
+      {f::kStatedBeta, "f64 | stated_beta"}, {f::kStatedRatio, "f64 | stated_ratio"},
+      {f::kCoefficientTotal, "u64 | coefficient_total"}, {f::kNonnullTotal, "u64 | nonnull_total"},
+      {f::kReserved1, "u8[24] | reserved"}};
+  for (const auto& [offset, rest] : rows) {
+    const std::string row = "\n| " + std::to_string(offset) + " | " + rest + " |";
+    EXPECT_NE(spec.find(row, section), std::string::npos) << "spec/slf.md section 5 lacks: " << row.substr(1);
+  }
+  EXPECT_EQ(f::kReserved1 + 24, f::kSize);
+  EXPECT_EQ(f::kReserved0 + 5, f::kReserved0End);
+}
+
 // ... and nothing else: every row of its code table is a catalogue row, word for word
 // (code, severity, name, meaning), so the spec and the constexpr table cannot drift apart.
 TEST(ValidatorSpec, SpecTableIsTheCatalogue) {
