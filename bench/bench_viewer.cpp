@@ -18,9 +18,11 @@
 
 #include "converters/field_builder.h"
 #include "scene/camera.h"
+#include "viewer/gpu_decoder.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/inner_sphere_source.h"
 #include "viewer/loaded_field.h"
+#include "viewer/output_image.h"
 #include "viewer/reader_colour_source.h"
 
 namespace slf {
@@ -102,6 +104,27 @@ Camera bench_camera(Projection projection, int frame) {
   return c;
 }
 
+// The benchmark loop: one frame per iteration, one degree apart, timings summed; the first
+// frame's image kept when asked. False (and the state marked) if a frame fails.
+bool timed_frames(benchmark::State& state, HybridView& view, Projection projection, const ViewOptions& options,
+                  FrameTiming& sum, int& frames, RgbaImage* first_image = nullptr) {
+  frames = 0;
+  for (auto _ : state) {
+    auto t = view.render(bench_camera(projection, frames), options);
+    if (!t.ok()) {
+      state.SkipWithError(t.status().to_string().c_str());
+      return false;
+    }
+    if (frames == 0 && first_image) *first_image = *view.image();
+    ++frames;
+    sum.cull_seconds += t->cull_seconds;
+    sum.lookup_seconds += t->lookup_seconds;
+    sum.draw_seconds += t->draw_seconds;
+    sum.looked_up_vertices += t->looked_up_vertices;
+  }
+  return true;
+}
+
 // The same mesh and frame, fixed colours, GL back-face culling: drawing only.
 double fixed_colour_frame_seconds(Projection projection, int frame) {
   Fixture& f = fixture();
@@ -150,17 +173,7 @@ void BM_FieldFrame(benchmark::State& state) {
   options.filter = filter;
   int frame = 0;
   FrameTiming sum;
-  for (auto _ : state) {
-    auto t = view.render(bench_camera(projection, frame++), options);
-    if (!t.ok()) {
-      state.SkipWithError(t.status().to_string().c_str());
-      return;
-    }
-    sum.cull_seconds += t->cull_seconds;
-    sum.lookup_seconds += t->lookup_seconds;
-    sum.draw_seconds += t->draw_seconds;
-    sum.looked_up_vertices += t->looked_up_vertices;
-  }
+  if (!timed_frames(state, view, projection, options, sum, frame)) return;
   const double n = double(frame);
   state.counters["cull_ms"] = benchmark::Counter(1e3 * sum.cull_seconds / n);
   state.counters["lookup_ms"] = benchmark::Counter(1e3 * sum.lookup_seconds / n);
@@ -174,11 +187,118 @@ void BM_FieldFrame(benchmark::State& state) {
                  (from_file ? ", file" : ", memory"));
 }
 
+// Level-of-detail reads (spec/viewer.md section 10): the file's field served at directional
+// level 4 - lod from the coarser Haar averages. Baseline in the same run: the full-detail
+// lookup (lod 0, incremental cursors) over the same frames, so `x_lookup_vs_full` is the
+// lookup-time ratio; `psnr_vs_full_db` compares frame 0 at this level with frame 0 at full
+// detail (the picture the level gives up).
+double lod_lookup_seconds(ReaderColourSource& source, int lod, Projection projection, ColourFilter filter,
+                          int frames, RgbaImage* first_image) {
+  Fixture& f = fixture();
+  if (!source.set_level_of_detail(lod).ok()) std::abort();
+  HybridView view(f.backend.get(), f.file_renderer.get(), {});
+  ViewOptions options;
+  options.filter = filter;
+  double lookup = 0;
+  for (int k = 0; k < frames; ++k) {
+    auto t = view.render(bench_camera(projection, k), options);
+    if (!t.ok()) std::abort();
+    lookup += t->lookup_seconds;
+    if (k == 0 && first_image) *first_image = *view.image();
+  }
+  return lookup / frames;
+}
+
+void BM_LodFrame(benchmark::State& state) {
+  Fixture& f = fixture();
+  auto& source = static_cast<ReaderColourSource&>(*f.file_field.source);
+  const int lod = int(state.range(0));
+  const Projection projection = state.range(1) ? Projection::kPerspective : Projection::kParallel;
+  const ColourFilter filter = state.range(2) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  RgbaImage full, coarse;
+  const double full_lookup = lod_lookup_seconds(source, 0, projection, filter, 10, &full);
+  if (!source.set_level_of_detail(lod).ok()) std::abort();
+  HybridView view(f.backend.get(), f.file_renderer.get(), {});
+  ViewOptions options;
+  options.filter = filter;
+  int frame = 0;
+  FrameTiming sum;
+  const bool ran = timed_frames(state, view, projection, options, sum, frame, &coarse);
+  if (!source.set_level_of_detail(0).ok()) std::abort();
+  if (!ran) return;  // the fixture's field, as the others expect
+  const double n = double(std::max(1, frame));
+  state.counters["lookup_ms"] = benchmark::Counter(1e3 * sum.lookup_seconds / n);
+  state.counters["draw_ms"] = benchmark::Counter(1e3 * sum.draw_seconds / n);
+  state.counters["full_lookup_ms"] = benchmark::Counter(1e3 * full_lookup);
+  state.counters["x_lookup_vs_full"] = benchmark::Counter(sum.lookup_seconds / n / full_lookup);
+  state.counters["psnr_vs_full_db"] = benchmark::Counter(lod == 0 ? 99.0 : psnr_rgb(coarse, full));
+  state.SetLabel("directional level " + std::to_string(4 - lod) +
+                 (projection == Projection::kParallel ? ", parallel" : ", perspective") +
+                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest"));
+}
+
+// GPU decoding (spec/viewer.md section 11) against the CPU-lookup path on the same file, the
+// same frames, in the same run: `x_vs_cpu` = GPU frame time / CPU frame time. On OSMesa the
+// "GPU" is llvmpipe, i.e. the shader runs on the CPU cores too.
+double cpu_path_frame_seconds(Projection projection, ColourFilter filter, int frames) {
+  Fixture& f = fixture();
+  HybridView view(f.backend.get(), f.file_renderer.get(), {});
+  ViewOptions options;
+  options.filter = filter;
+  double total = 0;
+  for (int k = 0; k < frames; ++k) {
+    auto t = view.render(bench_camera(projection, k), options);
+    if (!t.ok()) std::abort();
+    total += t->total_seconds();
+  }
+  return total / frames;
+}
+
+void BM_GpuDecodeFrame(benchmark::State& state) {
+  Fixture& f = fixture();
+  const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
+  const ColourFilter filter = state.range(1) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  auto renderer = FieldRenderer::Create(f.file_field.geometry, f.file_field.source.get());
+  if (!renderer.ok()) std::abort();
+  const Field& field = static_cast<ReaderColourSource&>(*f.file_field.source).field();
+  auto decoder = GpuFieldDecoder::Create(*f.backend, field, renderer->field_positions());
+  if (!decoder.ok()) {
+    state.SkipWithError(decoder.status().to_string().c_str());
+    return;
+  }
+  renderer->set_gpu_decoder(decoder->get());
+  HybridView view(f.backend.get(), &*renderer, {});
+  ViewOptions options;
+  options.filter = filter;
+  if (!view.render(bench_camera(projection, 0), options).ok()) std::abort();  // shader JIT on first use
+  const double cpu = cpu_path_frame_seconds(projection, filter, 10);
+  int frame = 0;
+  FrameTiming sum;
+  if (!timed_frames(state, view, projection, options, sum, frame)) return;
+  const double n = double(std::max(1, frame));
+  state.counters["cull_ms"] = benchmark::Counter(1e3 * sum.cull_seconds / n);
+  state.counters["decode_draw_ms"] = benchmark::Counter(1e3 * sum.draw_seconds / n);
+  state.counters["cpu_path_ms"] = benchmark::Counter(1e3 * cpu);
+  state.counters["x_vs_cpu"] = benchmark::Counter((sum.cull_seconds + sum.draw_seconds) / n / cpu);
+  state.counters["vertices"] = benchmark::Counter(double(sum.looked_up_vertices) / n);
+  state.counters["uploaded_mb"] = benchmark::Counter(double((*decoder)->uploaded_bytes()) / 1e6);
+  state.SetLabel(std::string(projection == Projection::kParallel ? "parallel" : "perspective") +
+                 (filter == ColourFilter::kLinear ? ", linear, " : ", nearest, ") + f.backend->description());
+}
+
 BENCHMARK(BM_FixedColourFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FieldFrame)
     ->ArgNames({"perspective", "linear", "file"})
     ->Args({0, 0, 1})->Args({1, 0, 1})->Args({0, 1, 1})->Args({1, 1, 1})
     ->Args({0, 0, 0})->Args({1, 0, 0})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GpuDecodeFrame)
+    ->ArgNames({"perspective", "linear"})
+    ->Args({0, 0})->Args({1, 0})->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LodFrame)
+    ->ArgNames({"lod", "perspective", "linear"})
+    ->Args({1, 1, 0})->Args({2, 1, 0})->Args({3, 1, 0})->Args({1, 1, 1})->Args({2, 1, 1})->Args({3, 1, 1})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

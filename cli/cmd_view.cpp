@@ -20,6 +20,7 @@
 #include "scene/camera.h"
 #include "viewer/animated_png.h"
 #include "viewer/depth_corrected_view.h"
+#include "viewer/gpu_decoder.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/loaded_field.h"
 #include "viewer/output_image.h"
@@ -73,6 +74,7 @@ struct Options {
   std::string animation;
   int fps = 25;
   int lod = 0;
+  bool gpu_decode = false;
   std::vector<std::string> meshes;
   std::vector<std::string> mesh_transforms;
   std::string mesh_colour = "0.8,0.8,0.8";
@@ -232,6 +234,8 @@ StatusOr<int> run_view(const Options& o) {
   if ((!o.proxy.empty() || o.no_occlusion) && !o.depth_correct)
     return InvalidArgument("--proxy and --no-occlusion go with --depth-correct");
   if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
+  if (o.gpu_decode && (o.lod != 0 || o.depth_correct))
+    return InvalidArgument("--gpu-decode decodes the full field for the GL path: not with --lod or --depth-correct");
   if (o.depth_correct && o.lod != 0) return InvalidArgument("--lod goes with the GL path, not --depth-correct");
   if (o.depth_correct && !o.meshes.empty())
     return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
@@ -314,6 +318,14 @@ StatusOr<int> run_view(const Options& o) {
   if (o.depth_correct) return run_depth_corrected(o, *field, camera, view_options);
 
   SLF_ASSIGN_OR_RETURN(std::unique_ptr<RenderBackend> backend, make_osmesa_backend());
+  std::unique_ptr<GpuFieldDecoder> gpu;
+  if (o.gpu_decode) {
+    auto* reader = dynamic_cast<ReaderColourSource*>(field->source.get());
+    if (!reader) return InvalidArgument("--gpu-decode needs a FILE.slf (the demo field is not wavelet-coded)");
+    SLF_ASSIGN_OR_RETURN(gpu, GpuFieldDecoder::Create(*backend, reader->field(), renderer.field_positions()));
+    renderer.set_gpu_decoder(gpu.get());
+    field->summary += ", decoded on the GPU (" + std::to_string(gpu->uploaded_bytes()) + " bytes in buffers)";
+  }
   HybridView view(backend.get(), &renderer, std::move(meshes));
   const OutputEncoding encoding{.field_srgb = field->srgb};
 
@@ -406,6 +418,10 @@ std::function<int()> setup_view(CLI::App& sub) {
                  "Level of detail: serve lookups at directional level L - K from the codec's coarser "
                  "wavelet averages (K = 3: the LL3 averages alone, no detail decoding; 0: full detail)")
       ->capture_default_str()->check(CLI::Range(0, 3));
+  sub.add_flag("--gpu-decode", o->gpu_decode,
+               "Decode on the GPU: the field's units, index and colour tables go into GL buffers and a "
+               "compute shader reconstructs every front-facing vertex's colour (no CPU lookups; the "
+               "same image as the CPU path; octahedral map; spec/viewer.md section 11)");
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
   sub.add_flag("--depth-correct", o->depth_correct,
                "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "

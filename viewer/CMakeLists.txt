@@ -5,6 +5,7 @@ add_library(slf_viewer STATIC
   animated_png.cpp
   osmesa_backend.cpp
   field_renderer.cpp
+  gpu_decoder.cpp
   depth_corrected_view.cpp
   function_colour_source.cpp
   shaded_mesh.cpp

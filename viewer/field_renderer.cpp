@@ -9,6 +9,8 @@
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
 
+#include "viewer/gpu_decoder.h"
+
 namespace slf {
 namespace {
 
@@ -151,6 +153,16 @@ StatusOr<FieldFrameStats> FieldRenderer::prepare(const Camera& camera, ColourFil
   // Ascending vertex order keeps the source's accesses in the file's coherent order.
   for (uint32_t v = 0; v < uint32_t(stamp_.size()); ++v)
     if (stamp_[v] == frame_) selected_.push_back(v);
+  if (gpu_) {
+    gpu_parallel_ = parallel;
+    gpu_eye_ = eye;
+    gpu_forward_ = forward;
+    gpu_filter_ = filter;
+    stats.cull_seconds = seconds_since(t0);
+    stats.front_triangles = int64_t(front_indices_.size() / 3);
+    stats.looked_up_vertices = int64_t(selected_.size());
+    return stats;
+  }
   looked_up_.resize(selected_.size() * 4);
   if (!parallel) {
     directions_.resize(selected_.size());
@@ -192,6 +204,10 @@ Status FieldRenderer::draw(RenderBackend& backend) const {
   DrawOptions options;
   options.cull_back_faces = false;  // prepare() already kept only the front-facing triangles
   options.compositing = source_->has_alpha() ? Compositing::kPremultipliedOver : Compositing::kOpaque;
+  if (gpu_) {
+    SLF_RETURN_IF_ERROR(gpu_->decode(selected_, gpu_parallel_, gpu_eye_, gpu_forward_, gpu_filter_));
+    return backend.draw_coloured_mesh({world_positions_, front_indices_, {}, gpu_->colour_buffer()}, options);
+  }
   return backend.draw_coloured_mesh({world_positions_, front_indices_, colours_}, options);
 }
 

@@ -66,6 +66,8 @@ struct FieldFrameStats {
   int64_t looked_up_vertices = 0;
 };
 
+class GpuFieldDecoder;
+
 class FieldRenderer {
  public:
   // `source` must outlive the renderer and have geometry.unit_vertices.size() vertices.
@@ -76,7 +78,15 @@ class FieldRenderer {
   // outside the bounding sphere (the field only describes rays entering it from outside).
   StatusOr<FieldFrameStats> prepare(const Camera& camera, ColourFilter filter);
   // GL half: draws the triangles prepared last (premultiplied "over" if the source has alpha).
+  // With a GPU decoder the colours are decoded here, in the backend's context, first.
   Status draw(RenderBackend& backend) const;
+
+  // GPU decoding (viewer/gpu_decoder.h; null: the CPU path). prepare() then culls and lists
+  // the vertices but looks nothing up (lookup_seconds 0); draw() runs the decoder. The
+  // decoder must outlive its use here and match the source's field; vertex_colours() is not
+  // updated.
+  void set_gpu_decoder(GpuFieldDecoder* decoder) { gpu_ = decoder; }
+  std::span<const glm::dvec3> field_positions() const { return field_positions_; }
 
   // World-space bounding sphere of the positional sphere (for depth range).
   glm::dvec3 world_centre() const { return world_centre_; }
@@ -102,6 +112,11 @@ class FieldRenderer {
   std::vector<glm::dvec3> directions_;   // per selected vertex (perspective)
   std::vector<uint8_t> looked_up_;       // 4 per selected vertex
   uint32_t frame_ = 0;
+  GpuFieldDecoder* gpu_ = nullptr;
+  // What the GPU decoder needs of the last prepared frame.
+  bool gpu_parallel_ = false;
+  glm::dvec3 gpu_eye_{0.0}, gpu_forward_{0.0, 0.0, 1.0};
+  ColourFilter gpu_filter_ = ColourFilter::kNearest;
 };
 
 }  // namespace slf

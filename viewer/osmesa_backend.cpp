@@ -99,7 +99,7 @@ class OsMesaBackend final : public RenderBackend {
     if (mesh.indices.size() % 3 != 0)
       return InvalidArgument("index count " + std::to_string(mesh.indices.size()) +
                              " is not a multiple of 3");
-    if (mesh.rgba.size() != mesh.positions.size() * 4)
+    if (mesh.rgba_buffer == 0 && mesh.rgba.size() != mesh.positions.size() * 4)
       return InvalidArgument("colour bytes " + std::to_string(mesh.rgba.size()) + " != 4 * " +
                              std::to_string(mesh.positions.size()) + " vertices");
     if (mesh.positions.size() > size_t(INT32_MAX))
@@ -132,12 +132,31 @@ class OsMesaBackend final : public RenderBackend {
     glEnableClientState(GL_COLOR_ARRAY);
     glVertexPointer(3, GL_FLOAT, sizeof(glm::vec3), mesh.positions.data());
     // Opaque meshes take three components so the frame's alpha becomes exactly 1.
-    glColorPointer(blend ? 4 : 3, GL_UNSIGNED_BYTE, 4, mesh.rgba.data());
+    if (mesh.rgba_buffer != 0) {
+      glBindBuffer(GL_ARRAY_BUFFER, mesh.rgba_buffer);
+      glColorPointer(blend ? 4 : 3, GL_UNSIGNED_BYTE, 4, nullptr);
+      glBindBuffer(GL_ARRAY_BUFFER, 0);
+    } else {
+      glColorPointer(blend ? 4 : 3, GL_UNSIGNED_BYTE, 4, mesh.rgba.data());
+    }
     glDrawElements(GL_TRIANGLES, GLsizei(mesh.indices.size()), GL_UNSIGNED_INT,
                    mesh.indices.data());
     glDisableClientState(GL_COLOR_ARRAY);
     glDisableClientState(GL_VERTEX_ARRAY);
     return check_gl("draw_coloured_mesh");
+  }
+
+  Status make_current() override {
+    if (current()) return Status::Ok();
+    if (width_ == 0) {
+      FrameSetup setup;
+      setup.width = 1;
+      setup.height = 1;
+      return begin_frame(setup);
+    }
+    if (!OSMesaMakeCurrent(context_, buffer_.data(), GL_UNSIGNED_BYTE, width_, height_))
+      return Internal("OSMesaMakeCurrent failed");
+    return Status::Ok();
   }
 
   Status finish() override {

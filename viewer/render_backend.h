@@ -50,6 +50,9 @@ struct ColouredMeshView {
   std::span<const glm::vec3> positions;
   std::span<const uint32_t> indices;  // 3 per triangle, each < positions.size()
   std::span<const uint8_t> rgba;      // 4 per vertex
+  // Non-zero: a GL buffer object of the backend's context holding the 4 bytes per vertex
+  // instead of `rgba` (GPU decoding writes it; viewer/gpu_decoder.h).
+  uint32_t rgba_buffer = 0;
 };
 
 // An RGBA8 picture, row 0 at the top, premultiplied alpha (what the frame buffer holds).
@@ -71,6 +74,9 @@ class RenderBackend {
   virtual Status finish() = 0;
   // The finished frame, top row first.
   virtual StatusOr<RgbaImage> read_rgba() = 0;
+  // Makes the backend's GL context current (for code that issues GL calls of its own, such
+  // as GPU decoding) without starting a frame.
+  virtual Status make_current() = 0;
   // "OSMesa: <GL_RENDERER>, <GL_VERSION>".
   virtual std::string description() const = 0;
 };

@@ -1,6 +1,6 @@
 find_package(ZLIB REQUIRED)  # animation_test parses the APNG chunks itself
 slf_add_gtest(viewer_test
-  SOURCES animation_test.cpp backend_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp lod_test.cpp reader_test.cpp
+  SOURCES animation_test.cpp backend_test.cpp gpu_decode_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp lod_test.cpp reader_test.cpp
   LIBS slf_viewer slf_image slf_converters slf_scene ZLIB::ZLIB)
 
 # `slf view` end to end on the synthetic field: a turntable and an image.
@@ -36,4 +36,10 @@ if(TARGET slf_tool)
            COMMAND slf_tool view --demo --lod 1 -o ${CMAKE_CURRENT_BINARY_DIR}/never_lod.png
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(viewer.cli_lod_needs_a_file PROPERTIES LABELS viewer WILL_FAIL TRUE)
+endif()
+if(TARGET slf_tool)
+  add_test(NAME viewer.cli_gpu_decode_needs_a_file
+           COMMAND slf_tool view --demo --gpu-decode -o ${CMAKE_CURRENT_BINARY_DIR}/never_gpu.png
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(viewer.cli_gpu_decode_needs_a_file PROPERTIES LABELS viewer WILL_FAIL TRUE)
 endif()
