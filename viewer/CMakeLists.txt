@@ -16,3 +16,4 @@ add_library(slf_viewer STATIC
 target_link_libraries(slf_viewer PUBLIC slf slf_geometry slf_mesh slf_image slf_core glm::glm
                       PRIVATE PkgConfig::OSMESA ZLIB::ZLIB)
 slf_target_defaults(slf_viewer)
+add_subdirectory(window)

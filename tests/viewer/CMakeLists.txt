@@ -43,3 +43,15 @@ if(TARGET slf_tool)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(viewer.cli_gpu_decode_needs_a_file PROPERTIES LABELS viewer WILL_FAIL TRUE)
 endif()
+if(TARGET slf_tool)
+  # The window viewer under Xvfb (skipped, with the reason, where Xvfb or GLFW are missing).
+  if(TARGET slf_window_viewer)
+    set(SLF_WINDOW_VIEWER $<TARGET_FILE:slf_window_viewer>)
+  else()
+    set(SLF_WINDOW_VIEWER ${PROJECT_BINARY_DIR}/bin/slf-viewer-not-built)
+  endif()
+  add_test(NAME viewer.window_xvfb_session
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/window_test.sh $<TARGET_FILE:slf_tool> ${SLF_WINDOW_VIEWER}
+                   ${CMAKE_CURRENT_BINARY_DIR}/window_session)
+  set_tests_properties(viewer.window_xvfb_session PROPERTIES LABELS viewer SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
