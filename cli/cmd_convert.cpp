@@ -23,7 +23,7 @@ namespace {
 struct ConvertArgs {
   std::string input, output, input_type = "auto";
   std::string base = "octahedron", map = "octahedral", filter = "linear", blend = "aligned";
-  int positional_level = 6, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3;
+  int positional_level = 6, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3, unit_frames = 0;
   double alpha = 0.10, tau = -1, radius = 0, radius_scale = 1.0;
   bool no_vq = false, no_zstd = false, zstd = false, rgba = false, quiet = false, linear = false;
   std::string centre, background, shard;
@@ -86,6 +86,7 @@ int run_convert(const ConvertArgs& a) {
   if (a.tau >= 0) o.tau = a.tau;
   o.zstd = !a.no_zstd;
   o.zstd_level = a.zstd_level;
+  o.unit_frame_groups = a.unit_frames;
   o.rgba = a.rgba;
   o.colour_space = a.linear ? ColourSpace::kLinear : ColourSpace::kSrgb;
   o.threads = a.threads;
@@ -229,6 +230,10 @@ std::function<int()> setup_convert(CLI::App& sub) {
   auto* nz = g.add_flag("--no-zstd", a->no_zstd, "No zstd");
   z->excludes(nz);
   g.add_option("--zstd-level", a->zstd_level, "zstd level")->check(CLI::Range(-7, 22))->capture_default_str();
+  g.add_option("--unit-frames", a->unit_frames,
+               "Framed unit data (format 1.1, spec/slf.md section 8.1): the unit data as independent frames of N "
+               "groups each, so a reader decodes only the frames it touches; 0: one frame (format 1.0)")
+      ->check(CLI::Range(0, 1 << 20))->capture_default_str();
   g.add_flag("--rgba", a->rgba, "RGBA8 field (straight alpha; uncovered rays get the background's alpha, 0 by default)");
   g.add_flag("--linear", a->linear, "Mark the values as linear (default: sRGB-encoded, as image files hold them)");
   auto& s = *sub.add_option_group("Sampling", "Resampling the source");

@@ -21,7 +21,8 @@
 namespace slf {
 namespace {
 
-constexpr char kShardMagic[8] = {'S', 'L', 'F', 'S', 'H', 'R', 'D', '2'};
+// 3: the writer options carry unit_frame_units (framed unit data).
+constexpr char kShardMagic[8] = {'S', 'L', 'F', 'S', 'H', 'R', 'D', '3'};
 constexpr uint64_t kMaxShardRecord = uint64_t(64) << 20;
 constexpr uint64_t kMaxShardProxyRecord = uint64_t(1) << 30;  // a large given proxy mesh
 
@@ -86,7 +87,7 @@ FieldDescription get_description(ByteReader& r) {
 }
 
 // Bytes of put_description, then of the writer options: the part shards must share.
-constexpr size_t kPlanFixedBytes = 11 + 8 + 8 * 4 + 8 * 16 + 1 + 8 + 8 + 4 + 6 * 5 + 1;
+constexpr size_t kPlanFixedBytes = 11 + 8 + 8 * 4 + 8 * 16 + 1 + 8 + 8 + 4 + 6 * 5 + 1 + 4;
 
 std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard_count, uint64_t g0, uint64_t g1) {
   ByteWriter w;
@@ -99,6 +100,7 @@ std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard
                         &plan.writer.metadata, &plan.writer.proxy})
     put_compression(w, *c);
   w.u8(uint8_t(plan.writer.mesh_encoding));
+  w.u32(plan.writer.unit_frame_units);
   w.u32(uint32_t(shard_index));
   w.u32(uint32_t(shard_count));
   w.u64(plan.groups);
@@ -261,6 +263,8 @@ StatusOr<Plan> make_plan(const BuildOptions& o, const glm::dvec3& centre, double
   for (float b : o.background)
     if (!std::isfinite(b)) return InvalidArgument("background must be finite");
   if (o.zstd) plan.writer = WriterOptions::all_zstd(o.zstd_level);
+  if (o.unit_frame_groups < 0 || o.unit_frame_groups > 1 << 20)
+    return InvalidArgument("unit frames must be 0..2^20 groups, got " + std::to_string(o.unit_frame_groups));
   if (o.proxy) {
     auto chunk = container::encode_proxy_chunk(*o.proxy, o.proxy_origin, plan.writer.mesh_encoding);
     if (!chunk.ok()) return chunk.status().with_context("depth proxy");
@@ -271,6 +275,8 @@ StatusOr<Plan> make_plan(const BuildOptions& o, const glm::dvec3& centre, double
   plan.alpha = o.alpha;
   plan.units = uint64_t(layout.unit_count());
   plan.groups = (plan.units + plan.group_size - 1) / plan.group_size;
+  plan.writer.unit_frame_units =
+      uint32_t(std::min<uint64_t>(uint64_t(o.unit_frame_groups) * uint64_t(plan.group_size), plan.units));
   if (o.shard_count < 1 || o.shard_index < 0 || o.shard_index >= o.shard_count)
     return InvalidArgument("shard must be k/N with 0 <= k < N (got " + std::to_string(o.shard_index) + "/" +
                            std::to_string(o.shard_count) + ")");
@@ -570,6 +576,7 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   uint8_t mesh_encoding = r.u8();
   if (mesh_encoding > 1) return FormatError("'" + shards[0].reader.path() + "': bad mesh encoding");
   plan.writer.mesh_encoding = MeshEncoding(mesh_encoding);
+  plan.writer.unit_frame_units = r.u32();
   r.bytes(32);
   uint32_t meta = r.u32();
   for (uint32_t i = 0; i < meta && r.ok(); ++i) {

@@ -34,6 +34,9 @@ struct BuildOptions {
   double alpha = 0.10;
   bool zstd = true;                  // zstd over the unit data, index and tables
   int zstd_level = 3;
+  // Framed unit data (spec/slf.md section 8.1): UDAT as independent frames of this many
+  // groups, so a reader decodes only the frames its lookups touch. 0: one frame (format 1.0).
+  int unit_frame_groups = 0;
 
   // Positional sphere. Unset values are derived from the source's bounds(): the centre of
   // the box and radius = half its diagonal (the smallest sphere about the centre that

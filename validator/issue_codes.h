@@ -48,6 +48,8 @@ constexpr int kZstdContentSize = 2019;
 constexpr int kZstdCorrupt = 2020;
 constexpr int kZstdLength = 2021;
 constexpr int kZstdTrailing = 2022;
+constexpr int kUnitFrames = 2023;
+constexpr int kUnitFrameCrc = 2024;
 
 // 3xxx: FDSC field description (section 5)
 constexpr int kFdscLength = 3001;
@@ -152,7 +154,7 @@ inline constexpr IssueKind kRows[] = {
     {c::kHeaderTruncated, S::kFatal, "header_truncated", "shorter than the 64-byte header"},
     {c::kHeaderCrc, S::kFatal, "header_crc", "header_crc does not match header bytes 0..59"},
     {c::kVersionMajor, S::kFatal, "version_major", "version_major is 0 or newer than 1"},
-    {c::kVersionMinorNewer, S::kWarning, "version_minor_newer", "version_minor > 0: checked by the 1.0 rules only"},
+    {c::kVersionMinorNewer, S::kWarning, "version_minor_newer", "version_minor > 1: checked by the 1.1 rules only"},
     {c::kHeaderSize, S::kFatal, "header_size", "header_size is not 64"},
     {c::kRequiredFeatures, S::kFatal, "required_features", "required_features has a bit this validator does not know"},
     {c::kCompatibleFeatures, S::kWarning, "compatible_features", "compatible_features is not 0 (ignored)"},
@@ -186,6 +188,8 @@ inline constexpr IssueKind kRows[] = {
     {c::kZstdCorrupt, S::kError, "zstd_corrupt", "zstd frame does not decode"},
     {c::kZstdLength, S::kError, "zstd_length", "zstd frame decodes to more or fewer bytes than raw_length"},
     {c::kZstdTrailing, S::kError, "zstd_trailing", "bytes after the zstd frame"},
+    {c::kUnitFrames, S::kError, "unit_frames", "UFRM absent with required feature bit 0 (framed unit data), present without it, or malformed"},
+    {c::kUnitFrameCrc, S::kError, "unit_frame_crc", "a UDAT frame's stored bytes do not match its CRC in UFRM"},
 
     {c::kFdscLength, S::kError, "fdsc_length", "FDSC raw_length is not 256 (or below 256)"},
     {c::kPositionalKind, S::kError, "positional_kind", "positional_kind is not 0 or 1"},

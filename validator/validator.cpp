@@ -38,6 +38,8 @@ constexpr uint64_t kEntryBytes = 40;
 constexpr uint64_t kMaxChunks = 65536;
 constexpr uint32_t kZstdMagic = 0xFD2FB528u;
 constexpr int kZstdWindowLogMax = 27;  // 128 MiB decoder window at most
+constexpr uint16_t kKnownVersionMinor = 1;  // 1.1: framed unit data
+constexpr uint64_t kFramedUnitsBit = 1;     // required feature bit 0 (spec/slf.md section 8.1)
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -62,12 +64,13 @@ std::string type_string(const uint8_t* t) {
 
 bool is_letter(uint8_t ch) { return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z'); }
 
-enum class Kind { kUdat, kUidx, kCtab, kPmsh, kFdsc, kMeta, kPrxy, kUnknown };
+enum class Kind { kUdat, kUidx, kCtab, kPmsh, kFdsc, kMeta, kPrxy, kUfrm, kUnknown };
 
 Kind kind_of(const uint8_t* t) {
   static constexpr std::pair<const char*, Kind> kKnown[] = {
       {"UDAT", Kind::kUdat}, {"UIDX", Kind::kUidx}, {"CTAB", Kind::kCtab},
-      {"PMSH", Kind::kPmsh}, {"FDSC", Kind::kFdsc}, {"meta", Kind::kMeta}, {"prxy", Kind::kPrxy}};
+      {"PMSH", Kind::kPmsh}, {"FDSC", Kind::kFdsc}, {"meta", Kind::kMeta}, {"prxy", Kind::kPrxy},
+      {"UFRM", Kind::kUfrm}};
   for (const auto& [name, kind] : kKnown)
     if (std::memcmp(t, name, 4) == 0) return kind;
   return Kind::kUnknown;
@@ -163,14 +166,16 @@ class Checker {
     if (major != 1)
       add(c::kVersionMajor, 8,
           "version_major is " + to_string(major) + (major == 0 ? " (invalid)" : " (unsupported: newer major version)"));
-    if (version_minor_ > 0)
+    if (version_minor_ > kKnownVersionMinor)
       add(c::kVersionMinorNewer, 10,
-          "version_minor is " + to_string(version_minor_) + ": fields and chunks newer than 1.0 are not checked");
+          "version_minor is " + to_string(version_minor_) + ": fields and chunks newer than 1.1 are not checked");
     const uint32_t header_size = load_u32le(file_ + 12);
     if (header_size != kHeaderBytes) add(c::kHeaderSize, 12, "header_size is " + to_string(header_size) + ", expected 64");
     const uint64_t required = load_u64le(file_ + 16);
-    if (required != 0)
-      add(c::kRequiredFeatures, 16, "required_features is " + to_string(required) + ": no bit is defined in 1.0");
+    framed_units_ = (required & kFramedUnitsBit) != 0;
+    if (required & ~kFramedUnitsBit)
+      add(c::kRequiredFeatures, 16,
+          "required_features is " + to_string(required) + ": only bit 0 (framed unit data) is defined in 1.1");
     const uint64_t compatible = load_u64le(file_ + 24);
     if (compatible != 0)
       add(c::kCompatibleFeatures, 24, "compatible_features is " + to_string(compatible) + " (writers write 0)");
@@ -375,6 +380,7 @@ class Checker {
     const Entry* pmsh = find(Kind::kPmsh);
     const Entry* meta = find(Kind::kMeta);
     const Entry* prxy = find(Kind::kPrxy);
+    const Entry* ufrm = find(Kind::kUfrm);
     const auto missing = [&](const char* name) {
       add(c::kMissingChunk, 48, std::string("required chunk '") + name + "' is absent");
     };
@@ -382,6 +388,10 @@ class Checker {
     if (!uidx) missing("UIDX");
     if (!udat) missing("UDAT");
     if (!pmsh) missing("PMSH");
+    if (framed_units_ && !ufrm)
+      add(c::kUnitFrames, 16, "required feature bit 0 (framed unit data) is set but there is no 'UFRM' chunk");
+    if (!framed_units_ && ufrm)
+      add(c::kUnitFrames, ufrm->entry_offset, "chunk 'UFRM' present although required feature bit 0 is not set");
 
     Description d;
     if (fdsc) check_description(*fdsc, d);
@@ -403,9 +413,107 @@ class Checker {
     if (uidx) index_bytes = content(*uidx);
     if (index_bytes) index = check_index(*uidx, *index_bytes, d, udat);
     if (index.usable && udat) {
-      if (auto data = content(*udat)) check_units(*udat, *data, *index_bytes, d, table_entries);
+      std::optional<std::span<const uint8_t>> data;
+      if (!framed_units_)
+        data = content(*udat);
+      else if (ufrm)
+        data = framed_content(*udat, *ufrm, *index_bytes, d);
+      if (data) check_units(*udat, *data, *index_bytes, d, table_entries);
     }
     if (index.usable && fdsc) cross_check(*fdsc, d, index, udat, tables_ok, colour_bytes);
+  }
+
+  // Framed unit data (spec/slf.md section 8.1): UFRM checked, then every frame's CRC, and its
+  // bytes decoded (zstd) or taken in place (none) at its first unit's data_offset. The index
+  // is usable (check_index), so every frame's raw range is known.
+  std::optional<std::span<const uint8_t>> framed_content(const Entry& e, const Entry& f_entry,
+                                                         std::span<const uint8_t> index, const Description& d) {
+    auto fb = content(f_entry);
+    if (!fb || !e.in_bounds || e.coding > 1) return std::nullopt;
+    const std::span<const uint8_t> b = *fb;
+    const auto bad = [&](uint64_t rel, const std::string& m) {
+      add(c::kUnitFrames, at(f_entry, rel), "UFRM: " + m);
+      return std::nullopt;
+    };
+    if (b.size() < 8) return bad(0, "raw_length " + to_string(b.size()) + " is shorter than the 8-byte head");
+    const uint64_t per = load_u32le(b.data());
+    if (load_u32le(b.data() + 4)) return bad(4, "reserved field at byte 4 is not 0");
+    if (per < 1 || per > d.units)
+      return bad(0, "units_per_frame is " + to_string(per) + ", expected 1.." + to_string(d.units));
+    const uint64_t frames = (d.units + per - 1) / per;
+    if (b.size() != 8 + 16 * frames)
+      return bad(0, "raw_length is " + to_string(b.size()) + ", " + to_string(frames) + " frames need " +
+                        to_string(8 + 16 * frames));
+    std::vector<uint64_t> starts(size_t(frames) + 1);
+    for (uint64_t f = 0; f < frames; ++f) {
+      const uint8_t* r = b.data() + 8 + 16 * f;
+      starts[size_t(f)] = load_u64le(r);
+      if (load_u32le(r + 12)) return bad(8 + 16 * f + 12, "frame " + to_string(f) + ": reserved field is not 0");
+      if ((f == 0 && starts[0] != 0) || (f > 0 && starts[size_t(f)] <= starts[size_t(f - 1)]) ||
+          starts[size_t(f)] >= e.stored)
+        return bad(8 + 16 * f, "frame " + to_string(f) + ": stored_offset " + to_string(starts[size_t(f)]) +
+                                   " (offsets start at 0, increase and stay below UDAT's stored_length " +
+                                   to_string(e.stored) + ")");
+    }
+    starts[size_t(frames)] = e.stored;
+    std::unique_ptr<uint8_t[]> buf;
+    if (e.coding == 1) {
+      if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
+        add(c::kChunkLimit, e.entry_offset + 32, "chunk 'UDAT': raw_length " + to_string(e.raw) + " exceeds the limits: contents not checked");
+        return std::nullopt;
+      }
+      buf.reset(new (std::nothrow) uint8_t[size_t(e.raw)]);
+      if (!buf) {
+        add(c::kChunkLimit, e.entry_offset + 32, "chunk 'UDAT': cannot allocate " + to_string(e.raw) + " bytes");
+        return std::nullopt;
+      }
+      decoded_ += e.raw;
+    }
+    // Without coding a frame's stored range is its raw range: placement first, then CRCs.
+    for (uint64_t f = 0; e.coding == 0 && f < frames; ++f) {
+      const uint64_t raw_begin = load_u64le(index.data() + 16 * (f * per));
+      if (starts[size_t(f)] != raw_begin)
+        return bad(8 + 16 * f, "frame " + to_string(f) + ": stored_offset " + to_string(starts[size_t(f)]) +
+                                   ", without coding it must be unit " + to_string(f * per) + "'s data_offset " +
+                                   to_string(raw_begin));
+    }
+    bool ok = true;
+    for (uint64_t f = 0; f < frames; ++f) {
+      const uint8_t* src = file_ + e.offset + starts[size_t(f)];
+      const uint64_t n = starts[size_t(f) + 1] - starts[size_t(f)];
+      const std::string label = "'UDAT' frame " + to_string(f);
+      const uint64_t first = f * per, next = first + per;
+      const uint64_t raw_begin = load_u64le(index.data() + 16 * first);
+      const uint64_t raw_end = next < d.units ? load_u64le(index.data() + 16 * next) : e.raw;
+      const uint32_t crc = crc32c(src, size_t(n));
+      const uint32_t stored_crc = load_u32le(b.data() + 8 + 16 * f + 8);
+      if (crc != stored_crc) {
+        add(c::kUnitFrameCrc, e.offset + starts[size_t(f)],
+            label + ": UFRM says crc " + hex32(stored_crc) + ", its " + to_string(n) + " stored bytes give " + hex32(crc));
+        ok = false;
+        continue;
+      }
+      if (e.coding == 0) continue;
+      if (raw_end < raw_begin || raw_end > e.raw) { ok = false; continue; }  // reported by check_index
+      const DecodeResult r = decode_zstd_exact(src, size_t(n), buf.get() + raw_begin, raw_end - raw_begin, kZstdWindowLogMax);
+      if (r.outcome != DecodeOutcome::kOk) {
+        const uint64_t where = e.offset + starts[size_t(f)];
+        const std::string m = label + ": does not decode to its " + to_string(raw_end - raw_begin) + " bytes (units " +
+                              to_string(first) + ".." + to_string(std::min(next, d.units) - 1) + ")" +
+                              (r.detail.empty() ? std::string() : ": " + r.detail);
+        if (r.outcome == DecodeOutcome::kCorrupt)
+          add(c::kZstdCorrupt, where, m);
+        else if (r.outcome == DecodeOutcome::kTrailing)
+          add(c::kZstdTrailing, where, m + " (bytes after the frame)");
+        else
+          add(c::kZstdLength, where, m + " (wrong length)");
+        ok = false;
+      }
+    }
+    if (!ok) return std::nullopt;
+    if (e.coding == 0) return std::span<const uint8_t>(file_ + e.offset, size_t(e.stored));
+    decoded_buffers_.push_back(std::move(buf));
+    return std::span<const uint8_t>(decoded_buffers_.back().get(), size_t(e.raw));
   }
 
   void check_description(const Entry& e, Description& d) {
@@ -1038,6 +1146,7 @@ class Checker {
   Report& report_;
   std::map<int, size_t> per_code_;
   uint16_t version_minor_ = 0;
+  bool framed_units_ = false;  // required feature bit 0
   uint64_t end_ = 0;
   uint64_t table_offset_ = 0;
   uint32_t chunk_count_ = 0;

@@ -22,11 +22,19 @@ struct ChunkSink::Impl {
   ZSTD_CCtx* cctx = nullptr;
   std::vector<uint8_t> buffer;  // stored bytes not yet written to the file
   bool closed = false;
+  bool frame_open = false;       // bytes written since the last end_frame()
+  uint64_t frame_start = 0;      // stored offset of the current frame
+  uint32_t frame_crc = 0;        // CRC-32C of its stored bytes so far
+
+  void count_stored(const uint8_t* p, size_t n) {
+    entry.crc = crc32c(p, n, entry.crc);
+    frame_crc = crc32c(p, n, frame_crc);
+    entry.stored_length += n;
+  }
 
   Status flush_buffer() {
     if (buffer.empty()) return Status::Ok();
-    entry.crc = crc32c(buffer.data(), buffer.size(), entry.crc);
-    entry.stored_length += buffer.size();
+    count_stored(buffer.data(), buffer.size());
     Status s = file->write(buffer.data(), buffer.size());
     buffer.clear();
     return s;
@@ -81,12 +89,12 @@ Status ChunkSink::write(const void* data, size_t n) {
   Impl& m = *impl_;
   if (m.closed) return Internal("write to a closed chunk");
   m.entry.raw_length += n;
+  if (n) m.frame_open = true;
   if (m.cctx) return m.compress(data, n, ZSTD_e_continue);
   const auto* p = static_cast<const uint8_t*>(data);
   if (n >= kBufferSize) {
     SLF_RETURN_IF_ERROR(m.flush_buffer());
-    m.entry.crc = crc32c(p, n, m.entry.crc);
-    m.entry.stored_length += n;
+    m.count_stored(p, n);
     return m.file->write(p, n);
   }
   m.buffer.insert(m.buffer.end(), p, p + n);
@@ -94,11 +102,26 @@ Status ChunkSink::write(const void* data, size_t n) {
   return Status::Ok();
 }
 
+StatusOr<UnitFrame> ChunkSink::end_frame() {
+  Impl& m = *impl_;
+  if (m.closed) return Internal("end_frame on a closed chunk");
+  if (!m.frame_open) return Internal("end_frame: empty frame");
+  if (m.cctx) SLF_RETURN_IF_ERROR(m.compress(nullptr, 0, ZSTD_e_end));
+  SLF_RETURN_IF_ERROR(m.flush_buffer());
+  const UnitFrame f{m.frame_start, m.frame_crc};
+  m.frame_start = m.entry.stored_length;
+  m.frame_crc = 0;
+  m.frame_open = false;
+  return f;
+}
+
 StatusOr<ChunkEntry> ChunkSink::close() {
   Impl& m = *impl_;
   if (m.closed) return Internal("chunk closed twice");
   m.closed = true;
-  if (m.cctx) SLF_RETURN_IF_ERROR(m.compress(nullptr, 0, ZSTD_e_end));
+  // After end_frame() the frames are complete: ending again would add an empty zstd frame.
+  if (m.cctx && (m.frame_open || m.entry.stored_length == 0))
+    SLF_RETURN_IF_ERROR(m.compress(nullptr, 0, ZSTD_e_end));
   SLF_RETURN_IF_ERROR(m.flush_buffer());
   static constexpr uint8_t kZeros[8] = {};
   const uint64_t pad = align_up(m.file->size(), 8) - m.file->size();

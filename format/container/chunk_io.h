@@ -24,7 +24,14 @@ class ChunkSink {
   ChunkSink& operator=(const ChunkSink&) = delete;
 
   Status write(const void* data, size_t n);
-  // Ends the frame, writes the zero padding and returns the table entry.
+  // Ends the current frame (framed unit data, spec/slf.md section 8.1): with zstd the stored
+  // bytes so far form complete frames and the next write starts a new one. Returns the ended
+  // frame's stored offset within the chunk and the CRC-32C of its stored bytes. Nothing may
+  // have been written since the last end_frame() only if nothing was written at all (no empty
+  // frames).
+  StatusOr<UnitFrame> end_frame();
+  // Ends the frame (unless end_frame() just did), writes the zero padding and returns the
+  // table entry.
   StatusOr<ChunkEntry> close();
 
   struct Impl;

@@ -13,7 +13,7 @@ namespace slf::container {
 
 bool is_known_type(const ChunkType& t) {
   for (const ChunkType& k :
-       {kUnitData, kUnitIndex, kColourTables, kPositionalMesh, kFieldDesc, kMetadata, kProxy})
+       {kUnitData, kUnitIndex, kColourTables, kPositionalMesh, kFieldDesc, kMetadata, kProxy, kUnitFrames})
     if (k == t) return true;
   return false;
 }
@@ -337,6 +337,49 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> parse_metadata(
   if (r.remaining() != 0)
     return FormatError("'meta': " + std::to_string(r.remaining()) + " bytes after the last entry");
   return out;
+}
+
+std::vector<uint8_t> serialise_unit_frames(const UnitFrames& f) {
+  std::vector<uint8_t> b(size_t(kUnitFramesHeadSize + kUnitFrameRecordSize * f.frames.size()), 0);
+  store_u32le(b.data(), f.units_per_frame);
+  for (size_t i = 0; i < f.frames.size(); ++i) {
+    uint8_t* p = b.data() + kUnitFramesHeadSize + kUnitFrameRecordSize * i;
+    store_u64le(p, f.frames[i].stored_offset);
+    store_u32le(p + 8, f.frames[i].crc);
+  }
+  return b;
+}
+
+StatusOr<UnitFrames> parse_unit_frames(std::span<const uint8_t> b, uint64_t unit_count,
+                                       uint64_t udat_stored_length) {
+  if (b.size() < kUnitFramesHeadSize)
+    return FormatError("'UFRM' raw_length " + std::to_string(b.size()) + " is shorter than its 8-byte head");
+  UnitFrames f;
+  f.units_per_frame = load_u32le(b.data());
+  if (load_u32le(b.data() + 4) != 0) return FormatError("'UFRM' reserved field at byte 4 is not 0");
+  if (f.units_per_frame < 1 || f.units_per_frame > unit_count)
+    return FormatError("'UFRM' units_per_frame " + std::to_string(f.units_per_frame) + " outside 1.." +
+                       std::to_string(unit_count) + " (the unit count)");
+  const uint64_t count = (unit_count + f.units_per_frame - 1) / f.units_per_frame;
+  if (b.size() != kUnitFramesHeadSize + kUnitFrameRecordSize * count)
+    return FormatError("'UFRM' raw_length " + std::to_string(b.size()) + ", expected 8 + 16 * " +
+                       std::to_string(count) + " frames");
+  f.frames.resize(size_t(count));
+  for (uint64_t i = 0; i < count; ++i) {
+    const uint8_t* p = b.data() + kUnitFramesHeadSize + kUnitFrameRecordSize * i;
+    const std::string at = "'UFRM' frame " + std::to_string(i) + " (byte " +
+                           std::to_string(kUnitFramesHeadSize + kUnitFrameRecordSize * i) + "): ";
+    f.frames[size_t(i)].stored_offset = load_u64le(p);
+    f.frames[size_t(i)].crc = load_u32le(p + 8);
+    if (load_u32le(p + 12) != 0) return FormatError(at + "reserved field is not 0");
+    const uint64_t off = f.frames[size_t(i)].stored_offset;
+    const uint64_t min = i == 0 ? 0 : f.frames[size_t(i - 1)].stored_offset + 1;
+    if ((i == 0 && off != 0) || off < min || off >= udat_stored_length)
+      return FormatError(at + "stored_offset " + std::to_string(off) +
+                         (i == 0 ? ", expected 0" : ": offsets must increase and stay below UDAT's stored_length " +
+                                                        std::to_string(udat_stored_length)));
+  }
+  return f;
 }
 
 }  // namespace slf::container

@@ -24,7 +24,13 @@ constexpr uint64_t kFieldDescriptionSize = 256;
 constexpr uint64_t kUnitRecordSize = 16;
 constexpr uint64_t kMeshHeaderSize = 24;
 constexpr uint32_t kMaxChunkCount = 65536;
-constexpr uint64_t kKnownRequiredFeatures = 0;  // none in 1.0
+// Required-feature bit 0 (version 1.1): UDAT is stored as independent frames indexed by UFRM
+// (spec/slf.md section 8.1), so one group of units decodes alone.
+constexpr uint64_t kFeatureFramedUnits = 1;
+constexpr uint64_t kKnownRequiredFeatures = kFeatureFramedUnits;
+constexpr uint16_t kVersionMinorFramedUnits = 1;  // the minor version that defines it
+constexpr uint64_t kUnitFramesHeadSize = 8;
+constexpr uint64_t kUnitFrameRecordSize = 16;
 
 using ChunkType = std::array<char, 4>;
 inline constexpr ChunkType kUnitData = {'U', 'D', 'A', 'T'};
@@ -34,6 +40,7 @@ inline constexpr ChunkType kPositionalMesh = {'P', 'M', 'S', 'H'};
 inline constexpr ChunkType kFieldDesc = {'F', 'D', 'S', 'C'};
 inline constexpr ChunkType kMetadata = {'m', 'e', 't', 'a'};
 inline constexpr ChunkType kProxy = {'p', 'r', 'x', 'y'};
+inline constexpr ChunkType kUnitFrames = {'U', 'F', 'R', 'M'};
 
 inline bool is_critical(const ChunkType& t) { return (uint8_t(t[0]) & 0x20) == 0; }
 inline std::string type_name(const ChunkType& t) { return std::string(t.data(), 4); }
@@ -103,5 +110,29 @@ StatusOr<std::vector<std::pair<std::string, std::string>>> parse_metadata(
     std::span<const uint8_t> bytes, const MetadataLimits& limits);
 
 bool is_valid_utf8(std::string_view s);
+
+// UFRM, the frame index of framed unit data (spec/slf.md section 8.1). Frame f holds units
+// [f * units_per_frame, min(U, (f + 1) * units_per_frame)); its stored bytes start at
+// stored_offset inside UDAT's stored bytes and end where the next frame's start (the last at
+// UDAT's stored_length).
+struct UnitFrame {
+  uint64_t stored_offset = 0;
+  uint32_t crc = 0;  // CRC-32C of the frame's stored bytes
+};
+struct UnitFrames {
+  uint32_t units_per_frame = 0;
+  std::vector<UnitFrame> frames;
+  uint64_t frame_count() const { return frames.size(); }
+  uint64_t first_unit(uint64_t f) const { return f * units_per_frame; }
+  uint64_t stored_end(uint64_t f, uint64_t udat_stored_length) const {
+    return f + 1 < frames.size() ? frames[size_t(f + 1)].stored_offset : udat_stored_length;
+  }
+};
+std::vector<uint8_t> serialise_unit_frames(const UnitFrames& frames);
+// Checks the chunk against the field's unit count and UDAT's stored length: raw_length, a
+// units_per_frame of 1..U, reserved zeros, offsets from 0 strictly increasing below
+// stored_length. Allocates only after raw_length is checked.
+StatusOr<UnitFrames> parse_unit_frames(std::span<const uint8_t> bytes, uint64_t unit_count,
+                                       uint64_t udat_stored_length);
 
 }  // namespace slf::container

@@ -21,6 +21,7 @@ struct FieldWriter::Impl {
   std::unique_ptr<AtomicFile> file;
   std::unique_ptr<ChunkSink> units;  // UDAT, open while groups arrive
   std::unique_ptr<SpoolFile> index, tables, mesh;
+  UnitFrames frames;  // framed unit data: the frame index so far
   std::map<std::string, std::string> metadata;
   std::vector<uint8_t> proxy;  // the encoded prxy chunk; empty: none
   uint64_t units_written = 0;
@@ -55,9 +56,13 @@ StatusOr<std::unique_ptr<FieldWriter>> FieldWriter::Create(const std::string& pa
   impl->desc.coefficient_total = impl->desc.nonnull_total = 0;
   impl->desc.stated_alpha = impl->desc.stated_beta = impl->desc.stated_ratio = 0.0;
   impl->options = options;
+  impl->frames.units_per_frame = options.unit_frame_units;
   SLF_ASSIGN_OR_RETURN(UnitLayout layout,
                        UnitLayout::Create(description.directional_level, int64_t(description.vertex_count)));
   impl->unit_count = uint64_t(layout.unit_count());
+  if (options.unit_frame_units > impl->unit_count)
+    return InvalidArgument(where + "frames of " + std::to_string(options.unit_frame_units) +
+                           " units, the field has only " + std::to_string(impl->unit_count));
 
   // The mesh chunk is encoded now, so nothing of the caller's mesh is kept while units stream.
   TriangleMesh generated;
@@ -134,6 +139,11 @@ Status FieldWriter::Impl::write_group(const EncodedGroup& g) {
     data_bytes += unit_payload_length(u.coefficient_count, u.nonnull_subblocks, desc.vq, desc.channels);
     desc.coefficient_total += u.coefficient_count;
     desc.nonnull_total += u.nonnull_subblocks;
+    const uint64_t done = units_written + uint64_t(&u - g.units.data()) + 1;
+    if (frames.units_per_frame && (done % frames.units_per_frame == 0 || done == unit_count)) {
+      SLF_ASSIGN_OR_RETURN(UnitFrame f, units->end_frame());
+      frames.frames.push_back(f);
+    }
   }
   if (g.table) {
     std::vector<uint8_t> rec(colour_table_stride(desc.channels), 0);
@@ -209,6 +219,8 @@ Status FieldWriter::finish() {
     m.units.reset();
   }
   SLF_RETURN_IF_ERROR(m.write_spooled(kUnitIndex, *m.index, m.options.index, entries));
+  if (m.frames.units_per_frame)
+    SLF_RETURN_IF_ERROR(m.write_bytes(kUnitFrames, serialise_unit_frames(m.frames), m.options.index, entries));
   if (m.desc.vq) SLF_RETURN_IF_ERROR(m.write_spooled(kColourTables, *m.tables, m.options.tables, entries));
   SLF_RETURN_IF_ERROR(m.write_spooled(kPositionalMesh, *m.mesh, m.options.mesh, entries));
 
@@ -225,6 +237,10 @@ Status FieldWriter::finish() {
     SLF_RETURN_IF_ERROR(m.write_bytes(kMetadata, serialise_metadata(m.metadata), m.options.metadata, entries));
 
   Header h;
+  if (m.frames.units_per_frame) {
+    h.version_minor = kVersionMinorFramedUnits;
+    h.required_features = kFeatureFramedUnits;
+  }
   h.table_offset = m.file->size();
   h.chunk_count = uint32_t(entries.size());
   std::vector<uint8_t> table(entries.size() * kChunkEntrySize);

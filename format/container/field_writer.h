@@ -30,6 +30,11 @@ struct WriterOptions {
   ChunkCompression metadata;  // meta
   ChunkCompression proxy;     // prxy
   MeshEncoding mesh_encoding = MeshEncoding::kDraco;  // PMSH and prxy
+  // Framed unit data (spec/slf.md section 8.1, version 1.1, required-feature bit 0): UDAT as
+  // independent frames of this many units (each its own zstd frame with units.zstd), indexed
+  // by a UFRM chunk, so a reader decodes and verifies only the frames a lookup touches.
+  // 0: one frame for the whole chunk, the version 1.0 layout.
+  uint32_t unit_frame_units = 0;
 
   // Every chunk but FDSC through zstd at `level`.
   static WriterOptions all_zstd(int level) {

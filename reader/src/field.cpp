@@ -55,6 +55,13 @@ struct Field::Impl {
   uint64_t payload_bytes_per_coefficient = 1;
 
   LazyChunk udat, uidx, ctab, pmsh, prxy;
+  // Framed unit data (spec/slf.md section 8.1; frames.units_per_frame == 0: one frame, 1.0):
+  // UDAT's content is assembled frame by frame, each verified and decoded on first use.
+  const ChunkEntry* ufrm_entry = nullptr;
+  UnitFrames frames;
+  std::unique_ptr<uint8_t[]> udat_frames;  // the content, where frames are decoded or read to
+  std::unique_ptr<std::once_flag[]> frame_once;
+  std::vector<Status> frame_status;
   std::atomic<uint64_t> memory{0};
   std::unique_ptr<std::atomic<uint8_t>[]> unit_state;
   std::once_flag bulk_once;
@@ -133,6 +140,8 @@ struct Field::Impl {
 
   Status open(const std::string& path, const OpenOptions& opts);
   Status check_index();
+  Status load_frame_index(const Header& h);
+  Status load_frame_now(uint64_t f);
   Status load_bulk();
   Status load_mesh();
   Status load_proxy();
@@ -165,6 +174,11 @@ struct Field::Impl {
   Status unit_ready(uint64_t u) {
     if (unit_state[u].load(std::memory_order_acquire) == kGood) return Status::Ok();
     SLF_RETURN_IF_ERROR(load_bulk());
+    if (frames.units_per_frame) {
+      const uint64_t f = u / frames.units_per_frame;
+      std::call_once(frame_once[f], [&] { frame_status[f] = load_frame_now(f); });
+      SLF_RETURN_IF_ERROR(frame_status[f]);
+    }
     if (Status s = check_unit(view_unchecked(u)); !s.ok()) {
       unit_state[u].store(kBad, std::memory_order_release);
       return FormatError(where() + "unit " + std::to_string(u) + " at UDAT byte " +
@@ -261,6 +275,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     if (e.type == kColourTables) ctab.entry = &e;
     if (e.type == kPositionalMesh) pmsh.entry = &e;
     if (e.type == kProxy) prxy.entry = &e;
+    if (e.type == kUnitFrames) ufrm_entry = &e;
   }
   for (auto [entry, name] : {std::pair{fdsc, "FDSC"}, {udat.entry, "UDAT"}, {uidx.entry, "UIDX"},
                              {pmsh.entry, "PMSH"}})
@@ -301,6 +316,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     release(mc);
   }
   SLF_RETURN_IF_ERROR(check_index());
+  SLF_RETURN_IF_ERROR(load_frame_index(h));
   SLF_RETURN_IF_ERROR(reserve_memory(desc.unit_count, "unit check flags"));
   unit_state.reset(new std::atomic<uint8_t>[size_t(desc.unit_count)]);
   for (uint64_t u = 0; u < desc.unit_count; ++u) unit_state[u].store(kUnchecked, std::memory_order_relaxed);
@@ -347,11 +363,91 @@ Status Field::Impl::check_index() {
   return Status::Ok();
 }
 
-// UDAT and CTAB, the chunks every lookup needs, and the figure that depends on both.
+// UFRM: present iff required-feature bit 0 is set. Checked against the unit index, so that
+// every frame's raw range is known and (without coding) equals its stored range.
+Status Field::Impl::load_frame_index(const Header& h) {
+  const bool framed = (h.required_features & kFeatureFramedUnits) != 0;
+  if (framed != (ufrm_entry != nullptr))
+    return FormatError(where() + (framed ? "required feature 'framed unit data' (bit 0) without a 'UFRM' chunk"
+                                         : "'UFRM' chunk without required feature bit 0 (framed unit data)"));
+  if (!framed) return Status::Ok();
+  const uint64_t most = kUnitFramesHeadSize + kUnitFrameRecordSize * desc.unit_count;
+  if (ufrm_entry->raw_length > most)
+    return FormatError(where() + "'UFRM' raw_length " + std::to_string(ufrm_entry->raw_length) +
+                       " exceeds one frame per unit (" + std::to_string(most) + ")");
+  LazyChunk c;
+  c.entry = ufrm_entry;
+  SLF_RETURN_IF_ERROR(load_chunk(c));
+  auto parsed = parse_unit_frames({c.data, size_t(ufrm_entry->raw_length)}, desc.unit_count, udat.entry->stored_length);
+  release(c);
+  if (!parsed.ok()) return parsed.status().with_context(quoted_path());
+  if (udat.entry->coding == ChunkCoding::kNone)
+    for (uint64_t f = 0; f < parsed->frame_count(); ++f)
+      if (parsed->frames[f].stored_offset != record(parsed->first_unit(f)).data_offset)
+        return FormatError(where() + "'UFRM' frame " + std::to_string(f) + ": stored_offset " +
+                           std::to_string(parsed->frames[f].stored_offset) + ", but without coding it is unit " +
+                           std::to_string(parsed->first_unit(f)) + "'s data_offset " +
+                           std::to_string(record(parsed->first_unit(f)).data_offset));
+  SLF_RETURN_IF_ERROR(reserve_memory(parsed->frame_count() * (sizeof(std::once_flag) + sizeof(Status)), "frame flags"));
+  frames = std::move(*parsed);
+  frame_once.reset(new std::once_flag[frames.frame_count()]);
+  frame_status.resize(frames.frame_count());
+  return Status::Ok();
+}
+
+// Frame f of framed unit data: its stored bytes checked against its CRC and decoded (or read)
+// into its part of the content. Only unit_ready calls it, once per frame.
+Status Field::Impl::load_frame_now(uint64_t f) {
+  const ChunkEntry& e = *udat.entry;
+  const uint64_t first = frames.first_unit(f);
+  const uint64_t next = first + frames.units_per_frame;
+  const uint64_t raw_begin = record(first).data_offset;
+  const uint64_t raw_end = next < desc.unit_count ? record(next).data_offset : e.raw_length;
+  const uint64_t stored_begin = frames.frames[f].stored_offset;
+  const uint64_t stored_end = frames.stored_end(f, e.stored_length);
+  const std::string name = "'UDAT' frame " + std::to_string(f) + " (units " + std::to_string(first) + ".." +
+                           std::to_string(std::min(next, desc.unit_count) - 1) + ") at offset " +
+                           std::to_string(e.offset + stored_begin);
+  const size_t n = size_t(stored_end - stored_begin);
+  std::vector<uint8_t> stored;
+  const uint8_t* p = nullptr;
+  if (file->mapped()) {
+    p = file->mapped() + e.offset + stored_begin;
+  } else if (e.coding == ChunkCoding::kNone) {
+    if (Status s = file->read(e.offset + stored_begin, n, udat_frames.get() + raw_begin); !s.ok())
+      return s.with_context(quoted_path() + ": " + name);
+    p = udat_frames.get() + raw_begin;
+  } else {
+    SLF_RETURN_IF_ERROR(reserve_memory(n, name));
+    stored.resize(n);
+    Status s = file->read(e.offset + stored_begin, n, stored.data());
+    memory.fetch_sub(n);
+    if (!s.ok()) return s.with_context(quoted_path() + ": " + name);
+    p = stored.data();
+  }
+  if (options.verify_checksums && crc32c(p, n) != frames.frames[f].crc)
+    return ChecksumMismatch(where() + name + ": CRC-32C of the stored bytes does not match 'UFRM'");
+  if (e.coding == ChunkCoding::kNone) return Status::Ok();  // in place (mapped) or read above
+  if (Status s = zstd_decode_exact(p, n, udat_frames.get() + raw_begin, raw_end - raw_begin); !s.ok())
+    return FormatError(where() + name + ": " + s.message());
+  return Status::Ok();
+}
+
+// UDAT and CTAB, the chunks every lookup needs, and the figure that depends on both. Framed
+// unit data is only placed here; its frames load as units need them (unit_ready).
 Status Field::Impl::load_bulk() {
   std::call_once(bulk_once, [&] {
     bulk_status = [&]() -> Status {
-      SLF_RETURN_IF_ERROR(load_chunk(udat));
+      if (!frames.units_per_frame) {
+        SLF_RETURN_IF_ERROR(load_chunk(udat));
+      } else if (file->mapped() && udat.entry->coding == ChunkCoding::kNone) {
+        udat.data = file->mapped() + udat.entry->offset;
+      } else {
+        // Not zero-filled: pages no frame reaches are never touched.
+        SLF_RETURN_IF_ERROR(reserve_memory(udat.entry->raw_length, "'UDAT' (decoded frames)"));
+        udat_frames.reset(new uint8_t[size_t(udat.entry->raw_length)]);
+        udat.data = udat_frames.get();
+      }
       uint64_t colour_bytes = 0;
       if (desc.vq) {
         const uint64_t stride = colour_table_stride(desc.channels);

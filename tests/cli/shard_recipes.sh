@@ -28,6 +28,13 @@ done
 "$slf" merge "$work"/parts/part.* -o "$work/slurm.slf" >/dev/null || fail "merge of the slurm parts"
 cmp -s "$work/one.slf" "$work/slurm.slf" || fail "Slurm array shards merge to a different file"
 
+# Framed unit data (format 1.1) merges byte for byte too: the shards carry the frame size.
+"$slf" convert "$work/cube/cube.lid" -o "$work/framed.slf" "${common[@]}" --unit-frames 2 >/dev/null || fail "framed convert"
+SLF="$slf" "$root/scripts/shard-convert.sh" 3 "$work/cube/cube.lid" "$work/framed_merged.slf" "${common[@]}" --unit-frames 2 \
+  >/dev/null || fail "framed shard-convert.sh"
+cmp -s "$work/framed.slf" "$work/framed_merged.slf" || fail "framed shards merge to a different file"
+"$slf" validate "$work/framed.slf" >/dev/null || fail "validate rejects a framed file"
+
 # A task outside an array, and an array that does not start at 0, are refused.
 if bash "$root/scripts/slurm-shard-convert.sbatch" "$work/cube/cube.lid" "$work/p2" >/dev/null 2>&1; then
   fail "the sbatch script ran outside an array job"

@@ -360,10 +360,15 @@ TEST(Reader, WrongSignatureNewerMajorAndCrcDamage) {
   EXPECT_NE(s.message().find("newer major version"), std::string::npos) << s.to_string();
 
   LooseFile feature = testing::take_apart(bytes);
-  feature.header.required_features = 1;
+  feature.header.required_features = 2;  // bit 0 is framed unit data (1.1); bit 1 is unknown
   s = open_bytes(testing::assemble(feature));
   EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
   EXPECT_NE(s.message().find("required feature"), std::string::npos) << s.to_string();
+  LooseFile framed = testing::take_apart(bytes);
+  framed.header.required_features = 1;  // framed unit data, but no UFRM chunk
+  s = open_bytes(testing::assemble(framed));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError) << s.to_string();
+  EXPECT_NE(s.message().find("UFRM"), std::string::npos) << s.to_string();
 
   // A flipped byte inside the unit data: caught by the CRC at first use.
   auto flipped = bytes;

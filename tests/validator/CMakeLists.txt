@@ -29,3 +29,7 @@ if(TARGET slf_tool)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_info_proxy PROPERTIES LABELS "validator;cli")
 endif()
+
+if(TARGET slf)
+  slf_add_gtest(framed_units_test SOURCES framed_units_test.cpp LIBS slf_validator_corpus slf_validator slf)
+endif()

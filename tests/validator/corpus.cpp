@@ -70,6 +70,7 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
   wo.mesh_encoding = options.draco_mesh ? MeshEncoding::kDraco : MeshEncoding::kRaw;
   wo.units.zstd = options.zstd_units;
   wo.proxy.zstd = options.zstd_proxy;
+  wo.unit_frame_units = options.unit_frame_units;
   const auto path = temp_path("slf_corpus");
   {
     SLF_ASSIGN_OR_RETURN(auto writer, FieldWriter::Create(path.string(), d, wo));
@@ -108,6 +109,7 @@ Bytes& RawFile::content(const char* type) { return find(type)->stored; }
 RawFile split(const Bytes& file) {
   RawFile r;
   r.version_minor = load_u16le(&file[10]);
+  r.required_features = load_u64le(&file[16]);
   const uint64_t table = load_u64le(&file[40]);
   const uint32_t count = load_u32le(&file[48]);
   for (uint32_t i = 0; i < count; ++i) {
@@ -145,6 +147,7 @@ Bytes build(const RawFile& file) {
   std::memcpy(out.data(), "\x89SLF\r\n\x1A\n", 8);
   store_u16le(&out[8], 1);
   store_u16le(&out[10], file.version_minor);
+  store_u64le(&out[16], file.required_features);
   store_u32le(&out[12], 64);
   store_u64le(&out[32], out.size());
   store_u64le(&out[40], table_offset);
@@ -299,9 +302,9 @@ void header_cases(Maker& m) {
   m.add(c::kHeaderTruncated, "header_truncated", Bytes(m.base().begin(), m.base().begin() + 40));
   m.add(c::kHeaderCrc, "header_crc", m.header([](Bytes& b) { b[60] ^= 1; }, false));
   m.add(c::kVersionMajor, "version_major", m.header([](Bytes& b) { store_u16le(&b[8], 2); }));
-  m.add(c::kVersionMinorNewer, "version_minor", m.header([](Bytes& b) { store_u16le(&b[10], 1); }));
+  m.add(c::kVersionMinorNewer, "version_minor", m.header([](Bytes& b) { store_u16le(&b[10], 2); }));
   m.add(c::kHeaderSize, "header_size", m.header([](Bytes& b) { store_u32le(&b[12], 128); }));
-  m.add(c::kRequiredFeatures, "required_features", m.header([](Bytes& b) { store_u64le(&b[16], 1); }));
+  m.add(c::kRequiredFeatures, "required_features", m.header([](Bytes& b) { store_u64le(&b[16], 2); }));
   m.add(c::kCompatibleFeatures, "compatible_features", m.header([](Bytes& b) { store_u64le(&b[24], 4); }));
   m.add(c::kHeaderReserved, "header_reserved", m.header([](Bytes& b) { store_u32le(&b[56], 1); }));
   m.add(c::kFileTruncated, "file_truncated", Bytes(m.base().begin(), m.base().end() - 40));
@@ -626,6 +629,26 @@ void proxy_cases(Maker& m) {
   m.add(c::kDuplicateChunk, "duplicate_prxy", m.edit([](RawFile& f) { f.chunks.push_back(*f.find("prxy")); }, raw));
 }
 
+
+// Framed unit data (format 1.1): UFRM without its feature bit, the bit without UFRM, a bad
+// frame offset, and a frame whose CRC does not match (raw and zstd units).
+void frame_cases(Maker& m) {
+  auto framed = make_base_file({.unit_frame_units = 2});
+  auto framed_zstd = make_base_file({.zstd_units = true, .unit_frame_units = 1});
+  if (!framed.ok() || !framed_zstd.ok()) std::abort();
+  m.add(c::kUnitFrames, "unit_frames_without_bit", m.edit([](RawFile& f) { f.required_features = 0; }, &*framed));
+  m.add(c::kUnitFrames, "unit_frames_bit_without_ufrm", m.edit([](RawFile& f) {
+    f.chunks.erase(std::find_if(f.chunks.begin(), f.chunks.end(), [](const RawChunk& ch) {
+      return std::memcmp(ch.type.data(), "UFRM", 4) == 0;
+    }));
+  }, &*framed));
+  m.add(c::kUnitFrames, "unit_frames_offset", m.edit([](RawFile& f) { store_u64le(&f.content("UFRM")[8 + 16], 7); }, &*framed));
+  m.add(c::kUnitFrames, "unit_frames_per_frame_0", m.edit([](RawFile& f) { store_u32le(&f.content("UFRM")[0], 0); }, &*framed));
+  m.add(c::kUnitFrameCrc, "unit_frame_crc", m.edit([](RawFile& f) { f.content("UFRM")[8 + 8] ^= 1; }, &*framed));
+  m.add(c::kUnitFrameCrc, "unit_frame_crc_zstd", m.edit([](RawFile& f) { f.content("UFRM")[8 + 16 + 8] ^= 1; }, &*framed_zstd));
+  // A valid framed file (raw and zstd units) reports nothing: checked as their own cases.
+}
+
 }  // namespace
 
 StatusOr<std::vector<Case>> make_corpus() {
@@ -644,6 +667,7 @@ StatusOr<std::vector<Case>> make_corpus() {
   metadata_cases(m);
   cross_cases(m);
   proxy_cases(m);
+  frame_cases(m);
   return std::move(m.cases);
 }
 

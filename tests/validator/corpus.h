@@ -25,6 +25,7 @@ struct BaseOptions {
   bool zstd_units = false;  // UDAT through zstd
   bool proxy = false;       // with a depth proxy: a bipyramid of 5 vertices and 6 triangles
   bool zstd_proxy = false;  // prxy through zstd
+  uint32_t unit_frame_units = 0;  // framed unit data (format 1.1, UFRM) of this many units
 };
 // A small valid file (octahedron level 0, directional level 5: 6 vertices, 3 units, 2 groups),
 // written by FieldWriter into a temporary folder and read back. A few KB.
@@ -41,6 +42,7 @@ struct RawChunk {
 };
 struct RawFile {
   uint16_t version_minor = 0;
+  uint64_t required_features = 0;
   std::vector<RawChunk> chunks;
   RawChunk* find(const char* type);
   Bytes& content(const char* type);  // stored bytes of an uncompressed chunk

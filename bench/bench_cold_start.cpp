@@ -1,0 +1,200 @@
+// Random access from open (issue 15 item 2): the first frame of a turntable against the steady
+// state, for the same field stored four ways, in one run:
+//
+//   zstd-1.0      UDAT as one zstd frame (format 1.0): the first lookup decodes all of it
+//   zstd-framed   UDAT as one zstd frame per group, indexed by UFRM (format 1.1)
+//   raw-1.0       UDAT uncompressed, mmapped; the chunk's CRC covers all of it
+//   raw-framed    UDAT uncompressed and framed: each group's CRC checked when first touched
+//
+// Each variant is rewritten from one source field (the same coded units: only the container
+// differs), opened fresh, and driven by the viewer's own code (FieldRenderer::prepare over
+// ReaderColourSource: culling, directions, lookups; no drawing): frame 0 is the first frame,
+// frames 1..kFrames-1 (1 degree apart, as `slf view --turntable 360`) the steady state.
+// Repeats are interleaved (variant after variant, then again) and reported as min and median;
+// times are process CPU time (all lookup threads), which a loaded machine disturbs far less
+// than wall time. The counter `first_over_steady` is the issue's target (<= 3).
+//
+// The source: SLF_BENCH_COLD_FIELD=path.slf (e.g. a level 7 / 5 conversion), else a field
+// built here from the analytic inner sphere at octahedron level 6, directional level 5 (the
+// reduced form: seconds).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "converters/field_builder.h"
+#include "format/container/field_writer.h"
+#include "scene/camera.h"
+#include "viewer/inner_sphere_source.h"
+#include "viewer/reader_colour_source.h"
+
+namespace slf {
+namespace {
+
+constexpr int kFrames = 24;
+constexpr int kRepeats = 5;
+
+double cpu_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+void die(const Status& s) {
+  std::fprintf(stderr, "bench_cold_start: %s\n", s.to_string().c_str());
+  std::abort();
+}
+
+// The same coded units and tables, written again with other container options.
+Status rewrite(const std::string& from, const std::string& to, const WriterOptions& options) {
+  SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> field, Field::Open(from));
+  SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field->mesh());
+  const FieldDescription& d = field->description();
+  SLF_ASSIGN_OR_RETURN(auto writer, FieldWriter::Create(to, d, options, mesh));
+  const uint64_t units = d.unit_count, g = uint64_t(d.group_size);
+  for (uint64_t first = 0; first < units; first += g) {
+    EncodedGroup group;
+    for (uint64_t u = first; u < std::min(units, first + g); ++u) {
+      SLF_ASSIGN_OR_RETURN(UnitView v, field->unit_view(u));
+      EncodedUnit e;
+      e.nonnull_subblocks = v.nonnull_subblocks;
+      e.coefficient_count = v.coefficient_count;
+      std::copy(v.tags, v.tags + kSubblockCount, e.tags.begin());
+      e.flags.assign(v.flags, v.flags + 8 * size_t(v.nonnull_subblocks));
+      for (size_t k = 0; k < v.nonnull_subblocks; ++k) e.offsets.push_back(uint16_t(v.offsets[2 * k] | v.offsets[2 * k + 1] << 8));
+      e.stream.assign(v.stream, v.stream + v.stream_bytes);
+      if (d.vq && !group.table) {
+        ColourTable t;
+        t.channels = d.channels;
+        t.entries = v.table_entries;
+        t.data.assign(v.table, v.table + size_t(v.table_entries) * size_t(d.channels));
+        group.table = std::move(t);
+      }
+      group.units.push_back(std::move(e));
+    }
+    SLF_RETURN_IF_ERROR(writer->add_group(group));
+  }
+  return writer->finish();
+}
+
+struct Variant {
+  std::string name;
+  std::string path;
+  uint64_t udat_stored = 0;
+  std::vector<double> open_s, first_s, steady_s;  // one per repeat; steady: median of its frames
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+double minimum(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
+Camera turntable_camera(int frame) {
+  Camera c;
+  c.projection = Projection::kParallel;
+  c.width = c.height = 512;
+  c.distance = 3.0;
+  c.ortho_height = 2.2;
+  c.elevation_deg = 15;
+  c.azimuth_deg = frame;  // one degree per frame
+  return c;
+}
+
+void measure(Variant& v) {
+  const double t0 = cpu_seconds();
+  auto loaded = open_field(v.path, {.threads = 0, .open = {}});
+  if (!loaded.ok()) die(loaded.status());
+  auto renderer = FieldRenderer::Create(loaded->geometry, loaded->source.get());
+  if (!renderer.ok()) die(renderer.status());
+  const double t1 = cpu_seconds();
+  std::vector<double> frames;
+  for (int k = 0; k < kFrames; ++k) {
+    const double a = cpu_seconds();
+    auto stats = renderer->prepare(turntable_camera(k), ColourFilter::kNearest);
+    if (!stats.ok()) die(stats.status());
+    frames.push_back(cpu_seconds() - a);
+  }
+  v.open_s.push_back(t1 - t0);
+  v.first_s.push_back(frames[0]);
+  v.steady_s.push_back(median(std::vector<double>(frames.begin() + 1, frames.end())));
+}
+
+std::vector<Variant>& variants() {
+  static std::vector<Variant> all = [] {
+    const auto dir = std::filesystem::temp_directory_path();
+    std::string source;
+    if (const char* p = std::getenv("SLF_BENCH_COLD_FIELD")) {
+      source = p;
+    } else {
+      source = (dir / "slf_bench_cold_source.slf").string();
+      BuildOptions b;
+      b.positional_level = 6;
+      b.directional_level = 5;
+      b.centre = glm::dvec3(0.0);
+      b.radius = 1.0;
+      b.alpha = 0.15;
+      b.progress = Progress::Mode::kQuiet;
+      std::fprintf(stderr, "bench_cold_start: converting the analytic field (level 6 / 5) ...\n");
+      if (auto r = build_field(InnerSphereSource{}, b, source); !r.ok()) die(r.status());
+    }
+    std::vector<Variant> out;
+    WriterOptions zstd = WriterOptions::all_zstd(3), raw;
+    raw.index = raw.tables = raw.mesh = raw.metadata = {true, 3};
+    const auto field = Field::Open(source);
+    if (!field.ok()) die(field.status());
+    const uint32_t g = uint32_t((*field)->description().group_size);
+    for (auto [name, opts, frame] : {std::tuple{"zstd-1.0", zstd, 0u}, {"zstd-framed", zstd, g},
+                                     {"raw-1.0", raw, 0u}, {"raw-framed", raw, g}}) {
+      Variant v;
+      v.name = name;
+      v.path = (dir / ("slf_bench_cold_" + v.name + ".slf")).string();
+      opts.unit_frame_units = frame;
+      std::fprintf(stderr, "bench_cold_start: writing %s ...\n", v.path.c_str());
+      if (Status s = rewrite(source, v.path, opts); !s.ok()) die(s);
+      auto f = Field::Open(v.path);
+      if (!f.ok()) die(f.status());
+      for (const auto& c : (*f)->file_info().chunks)
+        if (c.type == "UDAT") v.udat_stored = c.stored_length;
+      out.push_back(std::move(v));
+    }
+    // Interleaved: every variant once, then every variant again, so slow phases of a shared
+    // machine fall on all of them alike.
+    for (int r = 0; r < kRepeats; ++r)
+      for (Variant& v : out) measure(v);
+    for (Variant& v : out) std::filesystem::remove(v.path);
+    if (!std::getenv("SLF_BENCH_COLD_FIELD")) std::filesystem::remove(source);
+    return out;
+  }();
+  return all;
+}
+
+void BM_ColdStart(benchmark::State& state) {
+  Variant& v = variants()[size_t(state.range(0))];
+  for (auto _ : state) benchmark::DoNotOptimize(v.first_s.size());
+  state.counters["open_ms_min"] = 1e3 * minimum(v.open_s);
+  state.counters["first_ms_min"] = 1e3 * minimum(v.first_s);
+  state.counters["first_ms_med"] = 1e3 * median(v.first_s);
+  state.counters["steady_ms_min"] = 1e3 * minimum(v.steady_s);
+  state.counters["steady_ms_med"] = 1e3 * median(v.steady_s);
+  state.counters["first_over_steady"] = median(v.first_s) / median(v.steady_s);
+  state.counters["udat_MB"] = double(v.udat_stored) / 1e6;
+  // Noise: the spread of the repeated first frames (max / min - 1).
+  state.counters["first_spread"] = *std::max_element(v.first_s.begin(), v.first_s.end()) / minimum(v.first_s) - 1;
+  state.SetLabel(v.name);
+}
+
+BENCHMARK(BM_ColdStart)->DenseRange(0, 3)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace slf
+
+BENCHMARK_MAIN();
