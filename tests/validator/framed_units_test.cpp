@@ -27,7 +27,9 @@ std::string write_temp(const Bytes& b, const std::string& stem) {
 }
 
 std::vector<std::vector<uint8_t>> all_units(const std::string& path, OpenMode mode) {
-  auto field = Field::Open(path, {.mode = mode});
+  OpenOptions options;
+  options.mode = mode;
+  auto field = Field::Open(path, options);
   EXPECT_TRUE(field.ok()) << field.status().to_string();
   std::vector<std::vector<uint8_t>> out;
   for (uint64_t u = 0; u < (*field)->description().unit_count; ++u) {
@@ -68,7 +70,9 @@ TEST(FramedUnits, DamagedFrameFailsOnlyItsUnits) {
   f.content("UDAT")[size_t(frame1 + 5)] ^= 0x40;
   const std::string path = write_temp(corpus::build(f), "slf_frames_damaged");
   for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
-    auto field = Field::Open(path, {.mode = mode});
+    OpenOptions options;
+    options.mode = mode;
+    auto field = Field::Open(path, options);
     ASSERT_TRUE(field.ok()) << field.status().to_string();
     EXPECT_TRUE((*field)->decode_unit(0).ok());
     EXPECT_TRUE((*field)->decode_unit(2).ok());
