@@ -29,10 +29,9 @@
 #include <string>
 #include <vector>
 
-#include "converters/field_builder.h"
+#include "bench/analytic_field.h"
 #include "format/container/field_writer.h"
 #include "scene/camera.h"
-#include "viewer/inner_sphere_source.h"
 #include "viewer/reader_colour_source.h"
 
 namespace slf {
@@ -136,15 +135,8 @@ std::vector<Variant>& variants() {
       source = p;
     } else {
       source = (dir / "slf_bench_cold_source.slf").string();
-      BuildOptions b;
-      b.positional_level = 6;
-      b.directional_level = 5;
-      b.centre = glm::dvec3(0.0);
-      b.radius = 1.0;
-      b.alpha = 0.15;
-      b.progress = Progress::Mode::kQuiet;
       std::fprintf(stderr, "bench_cold_start: converting the analytic field (level 6 / 5) ...\n");
-      if (auto r = build_field(InnerSphereSource{}, b, source); !r.ok()) die(r.status());
+      if (Status s = bench::build_analytic_field(source); !s.ok()) die(s);
     }
     std::vector<Variant> out;
     WriterOptions zstd = WriterOptions::all_zstd(3), raw;

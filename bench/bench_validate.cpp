@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -22,9 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "converters/field_builder.h"
+#include "bench/analytic_field.h"
 #include "validator/validator.h"
-#include "viewer/inner_sphere_source.h"
 
 namespace slf {
 namespace {
@@ -63,17 +63,9 @@ Fixture& fixture() {
       x.path = p;
     } else {
       x.path = (std::filesystem::temp_directory_path() / "slf_bench_validate.slf").string();
-      BuildOptions b;
-      b.positional_level = 6;
-      b.directional_level = 5;
-      b.centre = glm::dvec3(0.0);
-      b.radius = 1.0;
-      b.alpha = 0.15;
-      b.progress = Progress::Mode::kQuiet;
       std::fprintf(stderr, "bench_validate: converting the analytic field (level 6 / 5) ...\n");
-      auto r = build_field(InnerSphereSource{}, b, x.path);
-      if (!r.ok()) {
-        std::fprintf(stderr, "%s\n", r.status().to_string().c_str());
+      if (Status st = bench::build_analytic_field(x.path); !st.ok()) {
+        std::fprintf(stderr, "%s\n", st.to_string().c_str());
         std::abort();
       }
       x.built = true;
