@@ -234,8 +234,8 @@ StatusOr<int> run_view(const Options& o) {
   if ((!o.proxy.empty() || o.no_occlusion) && !o.depth_correct)
     return InvalidArgument("--proxy and --no-occlusion go with --depth-correct");
   if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
-  if (o.gpu_decode && (o.lod != 0 || o.depth_correct))
-    return InvalidArgument("--gpu-decode decodes the full field for the GL path: not with --lod or --depth-correct");
+  if (o.gpu_decode && o.depth_correct)
+    return InvalidArgument("--gpu-decode is a GL-path option: not with --depth-correct");
   if (o.depth_correct && o.lod != 0) return InvalidArgument("--lod goes with the GL path, not --depth-correct");
   if (o.depth_correct && !o.meshes.empty())
     return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
@@ -323,6 +323,7 @@ StatusOr<int> run_view(const Options& o) {
     auto* reader = dynamic_cast<ReaderColourSource*>(field->source.get());
     if (!reader) return InvalidArgument("--gpu-decode needs a FILE.slf (the demo field is not wavelet-coded)");
     SLF_ASSIGN_OR_RETURN(gpu, GpuFieldDecoder::Create(*backend, reader->field(), renderer.field_positions()));
+    SLF_RETURN_IF_ERROR(gpu->set_level_of_detail(o.lod));
     renderer.set_gpu_decoder(gpu.get());
     field->summary += ", decoded on the GPU (" + std::to_string(gpu->uploaded_bytes()) + " bytes in buffers)";
   }
@@ -421,7 +422,7 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_flag("--gpu-decode", o->gpu_decode,
                "Decode on the GPU: the field's units, index and colour tables go into GL buffers and a "
                "compute shader reconstructs every front-facing vertex's colour (no CPU lookups; the "
-               "same image as the CPU path; octahedral map; spec/viewer.md section 11)");
+               "same image as the CPU path; octahedral map; with --lod too; spec/viewer.md section 11)");
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
   sub.add_flag("--depth-correct", o->depth_correct,
                "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "

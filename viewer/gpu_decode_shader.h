@@ -24,7 +24,8 @@ layout(std430, binding = 5) buffer Colours { uint colours[]; };                /
 layout(std430, binding = 6) readonly buffer Frame { double frame_params[6]; };
 uniform int u_parallel;
 uniform int u_linear;
-uniform int u_level;        // directional level L
+uniform int u_level;        // directional level L of the file
+uniform int u_coarsening;   // level of detail m: cells of level L - m, Haar levels 3 .. m + 1
 uniform int u_channels;     // 3 or 4
 uniform int u_vq;
 uniform int u_alpha_mode;   // 0 none, 1 straight, 2 premultiplied
@@ -239,7 +240,8 @@ void stencil(dvec3 direction, int level) {
 // ---- units (format/codec/unit_layout.cpp, unit_codec.cpp)
 
 // unit, row, col of texel (r, c) of vertex v's sphere
-uvec3 place(uint v, ivec2 cell) {
+uvec3 place(uint v, ivec2 coarse) {
+  ivec2 cell = coarse << u_coarsening;  // the aligned block's first texel (slf/lod.h)
   int w = 4 << u_level, h = 2 << u_level;
   if (w > 128) {
     int across = w / 128;
@@ -287,7 +289,7 @@ uvec4 decode_pixel(uvec4 rec, int row, int col) {
   int v[4];
   fetch(rec, row >> 3, col >> 3, true);
   for (int c = 0; c < 4; ++c) v[c] = coefficient[c];
-  for (int level = 3; level >= 1; --level) {
+  for (int level = 3; level >= u_coarsening + 1; --level) {
     int i = row >> level, j = col >> level;
     int side = 128 >> level;
     int hl[4], lh[4], hh[4];
@@ -334,9 +336,9 @@ void main() {
   }
   uvec4 px;
   if (u_linear == 0) {
-    px = sample_cell(vertex, locate(omega, u_level));
+    px = sample_cell(vertex, locate(omega, u_level - u_coarsening));
   } else {
-    stencil(omega, u_level);
+    stencil(omega, u_level - u_coarsening);
     bool straight = u_alpha_mode == 1;
     precise float acc0 = 0.0, acc1 = 0.0, acc2 = 0.0, acc3 = 0.0, colour_weight = 0.0;
     for (int k = 0; k < st_count; ++k) {

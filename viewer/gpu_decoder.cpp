@@ -5,9 +5,11 @@
 
 #include "viewer/gpu_decoder.h"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
+#include "slf/lod.h"
 #include "viewer/gpu_decode_shader.h"
 
 namespace slf {
@@ -173,6 +175,7 @@ Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel
   glUniform1i(loc("u_parallel"), parallel ? 1 : 0);
   glUniform1i(loc("u_linear"), filter == ColourFilter::kLinear ? 1 : 0);
   glUniform1i(loc("u_level"), level_);
+  glUniform1i(loc("u_coarsening"), coarsening_);
   glUniform1i(loc("u_channels"), channels_);
   glUniform1i(loc("u_vq"), vq_);
   glUniform1i(loc("u_alpha_mode"), alpha_mode_);
@@ -183,6 +186,15 @@ Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel
   glUseProgram(0);
   for (int b = 0; b < 7; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, GLuint(b), 0);
   return gl_status("decode dispatch");
+}
+
+Status GpuFieldDecoder::set_level_of_detail(int coarsening) {
+  const int most = std::min(kMaxLodCoarsening, level_);
+  if (coarsening < 0 || coarsening > most)
+    return InvalidArgument("GPU decoding: level of detail " + std::to_string(coarsening) + " outside 0.." +
+                           std::to_string(most));
+  coarsening_ = coarsening;
+  return Status::Ok();
 }
 
 StatusOr<std::vector<uint8_t>> GpuFieldDecoder::read_colours() const {

@@ -42,6 +42,9 @@ class GpuFieldDecoder {
   // normalize(q - eye). Runs in the backend's current context.
   Status decode(std::span<const uint32_t> vertices, bool parallel, const glm::dvec3& eye,
                 const glm::dvec3& forward, ColourFilter filter);
+  // Level of detail m (slf/lod.h): 0..min(3, L); the same samples FieldLevelOfDetail reads.
+  Status set_level_of_detail(int coarsening);
+  int level_of_detail() const { return coarsening_; }
   // The GL buffer object (4 bytes per vertex) for ColouredMeshView::rgba_buffer.
   uint32_t colour_buffer() const { return buffers_[5]; }
   int64_t vertex_count() const { return vertex_count_; }
@@ -59,6 +62,7 @@ class GpuFieldDecoder {
   int64_t vertex_count_ = 0;
   int channels_ = 3;
   int level_ = 0;
+  int coarsening_ = 0;
   int vq_ = 0;
   int alpha_mode_ = 0;
   uint64_t uploaded_bytes_ = 0;

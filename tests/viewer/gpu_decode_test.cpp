@@ -99,6 +99,35 @@ void compare_paths(const Case& c) {
           EXPECT_GT(psnr_rgb(gpu_image, cpu_image), 50.0);
         }
       }
+  // Levels of detail: the GPU reads the same coarse samples as FieldLevelOfDetail.
+  auto& reader = static_cast<ReaderColourSource&>(*loaded->source);
+  for (int m = 1; m <= reader.max_level_of_detail(); ++m)
+    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+      SCOPED_TRACE("level of detail " + std::to_string(m) + (f == ColourFilter::kLinear ? " linear" : " nearest"));
+      ASSERT_TRUE(reader.set_level_of_detail(m).ok());
+      ASSERT_TRUE((*decoder)->set_level_of_detail(m).ok());
+      const Camera camera = viewer_test::small_camera(Projection::kPerspective, 75, 15);
+      ViewOptions options;
+      options.filter = f;
+      ASSERT_TRUE(cpu_view.render(camera, options).ok());
+      const RgbaImage cpu_image = *cpu_view.image();
+      ASSERT_TRUE(gpu_view.render(camera, options).ok());
+      const RgbaImage gpu_image = *gpu_view.image();
+      auto colours = (*decoder)->read_colours();
+      ASSERT_TRUE(colours.ok());
+      int worst = 0;
+      for (uint32_t v : cpu->front_indices())
+        for (int ch = 0; ch < 4; ++ch)
+          worst = std::max(worst, std::abs(int((*colours)[size_t(v) * 4 + ch]) -
+                                           int(cpu->vertex_colours()[size_t(v) * 4 + ch])));
+      if (f == ColourFilter::kNearest) {
+        EXPECT_EQ(worst, 0);
+        EXPECT_EQ(gpu_image.rgba, cpu_image.rgba);
+      } else {
+        EXPECT_LE(worst, 1);
+      }
+    }
+  EXPECT_FALSE((*decoder)->set_level_of_detail(reader.max_level_of_detail() + 1).ok());
   decoder->reset();
   std::filesystem::remove_all(dir);
 }

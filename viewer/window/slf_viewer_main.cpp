@@ -109,16 +109,16 @@ class Viewer {
 
   Status set_lod(int lod) {
     if (!reader_) return InvalidArgument("level of detail needs a FILE.slf");
-    if (gpu_) return InvalidArgument("level of detail is served by the CPU path (GPU decoding is on)");
     lod = std::clamp(lod, 0, reader_->max_level_of_detail());
+    if (decoder_) SLF_RETURN_IF_ERROR(decoder_->set_level_of_detail(lod));
     return reader_->set_level_of_detail(lod);
   }
 
   Status set_gpu(bool on) {
     if (on && !reader_) return InvalidArgument("GPU decoding needs a FILE.slf");
-    if (on && reader_->level_of_detail() != 0) return InvalidArgument("GPU decoding decodes full detail: LOD 0 first");
     if (on && !decoder_) {
       SLF_ASSIGN_OR_RETURN(decoder_, GpuFieldDecoder::Create(*backend_, reader_->field(), renderer_->field_positions()));
+      SLF_RETURN_IF_ERROR(decoder_->set_level_of_detail(reader_->level_of_detail()));
     }
     gpu_ = on;
     renderer_->set_gpu_decoder(on ? decoder_.get() : nullptr);
