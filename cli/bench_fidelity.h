@@ -27,6 +27,7 @@ struct FidelityBenchOptions {
   int image_side = 0;               // 0: 256 (small: 128)
   int cube_pixels = 0;              // 0: 128 (small: 64)
   std::string out_dir;              // report.json / report.md; empty: print the markdown
+  std::string images_dir;           // view 0: truth, plain and depth-corrected PNGs per scene
   std::string check;                // a committed report to compare PSNR with
   double psnr_tolerance = 0.3;
   int threads = 0;

@@ -498,6 +498,7 @@ struct Options {
   std::vector<std::string> scenes;
   std::vector<int> cameras;
   bool levels = false;
+  std::string images_dir;
 };
 
 StatusOr<int> run_bench(const Options& o) {
@@ -513,6 +514,7 @@ StatusOr<int> run_bench(const Options& o) {
     if (o.views > 0) f.views = o.views;
     else if (o.small) f.views = 12;
     f.image_side = o.image_side;
+    f.images_dir = o.images_dir;
     f.out_dir = o.out_dir;
     if (f.out_dir.empty() && o.check.empty()) f.out_dir = o.small ? "bench/results/small" : "bench/results";
     f.check = o.check;
@@ -640,13 +642,17 @@ std::function<int()> setup_bench(CLI::App& sub) {
   sub.add_flag("-q,--quiet", o->quiet, "No progress output");
   sub.add_flag("--fidelity", o->fidelity,
                "Conversion fidelity instead: scenes ray-cast into lumigraph cubes, converted with each fit and "
-               "resampling, scored by novel views against the ray caster and the exact-ray field (writes "
-               "fidelity.json/.md; --small: 4x4 and 8x8 cameras, level 5, 12 views of 128 px)");
+               "resampling, scored by novel views against the ray caster and the exact-ray field, and rendered "
+               "per pixel plain and depth-corrected (writes fidelity.json/.md, rewritten after every grid; --small: "
+               "4x4 and 8x8 cameras, level 5, 12 views of 128 px)");
   sub.add_option("--scene", o->scenes, "With --fidelity: built-in scenes to run (repeatable; default all)");
   sub.add_option("--cameras", o->cameras, "With --fidelity: cameras per cube side (repeatable; default 4, 8, 16)");
   sub.add_flag("--levels", o->levels,
                "With --fidelity: also what the levels cost (textured mesh, 8x8 cameras, depth and exact rays at "
                "levels 5/4, 6/4, 6/5 and 7/4; minutes)");
+  sub.add_option("--images", o->images_dir,
+                 "With --fidelity: write view 0 of each scene as DIR/SCENE-truth.png and, at the first grid of 8 "
+                 "cameras or more, DIR/SCENE-N-{exact,depth}-{plain,corrected}.png (per-pixel rendering)");
   return [o]() -> int {
     auto rc = run_bench(*o);
     if (!rc.ok()) return report_error("bench", rc.status());

@@ -20,7 +20,9 @@
 #include "converters/inputs.h"
 #include "format/core/parallel.h"
 #include "scene/scene.h"
+#include "viewer/depth_corrected_view.h"
 #include "viewer/hybrid_view.h"
+#include "viewer/output_image.h"
 #include "viewer/reader_colour_source.h"
 
 namespace slf::cli {
@@ -64,6 +66,88 @@ StatusOr<Score> score_field(const std::string& path, RenderBackend* backend, con
     s.worst = std::min(s.worst, p);
   }
   return s;
+}
+
+// The per-pixel CPU renderer over every view: plain (proxy null: each pixel's own ray,
+// Field::ray) or depth-corrected through the proxy (Field::ray_through). Both run the same
+// loop on the same threads, so their frame times compare.
+struct PixelScore {
+  Score score;
+  double frame_s = 0;             // mean wall time of one frame
+  double corrected_share = 0;     // of the pixels in the sphere, those the proxy corrected
+};
+
+StatusOr<PixelScore> score_per_pixel(const Field& field, const MeshIntersector* proxy, DepthCorrectMode mode,
+                                     const Views& views, int threads, const fs::path& first_view_png) {
+  DepthCorrectedRenderer renderer(field, proxy, threads);
+  DepthCorrectOptions options;
+  options.filter = ColourFilter::kLinear;
+  options.mode = mode;
+  PixelScore out;
+  out.score = {0, kPsnrCapDb};
+  int64_t sphere = 0, corrected = 0;
+  const double n = double(views.cameras.size());
+  for (size_t k = 0; k < views.cameras.size(); ++k) {
+    DepthCorrectStats stats;
+    SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(views.cameras[k], options, &stats));
+    const double p = masked_psnr(image, views.truth[k], views.mask[k]);
+    out.score.mean += p / n;
+    out.score.worst = std::min(out.score.worst, p);
+    out.frame_s += stats.seconds / n;
+    sphere += stats.sphere_pixels;
+    corrected += stats.corrected_pixels;
+    if (k == 0 && !first_view_png.empty())
+      SLF_RETURN_IF_ERROR(write_rgba_image(first_view_png.string(), image, {}));
+  }
+  out.corrected_share = sphere > 0 ? double(corrected) / double(sphere) : 0.0;
+  return out;
+}
+
+// Plain and depth-corrected per-pixel rendering of one field with its own proxy chunk, as
+// report fields (issue 13's measurement); `images`: view 0 of each as PNG with this prefix.
+StatusOr<json> depth_correct_scores(const std::string& path, const Views& views, int threads,
+                                    const fs::path& images) {
+  SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> field, Field::Open(path));
+  SLF_ASSIGN_OR_RETURN(const MeshIntersector* proxy, field->proxy_intersector());
+  if (!proxy) return InvalidArgument("'" + path + "' has no depth proxy");
+  auto png = [&](const char* what) { return images.empty() ? fs::path() : fs::path(images.string() + what); };
+  SLF_ASSIGN_OR_RETURN(PixelScore plain, score_per_pixel(*field, nullptr, DepthCorrectMode::kNearestRays, views,
+                                                         threads, png("-plain.png")));
+  SLF_ASSIGN_OR_RETURN(PixelScore corrected, score_per_pixel(*field, proxy, DepthCorrectMode::kNearestRays, views,
+                                                             threads, png("-corrected.png")));
+  SLF_ASSIGN_OR_RETURN(PixelScore vertex, score_per_pixel(*field, proxy, DepthCorrectMode::kVertexDirections, views,
+                                                          threads, png("-vertex.png")));
+  return json{{"plain_psnr_db", plain.score.mean},          {"plain_psnr_min_db", plain.score.worst},
+              {"vertex_psnr_db", vertex.score.mean},        {"vertex_frame_ms", 1e3 * vertex.frame_s},
+              {"corrected_psnr_db", corrected.score.mean},  {"corrected_psnr_min_db", corrected.score.worst},
+              {"corrected_gain_db", corrected.score.mean - plain.score.mean},
+              {"plain_frame_ms", 1e3 * plain.frame_s},      {"corrected_frame_ms", 1e3 * corrected.frame_s},
+              {"frame_time_ratio", plain.frame_s > 0 ? corrected.frame_s / plain.frame_s : 0.0},
+              {"corrected_pixel_share", corrected.corrected_share}};
+}
+
+void log_depth_correct(const char* scene, int n, const char* field, const json& dc) {
+  std::fprintf(stderr,
+               "fidelity: %s %dx%d %s per pixel: plain %.2f dB, depth-corrected %.2f dB (%+.2f; vertex directions "
+               "%.2f dB), %.0f / %.0f / %.0f ms\n",
+               scene, n, n, field, dc["plain_psnr_db"].get<double>(), dc["corrected_psnr_db"].get<double>(),
+               dc["corrected_gain_db"].get<double>(), dc["vertex_psnr_db"].get<double>(),
+               dc["plain_frame_ms"].get<double>(), dc["corrected_frame_ms"].get<double>(),
+               dc["vertex_frame_ms"].get<double>());
+}
+
+// The truth of view 0 as a PNG (beside the rendered ones).
+Status write_truth_png(const Views& views, const fs::path& path) {
+  const Camera& c = views.cameras[0];
+  RgbaImage image;
+  image.width = c.width;
+  image.height = c.height;
+  image.rgba.resize(size_t(c.width) * size_t(c.height) * 4);
+  for (size_t i = 0; i < size_t(c.width) * size_t(c.height); ++i) {
+    for (int ch = 0; ch < 3; ++ch) image.rgba[i * 4 + size_t(ch)] = views.truth[0][i * 3 + size_t(ch)];
+    image.rgba[i * 4 + 3] = 255;
+  }
+  return write_rgba_image(path.string(), image, {});
 }
 
 // The codec settings of every field in the report, at the given levels and sphere.
@@ -121,6 +205,7 @@ std::string markdown(const json& report) {
   std::ostringstream md;
   const json& st = report["settings"];
   md << "# Conversion fidelity\n\n"
+     << (report.contains("partial") ? "**Partial**: the run had not finished when this was written.\n\n" : "")
      << "Lumigraph cubes (6 slabs of n x n cameras, " << st["cube_pixels"].get<int>() << " x "
      << st["cube_pixels"].get<int>() << " pixels) ray-cast from each scene, converted at octahedron level "
      << st["positional_level"].get<int>() << " / directional level " << st["directional_level"].get<int>()
@@ -152,10 +237,44 @@ std::string markdown(const json& report) {
          << " | " << fmt("%.2f", r["psnr_min_db"].get<double>()) << " | " << fmt("%.1f", r["convert_s"].get<double>())
          << " |\n";
   }
+  md << "\n## Depth-corrected rendering\n\nThe same fields rendered per pixel on the CPU (interpolated lookup, same "
+        "views and threads; `slf view --depth-correct`): *plain* blends the three vertex samples along the pixel's own "
+        "direction (Field::ray, the paper's method); where the pixel's ray meets the file's proxy at x (the scene's "
+        "surface for exact rays, the photo-consistent hull for depth conversions), *corrected* blends the 4 stored "
+        "rays that pass nearest x among the cells around the pixel's direction (ULR ray selection, occluded rays "
+        "skipped; the default), *vertex dirs* looks up at each vertex the direction towards x (Field::ray_through, "
+        "the Lumigraph's correction). *share*: pixels in the sphere whose ray met the proxy.\n\n"
+        "| scene | cameras | field | levels | plain PSNR | corrected | gain | vertex dirs | worst plain / corrected | "
+        "frame ms plain / corrected | ratio | share |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto dc_row = [&](const std::string& scene, const std::string& grid, const std::string& field, int pl, int dl,
+                    const json& dc) {
+    md << "| " << scene << " | " << grid << " | " << field << " | " << pl << " / " << dl << " | "
+       << fmt("%.2f", dc["plain_psnr_db"].get<double>()) << " | " << fmt("%.2f", dc["corrected_psnr_db"].get<double>())
+       << " | " << fmt("%+.2f", dc["corrected_gain_db"].get<double>()) << " | "
+       << fmt("%.2f", dc["vertex_psnr_db"].get<double>()) << " | " << fmt("%.2f", dc["plain_psnr_min_db"].get<double>()) << " / "
+       << fmt("%.2f", dc["corrected_psnr_min_db"].get<double>()) << " | "
+       << fmt("%.0f", dc["plain_frame_ms"].get<double>()) << " / " << fmt("%.0f", dc["corrected_frame_ms"].get<double>())
+       << " | " << fmt("%.2f", dc["frame_time_ratio"].get<double>()) << " | "
+       << fmt("%.0f %%", 100.0 * dc["corrected_pixel_share"].get<double>()) << " |\n";
+  };
+  for (const json& r : report["rows"])
+    if (r.contains("depth_correct"))
+      dc_row(r["scene"].get<std::string>(), std::to_string(r["cameras"].get<int>()) + "x" +
+             std::to_string(r["cameras"].get<int>()), r["variant"].get<std::string>(),
+             st["positional_level"].get<int>(), st["directional_level"].get<int>(), r["depth_correct"]);
+  if (report.contains("levels"))
+    for (const json& r : report["levels"])
+      if (r.contains("depth_correct"))
+        dc_row("textured-mesh", "8x8", r["variant"].get<std::string>(), r["positional_level"].get<int>(),
+               r["directional_level"].get<int>(), r["depth_correct"]);
   md << "\nTargets (issue 12): silhouette + depth within 1 dB of the exact-ray field from 8x8 cameras and "
-        "within 3 dB from 4x4; held-out PSNR with depth at least 3 dB above quadrilinear at 4x4.\n\n";
+        "within 3 dB from 4x4; held-out PSNR with depth at least 3 dB above quadrilinear at 4x4. Issue 13: "
+        "depth-corrected at least 4 dB above plain on exact-ray fields at levels 6 / 4, 3 dB on converted ones, "
+        "frame time at most 3x plain (checked at the report's levels; the --small report's level 5 is marked).\n\n";
   for (const json& t : report["targets"])
-    md << "- " << t["what"].get<std::string>() << ": " << fmt("%.2f", t["value_db"].get<double>()) << " dB, "
+    md << "- " << t["what"].get<std::string>() << ": "
+       << (t.contains("value_x") ? fmt("%.2f", t["value_x"].get<double>()) + " x, "
+                                 : fmt("%.2f", t["value_db"].get<double>()) + " dB, ")
        << (t["met"].get<bool>() ? "met" : "**not met**") << "\n";
   return md.str();
 }
@@ -167,9 +286,22 @@ const json* find_row(const json& rows, const std::string& scene, int cameras, co
 }
 
 // The issue's targets, per scene and grid, from the rows.
-json targets(const json& rows) {
+json targets(const json& rows, const std::string& levels) {
   json out = json::array();
   for (const json& r : rows) {
+    if (r.contains("depth_correct")) {
+      const json& dc = r["depth_correct"];
+      const bool exact = r["variant"] == "exact rays";
+      const std::string what = r["scene"].get<std::string>() + " " + std::to_string(r["cameras"].get<int>()) + "x" +
+                               std::to_string(r["cameras"].get<int>()) + " " + r["variant"].get<std::string>() +
+                               " at " + levels;
+      const double gain = dc["corrected_gain_db"].get<double>();
+      out.push_back({{"what", what + ": depth-corrected gain over plain"}, {"value_db", gain},
+                     {"met", gain >= (exact ? 4.0 : 3.0)}});
+      const double ratio = dc["frame_time_ratio"].get<double>();
+      out.push_back({{"what", what + ": depth-corrected frame time over plain"}, {"value_x", ratio},
+                     {"met", ratio <= 3.0}});
+    }
     if (r["variant"] != "silhouette, depth") continue;
     const std::string scene = r["scene"];
     const int n = r["cameras"];
@@ -211,6 +343,26 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
                         {"alpha", alpha},   {"views", o.views},  {"image_side", image_side},
                         {"cube_pixels", cube_pixels},           {"threads", threads}};
   json rows = json::array(), level_rows = json::array();
+  auto write_reports = [&](bool partial) -> Status {
+    report["rows"] = rows;
+    if (!level_rows.empty()) report["levels"] = level_rows;
+    report["targets"] = targets(rows, "levels " + std::to_string(o.positional_level) + " / " +
+                                          std::to_string(o.directional_level));
+    if (partial) report["partial"] = true;
+    else report.erase("partial");
+    const std::string md = markdown(report);
+    if (o.out_dir.empty()) {
+      std::fputs(md.c_str(), stdout);
+      return Status::Ok();
+    }
+    std::error_code dir_ec;
+    fs::create_directories(o.out_dir, dir_ec);
+    if (dir_ec) return IoError("'" + o.out_dir + "': " + dir_ec.message());
+    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.json", report.dump(2) + "\n"));
+    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.md", md));
+    if (!partial) std::printf("wrote %s/fidelity.json and fidelity.md\n", o.out_dir.c_str());
+    return Status::Ok();
+  };
   std::vector<std::string> names = o.scenes.empty() ? builtin_scene_names() : o.scenes;
   for (const std::string& name : names) {
     SLF_ASSIGN_OR_RETURN(std::unique_ptr<Scene> scene, make_builtin_scene(name));
@@ -222,6 +374,15 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
     base.fov_y_deg = 40;
     base.width = base.height = image_side;
     SLF_ASSIGN_OR_RETURN(Views views, render_truth_views(*scene, base, o.views, threads, o.progress));
+    // The scene's own surface: the exact-ray fields' proxy, as render-scene --slf stores it.
+    SurfaceOptions surface_options;
+    surface_options.threads = threads;
+    SLF_ASSIGN_OR_RETURN(TriangleMesh surface, scene->surface(surface_options));
+    if (!o.images_dir.empty()) {
+      fs::create_directories(o.images_dir, ec);
+      if (ec) return IoError("'" + o.images_dir + "': " + ec.message());
+      SLF_RETURN_IF_ERROR(write_truth_png(views, fs::path(o.images_dir) / (name + "-truth.png")));
+    }
     for (int n : grids) {
       const fs::path cube_dir = work / (std::string(scene_name) + "-" + std::to_string(n));
       CubeOptions cube;
@@ -241,6 +402,17 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
       glm::dvec3 fitted_centre(0.0);
       double fitted_radius = 0;
       std::shared_ptr<const RadianceSource> depth_source;
+      std::optional<TriangleMesh> depth_proxy;
+      ProxyOrigin depth_proxy_origin = ProxyOrigin::kUnspecified;
+      // View 0 of the plain and corrected renderings, at the first grid of 8 cameras or more.
+      const bool images = !o.images_dir.empty() && n == *std::find_if(grids.begin(), grids.end(), [&](int g) {
+        return g >= 8 || g == grids.back();
+      });
+      // Plain against depth-corrected rendering: every grid; --small only its largest.
+      const bool depth_correct = !o.small || n == grids.back();
+      auto image_prefix = [&](const char* field) {
+        return images ? fs::path(o.images_dir) / (name + "-" + std::to_string(n) + "-" + field) : fs::path();
+      };
       std::vector<json> scene_rows;
       for (const Variant& v : kVariants) {
         auto t0 = std::chrono::steady_clock::now();
@@ -252,10 +424,16 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         SLF_ASSIGN_OR_RETURN(PreparedConversion prep, prepare_conversion(slabs, co));
         const double prepare_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const fs::path field = work / "field.slf";
-        SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(*prep.source,
-                                                          field_options(o, o.positional_level, o.directional_level,
-                                                                        alpha, prep.centre, prep.radius, threads),
-                                                          field, backend.get(), views, threads));
+        BuildOptions bo = field_options(o, o.positional_level, o.directional_level, alpha, prep.centre, prep.radius,
+                                        threads);
+        const bool depth = v.resample == ResampleMode::kDepth && prep.proxy.has_value();
+        if (depth) {
+          bo.proxy = prep.proxy;
+          bo.proxy_origin = prep.proxy_origin;
+          depth_proxy = prep.proxy;
+          depth_proxy_origin = prep.proxy_origin;
+        }
+        SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(*prep.source, bo, field, backend.get(), views, threads));
         SLF_ASSIGN_OR_RETURN(double held_psnr, held_out_psnr(field.string(), reference, held, threads));
         if (v.fit == FitMode::kSilhouette) {
           fitted_centre = prep.centre;
@@ -268,62 +446,68 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
                     {"radius", prep.radius},    {"psnr_db", m.score.mean},   {"psnr_min_db", m.score.worst},
                     {"convert_s", seconds},     {"rays", m.build.rays},      {"rays_per_s", double(m.build.rays) / seconds},
                     {"coverage", m.build.coverage()}, {"held_out_psnr_db", held_psnr}};
-        scene_rows.push_back(row);
         std::fprintf(stderr, "fidelity: %s %dx%d %s: %.2f dB (worst %.2f), held-out %.2f dB, %.1f s\n", scene_name, n,
                      n, v.name, m.score.mean, m.score.worst, held_psnr, seconds);
+        if (depth && depth_correct) {
+          SLF_ASSIGN_OR_RETURN(json dc, depth_correct_scores(field.string(), views, threads, image_prefix("depth")));
+          log_depth_correct(scene_name, n, v.name, dc);
+          row["depth_correct"] = dc;
+        }
+        scene_rows.push_back(row);
       }
       // The bound: exact rays at the fitted sphere.
       const fs::path exact_field = work / "exact.slf";
-      SLF_ASSIGN_OR_RETURN(Measured exact, build_and_score(*scene,
-                                                            field_options(o, o.positional_level, o.directional_level,
-                                                                          alpha, fitted_centre, fitted_radius, threads),
-                                                            exact_field, backend.get(), views, threads));
+      BuildOptions exact_options = field_options(o, o.positional_level, o.directional_level, alpha, fitted_centre,
+                                                 fitted_radius, threads);
+      exact_options.proxy = surface;
+      exact_options.proxy_origin = ProxyOrigin::kSceneSurface;
+      SLF_ASSIGN_OR_RETURN(Measured exact,
+                           build_and_score(*scene, exact_options, exact_field, backend.get(), views, threads));
       SLF_ASSIGN_OR_RETURN(double exact_held, held_out_psnr(exact_field.string(), reference, held, threads));
       std::fprintf(stderr, "fidelity: %s %dx%d exact: %.2f dB (worst %.2f)\n", scene_name, n, n, exact.score.mean,
                    exact.score.worst);
+      json exact_dc;
+      if (depth_correct) {
+        SLF_ASSIGN_OR_RETURN(exact_dc, depth_correct_scores(exact_field.string(), views, threads, image_prefix("exact")));
+        log_depth_correct(scene_name, n, "exact rays", exact_dc);
+      }
       scene_rows.push_back({{"scene", scene_name}, {"cameras", n}, {"variant", "exact rays"}, {"radius", fitted_radius},
                             {"psnr_db", exact.score.mean}, {"psnr_min_db", exact.score.worst},
                             {"convert_s", exact.seconds}, {"rays", exact.build.rays},
                             {"rays_per_s", double(exact.build.rays) / exact.seconds},
                             {"coverage", exact.build.coverage()}, {"held_out_psnr_db", exact_held}});
+      if (depth_correct) scene_rows.back()["depth_correct"] = exact_dc;
       for (json& r : scene_rows) {
         r["vs_exact_db"] = r["psnr_db"].get<double>() - exact.score.mean;
         rows.push_back(r);
       }
-      if (name == "textured-mesh" && n == 8 && depth_source) {
+      if (name == "textured-mesh" && n == 8 && depth_source && depth_proxy) {
         for (const auto& [pl, dl] : o.levels) {
           for (bool exact_rays : {false, true}) {
             const RadianceSource& src = exact_rays ? static_cast<const RadianceSource&>(*scene) : *depth_source;
-            SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(src,
-                                                              field_options(o, pl, dl, alpha, fitted_centre,
-                                                                            fitted_radius, threads),
-                                                              work / "level.slf", backend.get(), views, threads));
+            BuildOptions bo = field_options(o, pl, dl, alpha, fitted_centre, fitted_radius, threads);
+            bo.proxy = exact_rays ? surface : *depth_proxy;
+            bo.proxy_origin = exact_rays ? ProxyOrigin::kSceneSurface : depth_proxy_origin;
+            const fs::path level_field = work / "level.slf";
+            SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(src, bo, level_field, backend.get(), views, threads));
             std::fprintf(stderr, "fidelity: levels %d/%d %s: %.2f dB, %.1f MB, %.1f s\n", pl, dl,
                          exact_rays ? "exact" : "depth", m.score.mean, double(m.bytes) / 1e6, m.seconds);
+            SLF_ASSIGN_OR_RETURN(json dc, depth_correct_scores(level_field.string(), views, threads, {}));
+            log_depth_correct(scene_name, n, (std::to_string(pl) + "/" + std::to_string(dl)).c_str(), dc);
             level_rows.push_back({{"positional_level", pl}, {"directional_level", dl},
                                   {"variant", exact_rays ? "exact rays" : "silhouette, depth"},
                                   {"vertices", m.build.vertex_count}, {"bytes", m.bytes}, {"psnr_db", m.score.mean},
                                   {"psnr_min_db", m.score.worst}, {"convert_s", m.seconds},
-                                  {"rays_per_s", double(m.build.rays) / m.seconds}});
+                                  {"rays_per_s", double(m.build.rays) / m.seconds}, {"depth_correct", dc}});
           }
         }
       }
       fs::remove_all(cube_dir, ec);
+      // A long run leaves what it has measured so far, marked partial, after every grid.
+      if (!o.out_dir.empty()) SLF_RETURN_IF_ERROR(write_reports(true));
     }
   }
-  report["rows"] = rows;
-  if (!level_rows.empty()) report["levels"] = level_rows;
-  report["targets"] = targets(rows);
-  const std::string md = markdown(report);
-  if (!o.out_dir.empty()) {
-    fs::create_directories(o.out_dir, ec);
-    if (ec) return IoError("'" + o.out_dir + "': " + ec.message());
-    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.json", report.dump(2) + "\n"));
-    SLF_RETURN_IF_ERROR(write_text(fs::path(o.out_dir) / "fidelity.md", md));
-    std::printf("wrote %s/fidelity.json and fidelity.md\n", o.out_dir.c_str());
-  } else {
-    std::fputs(md.c_str(), stdout);
-  }
+  SLF_RETURN_IF_ERROR(write_reports(false));
   if (!o.check.empty()) {
     // PSNR only: times depend on the machine.
     SLF_ASSIGN_OR_RETURN(json ref, read_json(o.check));
@@ -336,9 +520,21 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         ++diffs;
         continue;
       }
-      for (const char* key : {"psnr_db", "psnr_min_db", "held_out_psnr_db"}) {
-        if (!r.contains(key) || !q->contains(key)) continue;
-        double a = r[key].get<double>(), b = (*q)[key].get<double>();
+      for (const char* key : {"psnr_db", "psnr_min_db", "held_out_psnr_db", "plain_psnr_db", "corrected_psnr_db",
+                              "vertex_psnr_db"}) {
+        // The per-pixel renderings' PSNR sit in the row's depth_correct object.
+        const bool nested = std::string(key) != "psnr_db" && std::string(key) != "psnr_min_db" &&
+                            std::string(key) != "held_out_psnr_db";
+        const json& mine = nested ? (r.contains("depth_correct") ? r["depth_correct"] : json::object()) : r;
+        const json& theirs = nested ? (q->contains("depth_correct") ? (*q)["depth_correct"] : json::object()) : *q;
+        if (mine.contains(key) != theirs.contains(key)) {
+          std::fprintf(stderr, "slf bench: %s %d %s: %s only in one report\n", r["scene"].get<std::string>().c_str(),
+                       r["cameras"].get<int>(), r["variant"].get<std::string>().c_str(), key);
+          ++diffs;
+          continue;
+        }
+        if (!mine.contains(key)) continue;
+        double a = mine[key].get<double>(), b = theirs[key].get<double>();
         if (std::fabs(a - b) > o.psnr_tolerance) {
           std::fprintf(stderr, "slf bench: %s %d %s: %s %.2f, committed %.2f\n", r["scene"].get<std::string>().c_str(),
                        r["cameras"].get<int>(), r["variant"].get<std::string>().c_str(), key, a, b);

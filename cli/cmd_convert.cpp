@@ -11,6 +11,7 @@
 #include "cli/command.h"
 #include "cli/options.h"
 #include "converters/depth/conversion.h"
+#include "converters/depth/depth_maps.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "converters/slab_source.h"
@@ -36,7 +37,7 @@ struct ConvertArgs {
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
   int cameras_per_ray = 4, refine_steps = 8, hull_resolution = 96;
-  bool no_occlusion = false, no_proxy_chunk = false;
+  bool no_occlusion = false, no_proxy_chunk = false, no_depth_maps = false;
   std::vector<std::string> hold_out;
 };
 
@@ -156,6 +157,14 @@ int run_convert(const ConvertArgs& a) {
   if (!held_out.empty()) {
     if (Status st = hold_out_cameras(*pack, held_out); !st.ok()) return report_error("convert", st.with_context(a.input));
   }
+  if (a.proxy.empty() && !a.no_depth_maps) {
+    auto shipped = shipped_depth_proxy(a.input, in, *pack);
+    if (!shipped.ok()) return report_error("convert", shipped.status());
+    if (*shipped) {
+      std::printf("depth proxy: %s\n", (*shipped)->summary.c_str());
+      co.proxy_mesh = std::move((*shipped)->mesh);
+    }
+  }
   SlabSourceOptions so;
   so.filter = a.filter == "nearest" ? SlabFilter::kNearest : SlabFilter::kLinear;
   so.blend = a.blend == "aligned" ? SlabBlend::kMostAligned : SlabBlend::kWeighted;
@@ -256,6 +265,9 @@ std::function<int()> setup_convert(CLI::App& sub) {
       ->check(CLI::IsMember({"auto", "quadrilinear", "depth"}))->capture_default_str();
   s.add_option("--proxy", a->proxy, "Depth proxy mesh (.ply, .obj, .drc) in the source's frame, instead of the "
                                     "carved hull");
+  s.add_flag("--no-depth-maps", a->no_depth_maps,
+             "Ignore the depth maps a source ships (HCI: gt_depth_lowres_CamNNN.pfm or gt_depth_lowres.pfm), "
+             "which are otherwise the depth proxy unless --proxy is given");
   s.add_flag("--no-proxy-chunk", a->no_proxy_chunk, "Do not store the depth proxy in the file (prxy chunk)");
   s.add_option("--hull-resolution", a->hull_resolution, "Voxels across the fitted sphere for the carved proxy")
       ->check(CLI::Range(8, 512))->capture_default_str();

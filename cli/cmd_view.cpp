@@ -84,6 +84,7 @@ struct Options {
   std::string proxy;
   bool no_occlusion = false;
   std::string compare;  // ground truth to print the PSNR against
+  std::string correct_by = "rays";
 };
 
 // Where turntable frames go: --frames-dir (one PNG each) and/or --animation (one APNG).
@@ -177,13 +178,14 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
   dc.filter = view_options.filter;
   dc.background = view_options.background;
   dc.occlusion = !o.no_occlusion;
+  dc.mode = o.correct_by == "vertices" ? DepthCorrectMode::kVertexDirections : DepthCorrectMode::kNearestRays;
   DepthCorrectedRenderer renderer(field, proxy, o.threads);
   const OutputEncoding encoding{.field_srgb = loaded.srgb};
   std::printf("%s\ndepth-corrected (CPU, per pixel) through %s: %zu triangles%s\n", loaded.summary.c_str(),
               proxy_from.c_str(), proxy->triangle_count(), dc.occlusion ? ", occlusion tested" : "");
   auto print = [](const char* label, const DepthCorrectStats& s) {
     std::printf("%-13s %8.3f ms  %lld sphere pixels: %lld corrected, %lld missed the proxy, %lld all "
-                "vertices occluded (plain lookup); %lld vertices occluded\n",
+                "vertices occluded (plain lookup); %lld vertices or rays occluded\n",
                 label, 1e3 * s.seconds, (long long)s.sphere_pixels, (long long)s.corrected_pixels,
                 (long long)s.missed_pixels, (long long)s.occluded_pixels, (long long)s.occluded_vertices);
   };
@@ -231,8 +233,8 @@ StatusOr<int> run_view(const Options& o) {
     return InvalidArgument("--animation '" + o.animation + "': an animated PNG must be named .png");
   if (o.mesh_transforms.size() > o.meshes.size())
     return InvalidArgument("more --mesh-transform than --mesh options");
-  if ((!o.proxy.empty() || o.no_occlusion) && !o.depth_correct)
-    return InvalidArgument("--proxy and --no-occlusion go with --depth-correct");
+  if ((!o.proxy.empty() || o.no_occlusion || o.correct_by != "rays") && !o.depth_correct)
+    return InvalidArgument("--proxy, --no-occlusion and --correct-by go with --depth-correct");
   if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
   if (o.gpu_decode && o.depth_correct)
     return InvalidArgument("--gpu-decode is a GL-path option: not with --depth-correct");
@@ -426,9 +428,15 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
   sub.add_flag("--depth-correct", o->depth_correct,
                "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "
-               "meets the depth proxy at x and every vertex of its positional triangle looks up its own "
-               "line through x, so detail away from the sphere stays sharp. Uses the file's proxy "
-               "(prxy chunk) or --proxy; pixels that miss it get the plain lookup. Not with --mesh");
+               "meets the depth proxy at x and blends the stored rays that pass nearest x (see --correct-by), "
+               "so detail away from the sphere stays sharp. Uses the file's proxy (prxy chunk) or --proxy; "
+               "pixels that miss it get the plain lookup. Not with --mesh");
+  sub.add_option("--correct-by", o->correct_by,
+                 "With --depth-correct: rays = the 4 stored rays nearest x among the cells around the pixel's "
+                 "direction (ULR ray selection); vertices = each vertex of the pixel's triangle looks along its "
+                 "own line through x (the Lumigraph's correction)")
+      ->check(CLI::IsMember({"rays", "vertices"}))
+      ->capture_default_str();
   sub.add_option("--proxy", o->proxy,
                  "With --depth-correct: a proxy mesh (.ply, .obj, .drc) in the field's model frame, "
                  "instead of the file's");

@@ -13,6 +13,7 @@ add_library(slf_converters STATIC
   depth/visual_hull.cpp
   depth/depth_source.cpp
   depth/conversion.cpp
+  depth/depth_maps.cpp
 )
 target_link_libraries(slf_converters PUBLIC slf_core slf_image slf_codec slf_geometry slf_container slf_mesh slf glm::glm PRIVATE nlohmann_json::nlohmann_json)
 slf_target_defaults(slf_converters)

@@ -15,11 +15,146 @@
 namespace slf {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 Filter reader_filter(ColourFilter f) {
   return f == ColourFilter::kLinear ? Filter::kInterpolated : Filter::kNearest;
 }
 
 uint8_t code(double v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); }
+
+// kNearestRays (Buehler et al. 2001's ray selection over the field's stored rays).
+struct RaySelection {
+  const std::vector<glm::dvec3>& unit_vertices;
+  const std::vector<std::vector<uint32_t>>& neighbours;
+  double cell_angle = 0;  // of the directional sphere, radians (its mean)
+};
+
+// The vertex nearest the unit direction u, by a greedy walk over the positional mesh from
+// `start` (the sphere's triangulation has no local maxima of the dot product but the true one).
+uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t start) {
+  uint32_t at = start;
+  double best = glm::dot(sel.unit_vertices[at], u);
+  for (;;) {
+    uint32_t next = at;
+    for (uint32_t nb : sel.neighbours[at]) {
+      const double dn = glm::dot(sel.unit_vertices[nb], u);
+      if (dn > best) {
+        best = dn;
+        next = nb;
+      }
+    }
+    if (next == at) return at;
+    at = next;
+  }
+}
+
+// A ray's penalty: its miss distance at x plus kAnglePenalty times how far it strays from the
+// pixel's ray at the sphere (angle from the pixel's direction times the distance from its
+// entry point to x). Small, as an opaque Lambertian surface looks the same from near
+// directions; not zero, so that a wrong proxy (x far from the surface) cannot pull in rays
+// that see other parts of the object, and for view dependence.
+// 0.3: of 0.1, 0.3 and 1.0 the best on the inner sphere's wrong-proxy tests at no cost on
+// the textured mesh (tests/viewer/depth_correct_test.cpp).
+constexpr double kAnglePenalty = 0.3;
+
+StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelection& sel, const glm::dvec3& omega,
+                                           const glm::dvec3& x, LookupCursor* cursor,
+                                           const MeshIntersector* occluder, uint32_t& walk, int64_t& dropped) {
+  const FieldDescription& d = field.description();
+  const DirectionalSphere& sphere = field.directional_sphere();
+  // Candidate cells: the stencils of omega and of six directions one cell angle around it.
+  std::array<Cell, 28> cells;
+  int cell_count = 0;
+  const glm::dvec3 helper = std::fabs(omega.x) < 0.6 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+  const glm::dvec3 t1 = glm::normalize(glm::cross(omega, helper)), t2 = glm::cross(omega, t1);
+  for (int k = 0; k <= 6; ++k) {
+    glm::dvec3 dir = omega;
+    if (k > 0) {
+      const double phi = (k - 1) * (kPi / 3.0);
+      dir = glm::normalize(omega + sel.cell_angle * (std::cos(phi) * t1 + std::sin(phi) * t2));
+    }
+    const CellStencil st = sphere.stencil(dir);
+    for (int i = 0; i < st.count; ++i) {
+      const Cell c = st.cells[size_t(i)];
+      bool seen = false;
+      for (int j = 0; j < cell_count && !seen; ++j) seen = cells[size_t(j)].row == c.row && cells[size_t(j)].col == c.col;
+      if (!seen) cells[size_t(cell_count++)] = c;
+    }
+  }
+  struct Candidate {
+    double penalty;
+    uint32_t vertex;
+    Cell cell;
+  };
+  std::array<Candidate, 28 * 16> candidates;
+  int count = 0;
+  const glm::dvec3 rel_x = x - d.centre;
+  for (int i = 0; i < cell_count; ++i) {
+    const glm::dvec3 c = sphere.centre(cells[size_t(i)]);
+    const double b = glm::dot(rel_x, c);
+    const double disc = b * b - (glm::dot(rel_x, rel_x) - d.radius * d.radius);
+    if (!(disc > 0)) continue;
+    const double s = b + std::sqrt(disc);
+    const glm::dvec3 q = rel_x - s * c;  // entry point, centre-relative
+    walk = nearest_vertex(sel, q / d.radius, walk);
+    const double angle_cost = kAnglePenalty * std::fabs(s) * std::acos(std::clamp(glm::dot(c, omega), -1.0, 1.0));
+    auto consider = [&](uint32_t v) {
+      if (count >= int(candidates.size())) return;
+      const glm::dvec3 rel = rel_x - d.radius * sel.unit_vertices[v];
+      const glm::dvec3 miss = rel - glm::dot(rel, c) * c;
+      candidates[size_t(count++)] = {glm::length(miss) + angle_cost, v, cells[size_t(i)]};
+    };
+    consider(walk);
+    for (uint32_t nb : sel.neighbours[walk]) consider(nb);
+  }
+  std::sort(candidates.begin(), candidates.begin() + count, [](const Candidate& a, const Candidate& b) {
+    if (a.penalty != b.penalty) return a.penalty < b.penalty;
+    if (a.vertex != b.vertex) return a.vertex < b.vertex;
+    return a.cell.row != b.cell.row ? a.cell.row < b.cell.row : a.cell.col < b.cell.col;
+  });
+  // The kSelectedRays best unoccluded rays, and the next one's penalty as the ULR threshold.
+  const double tolerance = occluder ? kOcclusionTolerance * occluder->scale() : 0.0;
+  std::array<const Candidate*, kSelectedRays + 1> chosen{};
+  int kept = 0;
+  for (int i = 0; i < count && kept <= kSelectedRays; ++i) {
+    const Candidate& cand = candidates[size_t(i)];
+    if (occluder) {
+      const glm::dvec3 p = d.centre + d.radius * sel.unit_vertices[cand.vertex];
+      const glm::dvec3 seg = x - p;
+      const double len = glm::length(seg);
+      if (len > 2 * tolerance && occluder->occluded(p, seg, tolerance / len, 1.0 - tolerance / len)) {
+        ++dropped;
+        continue;
+      }
+    }
+    chosen[size_t(kept++)] = &cand;
+  }
+  if (kept == 0) return std::optional<Rgba>();
+  const int used = std::min(kept, kSelectedRays);
+  const double threshold = kept > kSelectedRays ? chosen[kSelectedRays]->penalty : chosen[used - 1]->penalty * 1.5;
+  const double eps = 1e-9 * d.radius;
+  const bool straight = d.alpha_mode == AlphaMode::kStraight;
+  double acc[4] = {0, 0, 0, 0}, total = 0, colour_weight = 0;
+  for (int i = 0; i < used; ++i) {
+    const Candidate& cand = *chosen[size_t(i)];
+    double w = (1.0 - cand.penalty / std::max(threshold, eps)) / std::max(cand.penalty, eps);
+    if (!(w > 0)) w = (i == 0) ? 1.0 : 0.0;  // equal penalties: the first alone
+    if (w == 0) continue;
+    SLF_ASSIGN_OR_RETURN(Rgba s, field.sample(cand.vertex, cand.cell, cursor));
+    const double wc = straight ? w * s[3] / 255.0 : w;
+    for (int k = 0; k < 3; ++k) acc[k] += wc * s[size_t(k)];
+    acc[3] += w * s[3];
+    total += w;
+    colour_weight += wc;
+  }
+  if (!(total > 0)) return std::optional<Rgba>();
+  Rgba out{};
+  for (int k = 0; k < 3; ++k)
+    out[size_t(k)] = code(straight ? (colour_weight > 0 ? acc[k] / colour_weight : 0.0) : acc[k] / total);
+  out[3] = code(acc[3] / total);
+  return std::optional<Rgba>(out);
+}
 
 struct RowStats {
   int64_t sphere = 0, corrected = 0, missed = 0, occluded = 0, occluded_vertices = 0;
@@ -50,6 +185,22 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
                            "field describes only views from outside it");
 
   const Filter filter = reader_filter(options.filter);
+  if (options.mode == DepthCorrectMode::kNearestRays && proxy_ && unit_vertices_.empty()) {
+    SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field_.mesh());
+    unit_vertices_ = mesh->vertices;
+    neighbours_.assign(unit_vertices_.size(), {});
+    for (const auto& t : mesh->triangles)
+      for (int a = 0; a < 3; ++a) {
+        auto& list = neighbours_[t[size_t(a)]];
+        for (int b = 1; b <= 2; ++b) {
+          const uint32_t nb = t[size_t((a + b) % 3)];
+          if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
+        }
+      }
+    walk_start_.assign(size_t(workers_), 0);
+  }
+  const RaySelection selection{unit_vertices_, neighbours_,
+                               std::sqrt(4.0 * kPi / double(field_.directional_sphere().cell_count()))};
   const bool opaque = d.channels == 3;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
   const float bg_a = options.background[3];
@@ -88,7 +239,16 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           std::optional<SurfaceHit> hit;
           if (proxy_) hit = proxy_->first_hit(om, dm, 0.0, std::numeric_limits<double>::infinity());
           Rgba s{};
-          if (hit) {
+          std::optional<Rgba> through;
+          if (hit && options.mode == DepthCorrectMode::kNearestRays) {
+            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, &cursor,
+                                                       options.occlusion ? proxy_ : nullptr, walk_start_[size_t(w)],
+                                                       n.occluded_vertices));
+          }
+          if (through) {
+            s = *through;
+            ++n.corrected;
+          } else if (hit) {
             SurfaceRayInfo info;
             SLF_ASSIGN_OR_RETURN(s, field_.ray_through(p, dm, hit->point, filter, &cursor,
                                                       options.occlusion ? proxy_ : nullptr, &info));

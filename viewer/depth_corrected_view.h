@@ -20,8 +20,26 @@
 
 namespace slf {
 
+// How a pixel whose ray meets the proxy at x picks the stored rays it blends (spec/viewer.md
+// section 8). Both make every blended sample a ray through (or nearest) x.
+enum class DepthCorrectMode : uint8_t {
+  // The Lumigraph's depth correction: each vertex of the pixel's triangle looks up its own
+  // direction towards x (Field::ray_through). What remains is the directional cell times the
+  // distance from the vertex to x.
+  kVertexDirections,
+  // Unstructured Lumigraph ray selection: of the stored rays whose direction is a cell near
+  // the pixel's (its stencil and the stencils one cell angle around it) and whose vertex is
+  // nearest the line of that direction through x (and that vertex's neighbours), the
+  // kSelectedRays that pass closest to x (plus a small penalty for the angle from the pixel's
+  // direction), blended with ULR weights; occluded ones skipped. What remains is the miss
+  // distance of the best few of many rays, well below the vertex spacing.
+  kNearestRays,
+};
+inline constexpr int kSelectedRays = 4;  // rays kNearestRays blends
+
 struct DepthCorrectOptions {
   ColourFilter filter = ColourFilter::kNearest;
+  DepthCorrectMode mode = DepthCorrectMode::kNearestRays;
   std::array<float, 4> background{0.f, 0.f, 0.f, 1.f};  // straight RGBA in [0, 1], as ViewOptions
   // Vertices whose segment to x the proxy blocks drop out (Field::ray_through's occluder).
   bool occlusion = true;
@@ -32,7 +50,7 @@ struct DepthCorrectStats {
   int64_t corrected_pixels = 0;  // of those, met the proxy and kept at least one vertex
   int64_t missed_pixels = 0;     // missed the proxy: the plain lookup
   int64_t occluded_pixels = 0;   // every vertex occluded: the plain lookup
-  int64_t occluded_vertices = 0; // vertices dropped in corrected pixels
+  int64_t occluded_vertices = 0; // vertices (kNearestRays: candidate rays) dropped as occluded
   double seconds = 0;            // the whole frame, wall clock
 };
 
@@ -56,6 +74,11 @@ class DepthCorrectedRenderer {
   const MeshIntersector* proxy_;
   int workers_ = 1;
   std::vector<std::unique_ptr<LookupCursor>> cursors_;
+  // kNearestRays: the unit vertices and their neighbours, built on the first such frame;
+  // per worker, the vertex the last nearest-vertex walk ended at (where the next one starts).
+  std::vector<glm::dvec3> unit_vertices_;
+  std::vector<std::vector<uint32_t>> neighbours_;
+  std::vector<uint32_t> walk_start_;
 };
 
 // One frame with fresh cursors (what the fidelity benchmark calls). proxy null: plain.

@@ -128,6 +128,8 @@ dc_cam=(--azimuth 30 --elevation 20 --distance 4 --fov 40 --size 48x48 --target 
 grep -q "corrected" "$work/dc.txt" && [ -s "$work/dc.png" ] || fail "view --depth-correct wrote no image or stats"
 "$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --turntable 2 --no-occlusion | grep -q "steady state:" \
   || fail "view --depth-correct --turntable"
+"$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --correct-by vertices -o "$work/dc_v.png" >/dev/null \
+  && ! cmp -s "$work/dc.png" "$work/dc_v.png" || fail "view --depth-correct --correct-by vertices"
 "$slf" export "$work/dc.slf" --mesh --view 1,0,0 -o "$work/dc_proxy.ply" >/dev/null || fail "export --mesh for a proxy"
 "$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --proxy "$work/dc_proxy.ply" -o "$work/dc2.png" \
   | grep -q "through '$work/dc_proxy.ply'" || fail "view --depth-correct --proxy"

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -14,8 +16,10 @@
 #include <glm/geometric.hpp>
 
 #include "converters/depth/conversion.h"
+#include "converters/depth/depth_maps.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
+#include "format/image/image.h"
 #include "tests/converters/test_util.h"
 
 namespace slf {
@@ -566,6 +570,169 @@ TEST(Conversion, OutputDoesNotDependOnTheThreadCount) {
   }
   EXPECT_EQ(files[0], files[1]);
   EXPECT_EQ(files[0], files[2]);
+}
+
+
+// ---- per-camera depth maps (PFM) -------------------------------------------------------------
+
+// A grey PFM of `depth` (row 0 = top), little- or big-endian, with the file's bottom-first rows.
+std::vector<uint8_t> pfm_bytes(int w, int h, const std::vector<float>& depth, bool little = true,
+                               const std::string& magic = "Pf") {
+  const std::string header = magic + "\n" + std::to_string(w) + " " + std::to_string(h) + "\n" + (little ? "-1.0" : "1.0") + "\n";
+  std::vector<uint8_t> out(header.begin(), header.end());
+  for (int row = h - 1; row >= 0; --row)
+    for (int x = 0; x < w; ++x) {
+      uint32_t bits;
+      std::memcpy(&bits, &depth[size_t(row) * w + x], 4);
+      for (int k = 0; k < 4; ++k) out.push_back(uint8_t(bits >> (little ? 8 * k : 8 * (3 - k))));
+    }
+  return out;
+}
+
+TEST(DepthMaps, PfmBothEndiansTopRowFirst) {
+  const std::vector<float> d = {1, 2, 3, 4, 5, 6};  // 3 x 2, top row 1 2 3
+  for (bool little : {true, false}) {
+    auto map = parse_pfm_depth(pfm_bytes(3, 2, d, little), "d.pfm");
+    ASSERT_TRUE(map.ok()) << map.status().to_string();
+    EXPECT_EQ(map->width, 3);
+    EXPECT_EQ(map->height, 2);
+    EXPECT_EQ(map->at(0, 0), 1.f);
+    EXPECT_EQ(map->at(2, 1), 6.f);
+  }
+}
+
+TEST(DepthMaps, HostilePfmIsRefusedWithReasons) {
+  const std::vector<float> d(6, 1.f);
+  auto message = [](const std::vector<uint8_t>& bytes) {
+    auto r = parse_pfm_depth(bytes, "bad.pfm");
+    EXPECT_FALSE(r.ok());
+    EXPECT_NE(r.status().message().find("bad.pfm"), std::string::npos) << r.status().message();
+    return r.status().message();
+  };
+  EXPECT_NE(message(pfm_bytes(3, 2, d, true, "PF")).find("colour PFM"), std::string::npos);
+  EXPECT_NE(message(pfm_bytes(3, 2, d, true, "P6")).find("not a PFM"), std::string::npos);
+  std::vector<uint8_t> cut = pfm_bytes(3, 2, d);
+  cut.pop_back();
+  EXPECT_NE(message(cut).find("expected 24"), std::string::npos);
+  std::vector<uint8_t> extra = pfm_bytes(3, 2, d);
+  extra.push_back(0);
+  EXPECT_NE(message(extra).find("expected 24"), std::string::npos);
+  const std::string huge = "Pf\n100000 100000\n-1\n";
+  auto limit = parse_pfm_depth(std::vector<uint8_t>(huge.begin(), huge.end()), "bad.pfm");
+  EXPECT_EQ(limit.status().code(), ErrorCode::kLimitExceeded);  // before any allocation
+  for (const std::string h : {"Pf\n-3 2\n-1\n", "Pf\n3 0\n-1\n", "Pf\n3 2\n0\n", "Pf\n3 2\nnan\n", "Pf\n3x 2\n-1\n", "Pf\n3"}) {
+    auto r = parse_pfm_depth(std::vector<uint8_t>(h.begin(), h.end()), "bad.pfm");
+    EXPECT_EQ(r.status().code(), ErrorCode::kFormatError) << h;
+  }
+  // Non-finite samples name the pixel (x, y from the top).
+  std::vector<float> nan = d, inf = d;
+  nan[size_t(1) * 3 + 2] = std::numeric_limits<float>::quiet_NaN();
+  inf[1] = std::numeric_limits<float>::infinity();
+  EXPECT_NE(message(pfm_bytes(3, 2, nan)).find("NaN depth at pixel (2, 1)"), std::string::npos);
+  EXPECT_NE(message(pfm_bytes(3, 2, inf)).find("infinite depth at pixel (1, 0)"), std::string::npos);
+}
+
+// A 3 x 3 HCI folder whose scene is the plane z = -depth: every depth map is that plane's
+// z-depth, so the proxy must lie on it.
+void write_hci_folder(const testing::TempDir& dir, double focus, bool per_view, float depth) {
+  testing::write_text(dir.file("parameters.cfg"),
+                      "[intrinsics]\nfocal_length_mm = 100\nimage_resolution_x_px = 16\nimage_resolution_y_px = 12\n"
+                      "sensor_size_mm = 35\n[extrinsics]\nnum_cams_x = 3\nnum_cams_y = 3\nbaseline_mm = 60\n"
+                      "focus_distance_m = " + std::to_string(focus) + "\n");
+  Image img;
+  img.width = 16;
+  img.height = 12;
+  img.channels = 3;
+  img.data.assign(16 * 12 * 3, 0.5f);
+  const std::vector<float> d(16 * 12, depth);
+  for (int i = 0; i < 9; ++i) {
+    char name[40];
+    std::snprintf(name, sizeof name, "input_Cam%03d.png", i);
+    ASSERT_TRUE(write_image(dir.file(name), img).ok());
+    if (per_view) {
+      std::snprintf(name, sizeof name, "gt_depth_lowres_Cam%03d.pfm", i);
+      std::ofstream(dir.file(name), std::ios::binary).write(reinterpret_cast<const char*>(pfm_bytes(16, 12, d).data()),
+                                                            std::streamsize(pfm_bytes(16, 12, d).size()));
+    }
+  }
+  if (!per_view)
+    std::ofstream(dir.file("gt_depth_lowres.pfm"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(pfm_bytes(16, 12, d).data()), std::streamsize(pfm_bytes(16, 12, d).size()));
+}
+
+TEST(DepthMaps, HciDepthMapsMakeAProxyOnTheSurface) {
+  for (bool per_view : {true, false}) {
+    testing::TempDir dir;
+    write_hci_folder(dir, 2.0, per_view, 3.0f);
+    InputOptions in;
+    in.hci.scale = 2.0;  // lengths and depths alike
+    auto pack = load_input(dir.path().string(), in);
+    ASSERT_TRUE(pack.ok()) << pack.status().to_string();
+    auto shipped = shipped_depth_proxy(dir.path().string(), in, *pack);
+    ASSERT_TRUE(shipped.ok()) << shipped.status().to_string();
+    ASSERT_TRUE(shipped->has_value());
+    const TriangleMesh& mesh = (*shipped)->mesh;
+    // 16 x 12 samples, every neighbour joined: 2 * 15 * 11 triangles per map.
+    EXPECT_EQ(mesh.triangles.size(), size_t(per_view ? 9 : 1) * 2 * 15 * 11) << (*shipped)->summary;
+    for (const glm::dvec3& v : mesh.vertices) EXPECT_NEAR(v.z, -6.0, 1e-9);
+    // Counter-clockwise seen from the cameras (on z = 0, looking down -z): normals towards +z.
+    const auto& t = mesh.triangles.front();
+    const glm::dvec3 n = glm::cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    EXPECT_GT(n.z, 0);
+    // Held-out cameras' own maps are not used.
+    if (per_view) {
+      LightPack held = *pack;
+      ASSERT_TRUE(hold_out_cameras(held, {{1, 1}}).ok());
+      auto without = shipped_depth_proxy(dir.path().string(), in, held);
+      ASSERT_TRUE(without.ok());
+      EXPECT_EQ((*without)->mesh.triangles.size(), size_t(8) * 2 * 15 * 11);
+    }
+  }
+  // A slab light field with no maps has no shipped proxy.
+  testing::TempDir plain;
+  write_hci_folder(plain, 2.0, true, 3.0f);
+  for (int i = 0; i < 9; ++i) {
+    char name[40];
+    std::snprintf(name, sizeof name, "gt_depth_lowres_Cam%03d.pfm", i);
+    std::filesystem::remove(plain.file(name));
+  }
+  auto pack = load_input(plain.path().string());
+  ASSERT_TRUE(pack.ok());
+  auto none = shipped_depth_proxy(plain.path().string(), {}, *pack);
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
+}
+
+TEST(DepthMaps, MeshRefusesWrongSizesAndBridgesNoDepthEdges) {
+  testing::TempDir dir;
+  write_hci_folder(dir, 2.0, false, 3.0f);
+  auto pack = load_input(dir.path().string());
+  ASSERT_TRUE(pack.ok());
+  CameraDepthMap cam;
+  cam.u = cam.v = 1;
+  cam.name = "step";
+  cam.map.width = 16;
+  cam.map.height = 12;
+  // Left half at depth 2, right half at depth 4 (a depth edge), one pixel without depth.
+  for (int y = 0; y < 12; ++y)
+    for (int x = 0; x < 16; ++x) cam.map.depth.push_back(x < 8 ? 2.f : 4.f);
+  cam.map.depth[0] = 0.f;
+  auto mesh = depth_maps_mesh(*pack, std::span<const CameraDepthMap>(&cam, 1));
+  ASSERT_TRUE(mesh.ok()) << mesh.status().to_string();
+  // Per half: (7 x 11) and (7 x 11) cells, 2 triangles each, minus the 1 triangle touching
+  // the pixel without depth at the corner (the cell's other triangle does not use it).
+  EXPECT_EQ(mesh->triangles.size(), size_t(2 * (2 * 7 * 11)) - 1);
+  cam.map.width = 15;
+  auto wrong = depth_maps_mesh(*pack, std::span<const CameraDepthMap>(&cam, 1));
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.status().message().find("16 x 12"), std::string::npos) << wrong.status().message();
+  cam.map.width = 16;
+  cam.u = 3;
+  EXPECT_FALSE(depth_maps_mesh(*pack, std::span<const CameraDepthMap>(&cam, 1)).ok());
+  cam.u = 1;
+  std::fill(cam.map.depth.begin(), cam.map.depth.end(), -1.f);
+  EXPECT_NE(depth_maps_mesh(*pack, std::span<const CameraDepthMap>(&cam, 1)).status().message().find("no surface"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -74,10 +74,12 @@ InnerField& inner() {
 
 RgbaImage render_dc(const Field& field, const MeshIntersector* proxy, const Camera& cam,
                     ColourFilter filter = ColourFilter::kLinear, DepthCorrectStats* stats = nullptr,
-                    int threads = 2, bool occlusion = true) {
+                    int threads = 2, bool occlusion = true,
+                    DepthCorrectMode mode = DepthCorrectMode::kNearestRays) {
   DepthCorrectOptions o;
   o.filter = filter;
   o.occlusion = occlusion;
+  o.mode = mode;
   auto image = render_depth_corrected(field, proxy, cam, o, threads, stats);
   EXPECT_TRUE(image.ok()) << image.status().to_string();
   return image.ok() ? std::move(image).value() : RgbaImage{};
@@ -171,7 +173,11 @@ TEST(DepthCorrect, WrongProxyDegradesGracefully) {
 }
 
 // A proxy that pokes out of the positional sphere (x in front of p) or lies behind it:
-// each vertex still looks along its line through x, oriented along the viewing ray.
+// each vertex still looks along its line through x, oriented along the viewing ray. A
+// wall far behind the object is the worst wrong proxy: vertex directions become nearly
+// parallel (the plain method again), while ray selection blends rays that converge on the
+// wall and so see other parts of the object in front of it (the angle penalty bounds how
+// far they stray).
 TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
   const Field& field = *inner().field;
   const Camera cam = small_camera(Projection::kPerspective);
@@ -190,8 +196,13 @@ TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
   wall.triangles = {{0, 1, 2}};
   const MeshIntersector behind = intersector(wall);
   const double far = psnr_rgb(render_dc(field, &behind, cam), truth);
-  std::printf("proxy outside the sphere: %.2f dB, behind it: %.2f dB, plain %.2f dB\n", out, far, plain);
-  EXPECT_GT(far, plain - 1.5);
+  const double far_vertex = psnr_rgb(render_dc(field, &behind, cam, ColourFilter::kLinear, nullptr, 2, true,
+                                               DepthCorrectMode::kVertexDirections),
+                                     truth);
+  std::printf("proxy outside the sphere: %.2f dB, behind it: %.2f dB (vertex directions %.2f dB), plain %.2f dB\n",
+              out, far, far_vertex, plain);
+  EXPECT_GT(far_vertex, plain - 1.5);
+  EXPECT_GT(far, plain - 6.0);
   EXPECT_GT(out, 10.0);  // wrong depth, but a picture of the object, not noise
 }
 
