@@ -2,6 +2,11 @@
 // run and reports the ratio as a counter:
 //   BM_Encode/vq:{0,1}             MB/s of raw unit data, one thread; x_vs_novq = VQ-off time /
 //                                  this time
+//   BM_VqCodebook/side:{0,1}       ms per colour-table half of one 8-unit group (0: the LL3
+//                                  averages, 64 entries; 1: the details kept at alpha 0.1, 192
+//                                  entries; 16 Lloyd steps, one thread) with the pruned
+//                                  nearest-entry search; x_vs_exhaustive = the exhaustive
+//                                  search's time / this time (the output is checked identical)
 //   BM_RandomAccess/rank:{0,1}     ns per cold lookup of random pixels; x_vs_raw = this /
 //                                  raw-array read, x_decode_unit = decode_unit / this lookup
 //   BM_Turntable/rank/incremental  ns per lookup along a turntable walk (64 spheres, 1 degree
@@ -9,13 +14,16 @@
 // Times are thread CPU time. Run: build-*/bench/bench_codec  (or scripts/bench.sh).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <ctime>
 #include <cmath>
 #include <cstring>
 #include <vector>
 
+#include "format/codec/haar.h"
 #include "format/codec/unit_codec.h"
 #include "format/codec/unit_layout.h"
+#include "format/codec/vq.h"
 
 namespace slf {
 namespace {
@@ -94,6 +102,61 @@ void BM_Encode(benchmark::State& state) {
   state.counters["x_vs_novq"] = t_off / t_this;
 }
 BENCHMARK(BM_Encode)->ArgName("vq")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The coefficient vectors the encoder quantises for the sample group, as it weights them:
+// side 0 every LL3 average, side 1 the largest details (alpha 0.1 of each unit).
+std::vector<codec::WeightedVector> group_vectors(int side) {
+  std::vector<codec::WeightedVector> out;
+  std::vector<int16_t> coeffs(size_t(kUnitPixels) * 3);
+  for (const UnitImage& u : sample_units()) {
+    codec::forward_haar(u.pixels.data(), 3, coeffs.data());
+    std::vector<std::pair<int64_t, codec::WeightedVector>> details;
+    for (int pos = 0; pos < kUnitPixels; ++pos) {
+      const int level = codec::coefficient_level(pos / kUnitSize, pos % kUnitSize);
+      codec::WeightedVector v;
+      int64_t n2 = 0;
+      for (int c = 0; c < 3; ++c) {
+        v.v[c] = coeffs[size_t(pos) * 3 + c];
+        n2 += int64_t(v.v[c]) * v.v[c];
+      }
+      v.weight = codec::coefficient_weight(level);
+      if (level == 0 && side == 0) out.push_back(v);
+      if (level > 0 && side == 1 && n2 > 0) details.push_back({n2, v});
+    }
+    const size_t keep = std::min(details.size(), size_t(kUnitPixels / 10 - 256));
+    std::stable_sort(details.begin(), details.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (size_t i = 0; i < keep; ++i) out.push_back(details[i].second);
+  }
+  return out;
+}
+
+void BM_VqCodebook(benchmark::State& state) {
+  const int side = int(state.range(0));
+  const std::vector<codec::WeightedVector> v = group_vectors(side);
+  const int k = side == 0 ? 64 : 192, lo = side == 0 ? 0 : -127, hi = side == 0 ? 255 : 127;
+  auto build = [&](codec::NearestSearch search) {
+    return codec::build_codebook(v, 3, k, lo, hi, 0x5EED5EEDull, 16, 1, search);
+  };
+  for (auto _ : state) benchmark::DoNotOptimize(build(codec::NearestSearch::kPruned));
+  const codec::Codebook a = build(codec::NearestSearch::kExhaustive);
+  const codec::Codebook b = build(codec::NearestSearch::kPruned);
+  if (a.entries != b.entries || a.index != b.index) {
+    state.SkipWithError("pruned and exhaustive codebooks differ");
+    return;
+  }
+  // Interleaved, so load on the machine hits both alike.
+  double t_exhaustive = 0, t_pruned = 0;
+  for (int r = 0; r < 3; ++r) {
+    t_exhaustive += seconds_of([&] { benchmark::DoNotOptimize(build(codec::NearestSearch::kExhaustive)); }, 1);
+    t_pruned += seconds_of([&] { benchmark::DoNotOptimize(build(codec::NearestSearch::kPruned)); }, 1);
+  }
+  state.counters["vectors"] = double(v.size());
+  state.counters["ms_pruned"] = 1e3 * t_pruned / 3;
+  state.counters["ms_exhaustive"] = 1e3 * t_exhaustive / 3;
+  state.counters["x_vs_exhaustive"] = t_exhaustive / t_pruned;
+}
+BENCHMARK(BM_VqCodebook)->ArgName("side")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 struct Probe {
   uint8_t unit, row, col;

@@ -39,24 +39,94 @@ double dist2(const double* a, const double* b, int channels) {
 
 constexpr int64_t kChunk = 2048;
 
-// assignment[i] = nearest centre (lowest index on ties), best[i] = its squared distance.
-void assign(const Distinct& d, const std::vector<double>& centres, int k, int channels,
-            std::vector<int>& assignment, std::vector<double>& best, int threads) {
+// Calls visit(i, point i) for every distinct point, in chunks spread over the threads.
+template <typename Visit>
+void for_each_point(const Distinct& d, int channels, int threads, Visit&& visit) {
   const int64_t n = int64_t(d.weight.size());
   parallel_for(0, (n + kChunk - 1) / kChunk, [&](int64_t chunk) {
     const int64_t end = std::min(n, (chunk + 1) * kChunk);
-    for (int64_t i = chunk * kChunk; i < end; ++i) {
-      const double* p = &d.point[size_t(i) * channels];
-      double bd = std::numeric_limits<double>::infinity();
-      int bi = 0;
-      for (int j = 0; j < k; ++j) {
-        const double dd = dist2(p, &centres[size_t(j) * channels], channels);
-        if (dd < bd) { bd = dd; bi = j; }
-      }
-      assignment[size_t(i)] = bi;
-      best[size_t(i)] = bd;
-    }
+    for (int64_t i = chunk * kChunk; i < end; ++i) visit(size_t(i), &d.point[size_t(i) * channels]);
   }, threads);
+}
+
+// assignment[i] = nearest centre (lowest index on ties), best[i] = its squared distance.
+// The reference search: every centre for every point.
+void assign_exhaustive(const Distinct& d, const std::vector<double>& centres, int k, int channels,
+                       std::vector<int>& assignment, std::vector<double>& best, int threads) {
+  for_each_point(d, channels, threads, [&](size_t i, const double* p) {
+    double bd = std::numeric_limits<double>::infinity();
+    int bi = 0;
+    for (int j = 0; j < k; ++j) {
+      const double dd = dist2(p, &centres[size_t(j) * channels], channels);
+      if (dd < bd) { bd = dd; bi = j; }
+    }
+    assignment[i] = bi;
+    best[i] = bd;
+  });
+}
+
+// The same result as assign_exhaustive, bit for bit, visiting fewer centres. Centres are
+// sorted along the channel where they spread widest; each point starts from its previous
+// centre (assignment[i], -1 for none) and scans outward from its own coordinate on that
+// axis, stopping in each direction once the axis term alone exceeds the best distance.
+// Exact because the term is computed as dist2 computes it, and a rounded sum of
+// non-negative terms is never below any of its terms (rounding is monotone): a skipped
+// centre's dist2 exceeds the best. Scanning out of index order, a tie goes to the lower
+// index, so the winner is the lowest-index minimum, as in the exhaustive scan.
+void assign_pruned(const Distinct& d, const std::vector<double>& centres, int k, int channels,
+                   std::vector<int>& assignment, std::vector<double>& best, int threads) {
+  int axis = 0;
+  double widest = -1;
+  for (int c = 0; c < channels; ++c) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int j = 0; j < k; ++j) {
+      lo = std::min(lo, centres[size_t(j) * channels + c]);
+      hi = std::max(hi, centres[size_t(j) * channels + c]);
+    }
+    if (hi - lo > widest) { widest = hi - lo; axis = c; }
+  }
+  std::vector<int> order(static_cast<size_t>(k));
+  for (int j = 0; j < k; ++j) order[size_t(j)] = j;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return centres[size_t(a) * channels + axis] < centres[size_t(b) * channels + axis];
+  });
+  std::vector<double> key(static_cast<size_t>(k)), sorted(size_t(k) * channels);
+  for (int s = 0; s < k; ++s) {
+    const double* c = &centres[size_t(order[size_t(s)]) * channels];
+    key[size_t(s)] = c[axis];
+    std::copy(c, c + channels, &sorted[size_t(s) * channels]);
+  }
+  for_each_point(d, channels, threads, [&](size_t i, const double* p) {
+    double bd = std::numeric_limits<double>::infinity();
+    int bi = assignment[i];
+    if (bi >= 0 && bi < k) bd = dist2(p, &centres[size_t(bi) * channels], channels);
+    else bi = 0;
+    auto consider = [&](size_t s) {
+      const double dd = dist2(p, &sorted[s * channels], channels);
+      const int j = order[s];
+      if (dd < bd || (dd == bd && j < bi)) { bd = dd; bi = j; }
+    };
+    const double x = p[axis];
+    const size_t start = size_t(std::lower_bound(key.begin(), key.end(), x) - key.begin());
+    for (size_t s = start; s < size_t(k); ++s) {
+      if ((x - key[s]) * (x - key[s]) > bd) break;
+      consider(s);
+    }
+    for (size_t s = start; s-- > 0;) {
+      if ((x - key[s]) * (x - key[s]) > bd) break;
+      consider(s);
+    }
+    assignment[i] = bi;
+    best[i] = bd;
+  });
+}
+
+void assign(NearestSearch search, const Distinct& d, const std::vector<double>& centres, int k,
+            int channels, std::vector<int>& assignment, std::vector<double>& best, int threads) {
+  if (search == NearestSearch::kExhaustive)
+    assign_exhaustive(d, centres, k, channels, assignment, best, threads);
+  else
+    assign_pruned(d, centres, k, channels, assignment, best, threads);
 }
 
 }  // namespace
@@ -95,7 +165,8 @@ Distinct make_distinct(const std::vector<WeightedVector>& vectors, int channels,
 
 // Lloyd steps from `centres` (k * channels), rounding, final assignment.
 void refine(const Distinct& d, const std::vector<uint32_t>& distinct_of, std::vector<double> centres,
-            int channels, int lo, int hi, int iterations, int threads, Codebook& book) {
+            int channels, int lo, int hi, int iterations, int threads, NearestSearch search,
+            Codebook& book) {
   const int64_t n = int64_t(d.weight.size());
   const int k = int(centres.size()) / channels;
   std::vector<double> best(size_t(n), std::numeric_limits<double>::infinity());
@@ -105,7 +176,7 @@ void refine(const Distinct& d, const std::vector<uint32_t>& distinct_of, std::ve
   std::vector<double> mass(static_cast<size_t>(k));
   for (int it = 0; it < iterations; ++it) {
     previous = assignment;
-    assign(d, centres, k, channels, assignment, best, threads);
+    assign(search, d, centres, k, channels, assignment, best, threads);
     if (it > 0 && assignment == previous) break;
     std::fill(sums.begin(), sums.end(), 0.0);
     std::fill(mass.begin(), mass.end(), 0.0);
@@ -142,7 +213,7 @@ void refine(const Distinct& d, const std::vector<uint32_t>& distinct_of, std::ve
     book.entries[i] = int16_t(std::clamp(r, double(lo), double(hi)));
     centres[i] = book.entries[i];
   }
-  assign(d, centres, k, channels, assignment, best, threads);
+  assign(search, d, centres, k, channels, assignment, best, threads);
   book.index.resize(distinct_of.size());
   for (size_t i = 0; i < distinct_of.size(); ++i) book.index[i] = uint16_t(assignment[distinct_of[i]]);
 }
@@ -151,18 +222,19 @@ void refine(const Distinct& d, const std::vector<uint32_t>& distinct_of, std::ve
 
 Codebook refine_codebook(const std::vector<WeightedVector>& vectors, int channels,
                          const std::vector<int16_t>& initial, int lo, int hi, int iterations,
-                         int threads) {
+                         int threads, NearestSearch search) {
   Codebook book;
   if (vectors.empty() || initial.empty()) return book;
   std::vector<uint32_t> distinct_of;
   const Distinct d = make_distinct(vectors, channels, distinct_of);
   refine(d, distinct_of, std::vector<double>(initial.begin(), initial.end()), channels, lo, hi,
-         iterations, threads, book);
+         iterations, threads, search, book);
   return book;
 }
 
 Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
-                        int lo, int hi, uint64_t seed, int iterations, int threads) {
+                        int lo, int hi, uint64_t seed, int iterations, int threads,
+                        NearestSearch search) {
   Codebook book;
   book.index.resize(vectors.size());
   if (vectors.empty() || k <= 0) return book;
@@ -208,7 +280,7 @@ Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels
     add_centre(draw([&](int64_t i) { return d.weight[size_t(i)] * best[size_t(i)]; }));
   }
 
-  refine(d, distinct_of, std::move(centres), channels, lo, hi, iterations, threads, book);
+  refine(d, distinct_of, std::move(centres), channels, lo, hi, iterations, threads, search, book);
   return book;
 }
 

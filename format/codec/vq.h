@@ -26,16 +26,23 @@ struct Codebook {
 // entry; an empty cluster takes the vector with the largest weighted error), centroids
 // rounded half away from zero and clamped to [lo, hi], and a final nearest-entry
 // assignment in integer space. Deterministic; output does not depend on `threads`.
+//
+// `search` picks how each nearest entry is found; both give the same codebook bit for bit
+// (kExhaustive, every entry for every vector, is kept as the reference for tests and
+// bench_codec's baseline).
+enum class NearestSearch { kExhaustive, kPruned };
+
 // Number of distinct vectors (first `channels` components).
 int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels);
 
 Codebook build_codebook(const std::vector<WeightedVector>& vectors, int channels, int k,
-                        int lo, int hi, uint64_t seed, int iterations, int threads);
+                        int lo, int hi, uint64_t seed, int iterations, int threads,
+                        NearestSearch search = NearestSearch::kPruned);
 
 // The Lloyd stage of build_codebook alone, from given initial centres (k * channels values,
 // any k >= 1; they need not be data points): exposed so tests can force empty clusters.
 Codebook refine_codebook(const std::vector<WeightedVector>& vectors, int channels,
                          const std::vector<int16_t>& initial, int lo, int hi, int iterations,
-                         int threads);
+                         int threads, NearestSearch search = NearestSearch::kPruned);
 
 }  // namespace slf::codec

@@ -98,5 +98,42 @@ TEST(Vq, CentresAreClampedToTheSideRange) {
   EXPECT_TRUE(z.entries.empty());
 }
 
+// The pruned nearest-entry search must give the exhaustive search's codebook bit for bit
+// (the encoder's output bytes depend on it): many ties (small ranges, integer entries),
+// clustered and spread data, both channel counts, seeding and forced empty clusters.
+TEST(Vq, PrunedSearchIsBitIdenticalToExhaustive) {
+  struct Case { size_t n; int lo, hi, k, iterations; };
+  const Case cases[] = {{4000, -127, 127, 192, 16}, {4000, 0, 255, 64, 4}, {3000, -4, 4, 100, 16},
+                        {2500, 120, 127, 16, 16}, {5000, -20, 20, 256, 8}, {800, 0, 255, 255, 0}};
+  uint64_t seed = 11;
+  for (const Case& c : cases) {
+    for (int ch : {3, 4}) {
+      std::vector<WeightedVector> v = random_vectors(c.n, c.lo, c.hi, ++seed);
+      // Half the vectors near a few cluster centres, so clusters are tight and unequal.
+      for (size_t i = 0; i < v.size(); i += 2)
+        for (int k = 0; k < 4; ++k)
+          v[i].v[k] = int16_t(std::clamp(v[i].v[k] / 8 * 8 + int(i % 3), c.lo, c.hi));
+      const Codebook ref = build_codebook(v, ch, c.k, c.lo, c.hi, seed, c.iterations, 2,
+                                          NearestSearch::kExhaustive);
+      const Codebook fast = build_codebook(v, ch, c.k, c.lo, c.hi, seed, c.iterations, 2,
+                                           NearestSearch::kPruned);
+      ASSERT_EQ(fast.entries, ref.entries) << c.n << " " << ch;
+      ASSERT_EQ(fast.index, ref.index) << c.n << " " << ch;
+      EXPECT_EQ(fast.empty_clusters_moved, ref.empty_clusters_moved);
+    }
+  }
+  // Initial centres stacked on one point and far outside the data: empty clusters, ties.
+  std::vector<WeightedVector> v = random_vectors(2000, 0, 40, 99);
+  std::vector<int16_t> initial;
+  for (int j = 0; j < 24; ++j)
+    for (int c = 0; c < 3; ++c) initial.push_back(int16_t(j < 12 ? 20 : 255 - j));
+  const Codebook ref = refine_codebook(v, 3, initial, 0, 255, 12, 1, NearestSearch::kExhaustive);
+  const Codebook fast = refine_codebook(v, 3, initial, 0, 255, 12, 1, NearestSearch::kPruned);
+  EXPECT_GE(ref.empty_clusters_moved, 1);
+  EXPECT_EQ(fast.entries, ref.entries);
+  EXPECT_EQ(fast.index, ref.index);
+  EXPECT_EQ(fast.empty_clusters_moved, ref.empty_clusters_moved);
+}
+
 }  // namespace
 }  // namespace slf::codec
