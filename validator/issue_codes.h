@@ -278,10 +278,17 @@ inline constexpr IssueKind kRows[] = {
 inline constexpr const auto& kIssueCatalogue = catalogue_rows::kRows;
 
 
+// An index, not a pointer: with -fsanitize=undefined GCC inserts null checks on pointers and
+// references into the table, and those are not constant expressions in CataloguedCode.
+constexpr int catalogue_index(int code) {
+  for (std::size_t i = 0; i < std::size(catalogue_rows::kRows); ++i)
+    if (catalogue_rows::kRows[i].code == code) return static_cast<int>(i);
+  return -1;
+}
+
 constexpr const IssueKind* find_in_catalogue(int code) {
-  for (const IssueKind& k : kIssueCatalogue)
-    if (k.code == code) return &k;
-  return nullptr;
+  const int i = catalogue_index(code);
+  return i < 0 ? nullptr : &catalogue_rows::kRows[i];
 }
 
 // A code the catalogue holds, its severity taken from there at compile time: a check cannot
@@ -291,7 +298,8 @@ struct CataloguedCode {
   int code;
   Severity severity;
   consteval CataloguedCode(int c)  // NOLINT: implicit by design
-      : code(c), severity(find_in_catalogue(c) ? find_in_catalogue(c)->severity : not_catalogued()) {}
+      : code(c), severity(catalogue_index(c) >= 0 ? catalogue_rows::kRows[catalogue_index(c)].severity
+                                                   : not_catalogued()) {}
 
  private:
   static Severity not_catalogued();  // not constexpr: using it fails the build
