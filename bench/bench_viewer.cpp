@@ -165,7 +165,7 @@ void BM_FixedColourFrame(benchmark::State& state) {
 void BM_FieldFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
-  const ColourFilter filter = state.range(1) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  const ColourFilter filter = state.range(1) ? ColourFilter::kInterpolated : ColourFilter::kNearest;
   const bool from_file = state.range(2) != 0;
   const double baseline = fixed_colour_baseline(projection);
   HybridView view(f.backend.get(), from_file ? f.file_renderer.get() : f.renderer.get(), {});
@@ -183,7 +183,7 @@ void BM_FieldFrame(benchmark::State& state) {
   state.counters["fixed_draw_ms"] = benchmark::Counter(1e3 * baseline);
   state.counters["x_fixed_colour"] = benchmark::Counter(sum.total_seconds() / n / baseline);
   state.SetLabel(std::string(projection == Projection::kParallel ? "parallel" : "perspective") +
-                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest") +
+                 (filter == ColourFilter::kInterpolated ? ", linear" : ", nearest") +
                  (from_file ? ", file" : ", memory"));
 }
 

@@ -133,7 +133,7 @@ std::vector<RowSpec> sweep_rows(bool small) {
   vary("VQ off", "VQ", [](RowSpec& r) { r.vq = false; });
   vary("G 1", "G", [](RowSpec& r) { r.group_size = 1; });
   if (!small) vary("G 4", "G", [](RowSpec& r) { r.group_size = 4; });
-  vary("interpolated", "lookup", [](RowSpec& r) { r.filter = ColourFilter::kLinear; });
+  vary("interpolated", "lookup", [](RowSpec& r) { r.filter = ColourFilter::kInterpolated; });
   vary("perspective", "projection", [](RowSpec& r) { r.projection = Projection::kPerspective; });
   vary("raw", "baseline", [](RowSpec& r) { r.kind = RowKind::kRaw; });
   vary("raw perspective", "baseline", [](RowSpec& r) {
@@ -625,9 +625,10 @@ std::function<int()> setup_bench(CLI::App& sub) {
   sub.add_flag("--full", o->full,
                "With --table1: the paper's levels (octahedron 7, icosahedron 6, 16 faces 6); minutes");
   sub.add_flag("--no-sweep", o->no_sweep, "With --table1: only Table 1 (writes table1[-full].json/.md)");
-  sub.add_option("-o,--out", o->out_dir,
+  sub.add_option("-o,--output,--out", o->out_dir,
                  "Folder for report.json and report.md (default bench/results, or bench/results/small "
-                 "with --small; with --check nothing is written unless given)");
+                 "with --small; with --check nothing is written unless given); --out is the old spelling, "
+                 "deprecated, accepted until slf 1.1");
   sub.add_option("--check", o->check,
                  "Compare sizes and PSNR (not times) with this committed report.json; exit 3 on a "
                  "difference beyond the tolerances");

@@ -53,7 +53,7 @@ StatusOr<Score> score_field(const std::string& path, RenderBackend* backend, con
   SLF_ASSIGN_OR_RETURN(FieldRenderer renderer, FieldRenderer::Create(std::move(loaded.geometry), loaded.source.get()));
   HybridView view(backend, &renderer, {});
   ViewOptions vo;
-  vo.filter = ColourFilter::kLinear;
+  vo.filter = ColourFilter::kInterpolated;
   std::vector<double> psnr(views.cameras.size());
   auto on_frame = [&](int k, const RgbaImage& image) -> Status {
     psnr[size_t(k)] = masked_psnr(image, views.truth[size_t(k)], views.mask[size_t(k)]);

@@ -23,7 +23,7 @@ namespace {
 
 struct ConvertArgs {
   std::string input, output, input_type = "auto";
-  std::string base = "octahedron", map = "octahedral", filter = "linear", blend = "aligned";
+  std::string base = "octahedron", map = "octahedral", filter = "interpolated", blend = "aligned";
   int positional_level = 6, directional_level = 4, group_size = 0, threads = 0, zstd_level = 3, unit_frames = 0;
   double alpha = 0.10, tau = -1, radius = 0, radius_scale = 1.0;
   bool no_vq = false, no_zstd = false, zstd = false, rgba = false, quiet = false, linear = false;
@@ -246,8 +246,7 @@ std::function<int()> setup_convert(CLI::App& sub) {
   g.add_flag("--rgba", a->rgba, "RGBA8 field (straight alpha; uncovered rays get the background's alpha, 0 by default)");
   g.add_flag("--linear", a->linear, "Mark the values as linear (default: sRGB-encoded, as image files hold them)");
   auto& s = *sub.add_option_group("Sampling", "Resampling the source");
-  s.add_option("--filter", a->filter, "Interpolation in (u, v, s, t)")
-      ->check(CLI::IsMember({"nearest", "linear"}))->capture_default_str();
+  add_filter_option(s, a->filter, "Sampling in (u, v, s, t): nearest, or interpolated (quadrilinear)");
   s.add_option("--blend", a->blend, "Where several slabs see a ray: the most aligned slab, or all weighted by cos^4")
       ->check(CLI::IsMember({"aligned", "weighted"}))->capture_default_str();
   s.add_option("--fit", a->fit, "Positional sphere: fitted to the silhouettes' visual hull (silhouette), the st "

@@ -82,7 +82,7 @@ StatusOr<RgbaImage> view_field(const std::string& path, const Camera& camera, in
   SLF_ASSIGN_OR_RETURN(auto backend, make_osmesa_backend());
   HybridView view(backend.get(), &renderer, {});
   ViewOptions options;
-  options.filter = ColourFilter::kLinear;
+  options.filter = ColourFilter::kInterpolated;
   SLF_ASSIGN_OR_RETURN(*timing, view.render(camera, options));
   return view.image();
 }

@@ -172,8 +172,7 @@ std::function<int()> setup_export(CLI::App& sub) {
   sub.add_option("--unit", a->unit, "Unit to write as a 128x128 image")->check(CLI::NonNegativeNumber);
   sub.add_flag("--mesh", a->mesh, "Write the positional mesh coloured for --view");
   sub.add_option("--view", a->view, "Viewing direction x,y,z for --mesh (a parallel projection)");
-  sub.add_option("--filter", a->filter, "Directional lookup")
-      ->check(CLI::IsMember({"nearest", "interpolated"}))->capture_default_str();
+  add_filter_option(sub, a->filter, "Directional lookup: nearest or interpolated");
   sub.add_option("--image-ext", a->image_ext, "Image type of a .lid export")
       ->check(CLI::IsMember({"png", "tif", "exr", "rgb"}))->capture_default_str();
   sub.add_option("--bits", a->bits, "Bits per channel of written images (8, 16; EXR 16 or 32)")

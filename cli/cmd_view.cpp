@@ -243,8 +243,8 @@ StatusOr<int> run_view(const Options& o) {
     return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
   ColourFilter filter;
   if (o.filter == "nearest") filter = ColourFilter::kNearest;
-  else if (o.filter == "linear") filter = ColourFilter::kLinear;
-  else return InvalidArgument("--filter: expected nearest or linear, got \"" + o.filter + "\"");
+  else if (o.filter == "interpolated") filter = ColourFilter::kInterpolated;
+  else return InvalidArgument("--filter: expected nearest or interpolated, got \"" + o.filter + "\"");
   if (!o.compare.empty() && o.output.empty()) return InvalidArgument("--compare goes with -o/--output");
   SLF_ASSIGN_OR_RETURN(auto wh, parse_image_size(o.size));
   SLF_RETURN_IF_ERROR(check_frame_memory(wh.first, wh.second, !o.compare.empty()));
@@ -391,9 +391,9 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("--compare", o->compare,
                  "Print the PSNR of the -o image's RGB against this ground truth (e.g. 'slf render-scene "
                  "--image' of the same scene: both commands share the camera defaults)");
-  sub.add_option("--filter", o->filter,
-                 "Directional lookup: nearest (the paper's choice) or linear (weighted over the "
-                 "neighbouring directional samples)")->capture_default_str();
+  add_filter_option(sub, o->filter,
+                    "Directional lookup: nearest (the paper's choice) or interpolated (weighted over the "
+                    "neighbouring directional samples)");
   sub.add_option("--background", o->background,
                  "Background R,G,B[,A] in [0, 1] (A < 1 leaves the image transparent there)")->capture_default_str();
   sub.add_option("--turntable", o->turntable,

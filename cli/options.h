@@ -46,6 +46,26 @@ inline Status parse_cameras(const std::string& option, const std::vector<std::st
   return Status::Ok();
 }
 
+// One name per idea across the commands (and the C++ and C APIs: Filter::kInterpolated,
+// SLF_FILTER_INTERPOLATED). The old spellings keep working for one release, with a note.
+// --filter nearest|interpolated; "linear", view's and convert's old spelling, still reads.
+inline CLI::Option* add_filter_option(CLI::App& app, std::string& target, const std::string& help) {
+  return app
+      .add_option("--filter", target, help + "; 'linear' (the old spelling) is deprecated and is read as "
+                                              "interpolated until slf 1.1")
+      ->transform(CLI::Validator(
+          [](std::string& text) {
+            if (text == "linear") {
+              std::fprintf(stderr, "slf: --filter linear is deprecated: use --filter interpolated\n");
+              text = "interpolated";
+            }
+            return std::string();
+          },
+          "", "deprecated spellings"))
+      ->check(CLI::IsMember({"nearest", "interpolated"}))
+      ->capture_default_str();
+}
+
 // One camera default for `slf view` and `slf render-scene` (spec/viewer.md, spec/scene.md),
 // so that a view and its ground truth need no camera options at all: orbit azimuth 30,
 // elevation 20, fov 40, 512 x 512, and the eye placed by Camera::fit_sphere (the bounding

@@ -18,7 +18,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 Filter reader_filter(ColourFilter f) {
-  return f == ColourFilter::kLinear ? Filter::kInterpolated : Filter::kNearest;
+  return f == ColourFilter::kInterpolated ? Filter::kInterpolated : Filter::kNearest;
 }
 
 uint8_t code(double v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); }

@@ -56,7 +56,7 @@ uint8_t premultiply(uint8_t c, uint8_t a) { return uint8_t((unsigned(c) * a + 12
 }  // namespace
 
 CellStencil stencil_for(const DirectionalSphere& sphere, const glm::dvec3& direction, ColourFilter filter) {
-  if (filter == ColourFilter::kLinear) return sphere.stencil(direction);
+  if (filter == ColourFilter::kInterpolated) return sphere.stencil(direction);
   CellStencil s;
   s.cells[0] = sphere.locate_unchecked(direction);
   s.weights[0] = 1.0f;

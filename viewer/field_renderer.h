@@ -19,8 +19,9 @@
 namespace slf {
 
 enum class ColourFilter : uint8_t {
-  kNearest,  // the directional sample whose cell holds the direction
-  kLinear,   // weighted over the neighbouring directional samples (DirectionalSphere::stencil)
+  kNearest,       // the directional sample whose cell holds the direction
+  kInterpolated,  // weighted over the neighbouring directional samples (DirectionalSphere::stencil)
+  kLinear = kInterpolated,  // the old name (slf 1.0), kept for one release: the reader's Filter says kInterpolated
 };
 
 // The cells (and weights) `filter` reads for `direction`: one cell with weight 1 for

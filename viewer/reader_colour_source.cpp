@@ -10,7 +10,7 @@ namespace slf {
 namespace {
 
 Filter reader_filter(ColourFilter f) {
-  return f == ColourFilter::kLinear ? Filter::kInterpolated : Filter::kNearest;
+  return f == ColourFilter::kInterpolated ? Filter::kInterpolated : Filter::kNearest;
 }
 
 // The renderer takes straight alpha; a premultiplied field is divided back out (exact for

@@ -88,4 +88,21 @@ other=$(sed -n "s/^PSNR against '.*truth.png': \([0-9.]*\) dB$/\1/p" "$work/othe
 awk -v a="$same" -v b="$other" 'BEGIN { exit !(a > 25 && a > b + 1.5) }' \
   || fail "the default cameras do not line up: PSNR $same dB, against $other dB 15 degrees off"
 expect 1 "is 64x64, the view 32x32" "$slf" view "$work/t.slf" -o "$work/x.png" --size 32x32 --compare "$work/truth.png"
+# One name per idea: --filter nearest|interpolated everywhere; the old "linear" still reads
+# as interpolated for one release, with a note.
+"$slf" view --demo --size 32x32 -o "$work/interp.png" --filter interpolated 2>"$work/err.txt" || fail "view --filter interpolated"
+[ ! -s "$work/err.txt" ] || fail "view --filter interpolated printed a note"
+"$slf" view --demo --size 32x32 -o "$work/linear.png" --filter linear 2>"$work/err.txt" || fail "view --filter linear"
+grep -q "deprecated: use --filter interpolated" "$work/err.txt" || fail "view --filter linear gave no deprecation note"
+cmp -s "$work/interp.png" "$work/linear.png" || fail "--filter linear is not --filter interpolated"
+# (help into a file first: grep -q closing the pipe early would fail the pipeline)
+"$slf" view --help >"$work/help.txt"
+grep -q "'linear' (the old spelling) is deprecated" "$work/help.txt" || fail "view --help has no deprecation note"
+"$slf" convert --help >"$work/help.txt"
+grep -q "{nearest,interpolated}" "$work/help.txt" || fail "convert --filter is not nearest|interpolated"
+"$slf" convert "$work/cube/cube.lid" -o "$work/old_filter.slf" --positional-level 2 --directional-level 2 --fit box \
+  --resample quadrilinear --quiet --filter linear 2>/dev/null || fail "convert --filter linear (old spelling)"
+cmp -s "$work/q.slf" "$work/old_filter.slf" || fail "convert --filter linear differs from the default (interpolated)"
+"$slf" bench --help >"$work/help.txt"
+grep -q -- "-o,--output,--out" "$work/help.txt" || fail "bench has no -o/--output"
 echo "cli failures: ok (default cameras: $same dB, 15 degrees off: $other dB)"

@@ -98,13 +98,13 @@ TEST(DepthCorrect, SharperThanPlainOnTheInnerSphere) {
   for (Projection projection : {Projection::kPerspective, Projection::kParallel}) {
     const Camera cam = small_camera(projection);
     const RgbaImage truth = viewer_test::ground_truth(cam);
-    for (ColourFilter filter : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+    for (ColourFilter filter : {ColourFilter::kNearest, ColourFilter::kInterpolated}) {
       DepthCorrectStats stats;
       const double plain = psnr_rgb(render_dc(field, nullptr, cam, filter), truth);
       const double corrected = psnr_rgb(render_dc(field, proxy, cam, filter, &stats), truth);
       std::printf("inner sphere 4/4, %s, %s: plain %.2f dB, depth-corrected %.2f dB (%lld corrected, %lld missed)\n",
                   projection == Projection::kParallel ? "parallel" : "perspective",
-                  filter == ColourFilter::kLinear ? "linear" : "nearest", plain, corrected,
+                  filter == ColourFilter::kInterpolated ? "linear" : "nearest", plain, corrected,
                   (long long)stats.corrected_pixels, (long long)stats.missed_pixels);
       EXPECT_GT(corrected, plain + 1.0);
       EXPECT_GT(stats.corrected_pixels, 0);
@@ -121,7 +121,7 @@ TEST(DepthCorrect, PerPixelPlainAgreesWithTheGlViewer) {
   HybridView view(&viewer_test::backend(), &*renderer, {});
   const Camera cam = small_camera(Projection::kPerspective);
   ViewOptions vo;
-  vo.filter = ColourFilter::kLinear;
+  vo.filter = ColourFilter::kInterpolated;
   ASSERT_TRUE(view.render(cam, vo).ok());
   const RgbaImage gl = *view.image();
   // Not identical: GL interpolates over the flat triangle in screen space, the CPU path over
@@ -135,11 +135,11 @@ TEST(DepthCorrect, ThreadCountDoesNotChangeThePicture) {
   const Field& field = *inner().field;
   const MeshIntersector* proxy = *field.proxy_intersector();
   const Camera cam = small_camera(Projection::kPerspective, 75, -30);
-  const RgbaImage one = render_dc(field, proxy, cam, ColourFilter::kLinear, nullptr, 1);
-  EXPECT_EQ(one.rgba, render_dc(field, proxy, cam, ColourFilter::kLinear, nullptr, 3).rgba);
+  const RgbaImage one = render_dc(field, proxy, cam, ColourFilter::kInterpolated, nullptr, 1);
+  EXPECT_EQ(one.rgba, render_dc(field, proxy, cam, ColourFilter::kInterpolated, nullptr, 3).rgba);
   DepthCorrectedRenderer reused(field, proxy, 2);
   DepthCorrectOptions o;
-  o.filter = ColourFilter::kLinear;
+  o.filter = ColourFilter::kInterpolated;
   ASSERT_TRUE(reused.render(small_camera(Projection::kParallel), o).ok());
   EXPECT_EQ(one.rgba, reused.render(cam, o)->rgba);  // cursors kept between frames change nothing
 }
@@ -186,7 +186,7 @@ TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
   // Larger than the positional sphere: every ray meets it before the sphere.
   const MeshIntersector outside = intersector(sphere_mesh(glm::dvec3(0.0), 1.3));
   DepthCorrectStats stats;
-  const double out = psnr_rgb(render_dc(field, &outside, cam, ColourFilter::kLinear, &stats), truth);
+  const double out = psnr_rgb(render_dc(field, &outside, cam, ColourFilter::kInterpolated, &stats), truth);
   EXPECT_GT(stats.corrected_pixels, 0);
   // A plane far behind the sphere: the lines are nearly parallel, the plain method again.
   TriangleMesh wall;
@@ -232,13 +232,13 @@ TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
   Camera zoom = cam;
   zoom.ortho_height = 0.3;  // so that a few pixels see through the hole
   zoom.target = {0, hy, hz};
-  const RgbaImage image = render_dc(field, &mesh, zoom, ColourFilter::kLinear, &stats);
+  const RgbaImage image = render_dc(field, &mesh, zoom, ColourFilter::kInterpolated, &stats);
   EXPECT_GT(stats.occluded_pixels, 0);
   std::printf("plate with a hole: %lld pixels fell back (all vertices occluded), %lld corrected\n",
               (long long)stats.occluded_pixels, (long long)stats.corrected_pixels);
   // Without occlusion tests the plate's pixels are corrected onto the plate instead.
   DepthCorrectStats none;
-  render_dc(field, &mesh, zoom, ColourFilter::kLinear, &none, 2, /*occlusion=*/false);
+  render_dc(field, &mesh, zoom, ColourFilter::kInterpolated, &none, 2, /*occlusion=*/false);
   EXPECT_EQ(none.occluded_pixels, 0);
   EXPECT_EQ(none.occluded_vertices, 0);
 }
@@ -281,7 +281,7 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
       for (int c = 0; c < 3; ++c) truth.rgba[(size_t(y) * truth.width + x) * 4 + c] = to_u8(t->at(x, y, c));
   DepthCorrectStats stats;
   const double plain = psnr_rgb(render_dc(**field, nullptr, cam), truth);
-  const double corrected = psnr_rgb(render_dc(**field, proxy, cam, ColourFilter::kLinear, &stats), truth);
+  const double corrected = psnr_rgb(render_dc(**field, proxy, cam, ColourFilter::kInterpolated, &stats), truth);
   std::printf("textured mesh 4/4 exact rays: plain %.2f dB, depth-corrected %.2f dB, %lld vertices occluded\n",
               plain, corrected, (long long)stats.occluded_vertices);
   EXPECT_GT(corrected, plain);

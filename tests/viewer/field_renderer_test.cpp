@@ -73,11 +73,11 @@ TEST(FieldRenderer, ParallelLooksUpOneDirectionForTheFrontHalf) {
   auto r = FieldRenderer::Create(g, &source);
   ASSERT_TRUE(r.ok()) << r.status().to_string();
   const Camera cam = viewer_test::small_camera(Projection::kParallel);
-  auto stats = r->prepare(cam, ColourFilter::kLinear);
+  auto stats = r->prepare(cam, ColourFilter::kInterpolated);
   ASSERT_TRUE(stats.ok()) << stats.status().to_string();
   EXPECT_EQ(source.single_calls, 1);
   EXPECT_EQ(source.multi_calls, 0);
-  EXPECT_EQ(source.last_filter, ColourFilter::kLinear);
+  EXPECT_EQ(source.last_filter, ColourFilter::kInterpolated);
   const glm::dvec3 forward = cam.frame().forward;
   for (const auto& d : source.directions) EXPECT_LT(glm::length(d - forward), 1e-12);
   // About half of the triangles face a parallel camera.
@@ -233,7 +233,7 @@ TEST(FunctionColourSource, OutputDoesNotDependOnThreadCount) {
   for (int threads : {1, 2, 3}) {
     FunctionColourSource source(int64_t(unit.size()), *sphere, false, colour, threads);
     std::vector<uint8_t> out(vertices.size() * 4);
-    ASSERT_TRUE(source.colours_for_directions(directions, vertices, ColourFilter::kLinear, out).ok());
+    ASSERT_TRUE(source.colours_for_directions(directions, vertices, ColourFilter::kInterpolated, out).ok());
     if (reference.empty()) reference = out;
     EXPECT_EQ(out, reference) << threads << " threads";
   }

@@ -82,7 +82,7 @@ TEST(ViewerImages, GoldenParallelNearest) {
 }
 
 TEST(ViewerImages, GoldenPerspectiveLinear) {
-  const auto r = render_demo(small_camera(Projection::kPerspective), ColourFilter::kLinear);
+  const auto r = render_demo(small_camera(Projection::kPerspective), ColourFilter::kInterpolated);
   expect_matches_golden(r.image, "demo_perspective_linear_64");
 }
 
@@ -91,37 +91,37 @@ TEST(ViewerImages, MatchesRayCastGroundTruth) {
   // 64 x 64. The error is mostly the inner sphere's silhouette, blurred across the positional
   // triangles; the floors sit about 2 dB below the values measured with llvmpipe.
   for (Projection p : {Projection::kParallel, Projection::kPerspective})
-    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kInterpolated}) {
       const Camera cam = small_camera(p);
       const double psnr = psnr_rgb(render_demo(cam, f).image, ground_truth(cam));
       const double floor = p == Projection::kParallel ? 27.5 : 26.0;
       EXPECT_GT(psnr, floor) << (p == Projection::kParallel ? "parallel" : "perspective")
-                             << (f == ColourFilter::kLinear ? " linear" : " nearest");
+                             << (f == ColourFilter::kInterpolated ? " linear" : " nearest");
       std::printf("PSNR vs ground truth: %s %s %.2f dB\n",
                   p == Projection::kParallel ? "parallel" : "perspective",
-                  f == ColourFilter::kLinear ? "linear" : "nearest", psnr);
+                  f == ColourFilter::kInterpolated ? "linear" : "nearest", psnr);
     }
 }
 
 TEST(ViewerImages, FinerFieldsComeCloserToTheTruth) {
   const Camera cam = small_camera(Projection::kPerspective);
   const RgbaImage truth = ground_truth(cam);
-  const double coarse = psnr_rgb(render_demo(cam, ColourFilter::kLinear, 3, 3).image, truth);
-  const double fine = psnr_rgb(render_demo(cam, ColourFilter::kLinear, 6, 5).image, truth);
+  const double coarse = psnr_rgb(render_demo(cam, ColourFilter::kInterpolated, 3, 3).image, truth);
+  const double fine = psnr_rgb(render_demo(cam, ColourFilter::kInterpolated, 6, 5).image, truth);
   EXPECT_GT(fine, coarse + 3.0) << coarse << " -> " << fine;
 }
 
 TEST(ViewerImages, ParallelAndPerspectiveDifferButAgreeFromFarAway) {
   const Camera par = small_camera(Projection::kParallel);
   const Camera near_persp = small_camera(Projection::kPerspective);
-  const RgbaImage a = render_demo(par, ColourFilter::kLinear).image;
-  const RgbaImage b = render_demo(near_persp, ColourFilter::kLinear).image;
+  const RgbaImage a = render_demo(par, ColourFilter::kInterpolated).image;
+  const RgbaImage b = render_demo(near_persp, ColourFilter::kInterpolated).image;
   EXPECT_GT(viewer_test::max_abs_difference(a, b), 60);
   // A narrow perspective camera far away sees nearly parallel rays covering the same area.
   Camera far_persp = near_persp;
   far_persp.distance = 400;
   far_persp.fov_y_deg = 2.0 * std::atan(0.5 * par.ortho_height / far_persp.distance) * 180.0 / std::numbers::pi;
-  const RgbaImage c = render_demo(far_persp, ColourFilter::kLinear).image;
+  const RgbaImage c = render_demo(far_persp, ColourFilter::kInterpolated).image;
   EXPECT_GT(psnr_rgb(a, c), 35.0);
   EXPECT_GT(psnr_rgb(a, c), psnr_rgb(a, b) + 5.0);
 }
@@ -131,7 +131,7 @@ TEST(ViewerImages, NearestAndLinearDifferAndLinearIsSmoother) {
   // "local distortion" under perspective with few directions).
   const Camera cam = small_camera(Projection::kPerspective);
   const RgbaImage nearest = render_demo(cam, ColourFilter::kNearest, 5, 2).image;
-  const RgbaImage linear = render_demo(cam, ColourFilter::kLinear, 5, 2).image;
+  const RgbaImage linear = render_demo(cam, ColourFilter::kInterpolated, 5, 2).image;
   EXPECT_GT(viewer_test::max_abs_difference(nearest, linear), 10);
   const RgbaImage truth = ground_truth(cam);
   EXPECT_GT(psnr_rgb(linear, truth), psnr_rgb(nearest, truth));

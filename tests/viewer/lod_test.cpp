@@ -208,7 +208,7 @@ TEST_F(LevelOfDetailField, CoarserFramesDepartFurtherFromTheFullOne) {
     ASSERT_TRUE(source->set_level_of_detail(m).ok());
     EXPECT_EQ(source->level_of_detail(), m);
     ViewOptions options;
-    options.filter = ColourFilter::kLinear;
+    options.filter = ColourFilter::kInterpolated;
     ASSERT_TRUE(view.render(camera, options).ok());
     frames.push_back(*view.image());
   }

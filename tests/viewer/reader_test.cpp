@@ -63,17 +63,17 @@ TEST(ViewerReader, FileRenderMatchesTheInMemorySource) {
   ASSERT_EQ(file_field->geometry.unit_vertices.size(), memory_field->geometry.unit_vertices.size());
 
   for (Projection p : {Projection::kParallel, Projection::kPerspective})
-    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kInterpolated}) {
       const Camera cam = small_camera(p);
       const RgbaImage from_file = render(*file_field->source, file_field->geometry, cam, f);
       const RgbaImage from_memory = render(*memory_field->source, memory_field->geometry, cam, f);
       // Only the unit codec's loss separates them.
       const double psnr = psnr_rgb(from_file, from_memory);
       std::printf("file vs memory: %s %s %.2f dB\n", p == Projection::kParallel ? "parallel" : "perspective",
-                  f == ColourFilter::kLinear ? "linear" : "nearest", psnr);
+                  f == ColourFilter::kInterpolated ? "linear" : "nearest", psnr);
       EXPECT_GT(psnr, 35.0)
           << (p == Projection::kParallel ? "parallel" : "perspective")
-          << (f == ColourFilter::kLinear ? " linear" : " nearest");
+          << (f == ColourFilter::kInterpolated ? " linear" : " nearest");
     }
   // The cursors carry decoding state between frames: a second identical frame reuses paths.
   auto* reader_source = static_cast<ReaderColourSource*>(file_field->source.get());
@@ -96,7 +96,7 @@ TEST(ViewerReader, ThreadCountDoesNotChangeThePicture) {
     auto field = open_field(path, {.threads = threads, .open = {}});
     ASSERT_TRUE(field.ok());
     const RgbaImage image = render(*field->source, field->geometry,
-                                   small_camera(Projection::kPerspective), ColourFilter::kLinear);
+                                   small_camera(Projection::kPerspective), ColourFilter::kInterpolated);
     if (reference.rgba.empty()) reference = image;
     EXPECT_EQ(image.rgba, reference.rgba) << threads << " threads";
   }
@@ -146,12 +146,12 @@ TEST(ViewerReader, PhantomSceneAgainstGroundTruth) {
     for (int x = 0; x < truth.width; ++x)
       for (int c = 0; c < 3; ++c)
         truth.rgba[(size_t(y) * truth.width + x) * 4 + c] = to_u8(truth_image->at(x, y, c));
-  for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear}) {
+  for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kInterpolated}) {
     const RgbaImage viewed = render(*field->source, field->geometry, cam, f);
     const double psnr = psnr_rgb(viewed, truth);
-    std::printf("phantom, parallel, %s: %.2f dB\n", f == ColourFilter::kLinear ? "linear" : "nearest", psnr);
+    std::printf("phantom, parallel, %s: %.2f dB\n", f == ColourFilter::kInterpolated ? "linear" : "nearest", psnr);
     // Measured with llvmpipe: 24.4 dB nearest, 28.3 dB linear; floors about 2 dB below.
-    EXPECT_GT(psnr, f == ColourFilter::kLinear ? 26.0 : 22.5);
+    EXPECT_GT(psnr, f == ColourFilter::kInterpolated ? 26.0 : 22.5);
   }
   std::filesystem::remove_all(dir);
 }
