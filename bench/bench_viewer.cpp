@@ -214,7 +214,7 @@ void BM_LodFrame(benchmark::State& state) {
   auto& source = static_cast<ReaderColourSource&>(*f.file_field.source);
   const int lod = int(state.range(0));
   const Projection projection = state.range(1) ? Projection::kPerspective : Projection::kParallel;
-  const ColourFilter filter = state.range(2) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  const ColourFilter filter = state.range(2) ? ColourFilter::kInterpolated : ColourFilter::kNearest;
   RgbaImage full, coarse;
   const double full_lookup = lod_lookup_seconds(source, 0, projection, filter, 10, &full);
   if (!source.set_level_of_detail(lod).ok()) std::abort();
@@ -234,7 +234,7 @@ void BM_LodFrame(benchmark::State& state) {
   state.counters["psnr_vs_full_db"] = benchmark::Counter(lod == 0 ? 99.0 : psnr_rgb(coarse, full));
   state.SetLabel("directional level " + std::to_string(4 - lod) +
                  (projection == Projection::kParallel ? ", parallel" : ", perspective") +
-                 (filter == ColourFilter::kLinear ? ", linear" : ", nearest"));
+                 (filter == ColourFilter::kInterpolated ? ", linear" : ", nearest"));
 }
 
 // GPU decoding (spec/viewer.md section 11) against the CPU-lookup path on the same file, the
@@ -257,7 +257,7 @@ double cpu_path_frame_seconds(Projection projection, ColourFilter filter, int fr
 void BM_GpuDecodeFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
-  const ColourFilter filter = state.range(1) ? ColourFilter::kLinear : ColourFilter::kNearest;
+  const ColourFilter filter = state.range(1) ? ColourFilter::kInterpolated : ColourFilter::kNearest;
   auto renderer = FieldRenderer::Create(f.file_field.geometry, f.file_field.source.get());
   if (!renderer.ok()) std::abort();
   const Field& field = static_cast<ReaderColourSource&>(*f.file_field.source).field();
@@ -283,7 +283,7 @@ void BM_GpuDecodeFrame(benchmark::State& state) {
   state.counters["vertices"] = benchmark::Counter(double(sum.looked_up_vertices) / n);
   state.counters["uploaded_mb"] = benchmark::Counter(double((*decoder)->uploaded_bytes()) / 1e6);
   state.SetLabel(std::string(projection == Projection::kParallel ? "parallel" : "perspective") +
-                 (filter == ColourFilter::kLinear ? ", linear, " : ", nearest, ") + f.backend->description());
+                 (filter == ColourFilter::kInterpolated ? ", linear, " : ", nearest, ") + f.backend->description());
 }
 
 BENCHMARK(BM_FixedColourFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -173,7 +173,7 @@ Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel
   glUseProgram(program_);
   auto loc = [&](const char* name) { return glGetUniformLocation(program_, name); };
   glUniform1i(loc("u_parallel"), parallel ? 1 : 0);
-  glUniform1i(loc("u_linear"), filter == ColourFilter::kLinear ? 1 : 0);
+  glUniform1i(loc("u_linear"), filter == ColourFilter::kInterpolated ? 1 : 0);
   glUniform1i(loc("u_level"), level_);
   glUniform1i(loc("u_coarsening"), coarsening_);
   glUniform1i(loc("u_channels"), channels_);

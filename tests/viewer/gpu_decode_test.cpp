@@ -55,9 +55,9 @@ void compare_paths(const Case& c) {
   gpu->set_gpu_decoder(decoder->get());
   HybridView cpu_view(&backend, &*cpu, {}), gpu_view(&backend, &*gpu, {});
   for (Projection p : {Projection::kParallel, Projection::kPerspective})
-    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear})
+    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kInterpolated})
       for (double azimuth : {30.0, 137.0}) {
-        const bool linear = f == ColourFilter::kLinear;
+        const bool linear = f == ColourFilter::kInterpolated;
         SCOPED_TRACE(std::string(p == Projection::kParallel ? "parallel" : "perspective") +
                      (linear ? " linear" : " nearest") + " azimuth " + std::to_string(azimuth));
         const Camera camera = viewer_test::small_camera(p, azimuth, 25);

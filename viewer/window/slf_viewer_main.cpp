@@ -70,7 +70,9 @@ class Viewer {
     if (std::sscanf(a.size.c_str(), "%d%c%d", &w, &x, &h) != 3 || w < 16 || h < 16 || w > 4096 || h > 4096)
       return InvalidArgument("--size: expected WxH with 16 <= W, H <= 4096");
     if (a.demo == !a.input.empty()) return InvalidArgument("give a FILE.slf or --demo (one of them)");
-    if (a.filter != "nearest" && a.filter != "linear") return InvalidArgument("--filter: nearest or linear");
+    // "linear" is the old spelling (slf 1.0) of interpolated, as in `slf view --filter`.
+    if (a.filter != "nearest" && a.filter != "interpolated" && a.filter != "linear")
+      return InvalidArgument("--filter: nearest or interpolated");
     if (a.demo) {
       SLF_ASSIGN_OR_RETURN(LoadedField f, make_demo_field(PositionalBase::kOctahedron, 5, 4, a.threads));
       field_ = std::make_unique<LoadedField>(std::move(f));
@@ -87,7 +89,7 @@ class Viewer {
       meshes_.push_back(std::move(shaded));
     }
     SLF_ASSIGN_OR_RETURN(backend_, make_osmesa_backend());
-    filter_ = a.filter == "linear" ? ColourFilter::kLinear : ColourFilter::kNearest;
+    filter_ = a.filter == "nearest" ? ColourFilter::kNearest : ColourFilter::kInterpolated;
     camera_.width = w;
     camera_.height = h;
     reset_camera(a.parallel);
@@ -188,7 +190,7 @@ class Viewer {
   void key(int k) {
     Status s;
     switch (k) {
-      case GLFW_KEY_N: filter_ = filter_ == ColourFilter::kLinear ? ColourFilter::kNearest : ColourFilter::kLinear; break;
+      case GLFW_KEY_N: filter_ = filter_ == ColourFilter::kInterpolated ? ColourFilter::kNearest : ColourFilter::kInterpolated; break;
       case GLFW_KEY_P: {
         const bool parallel = camera_.projection != Projection::kParallel;
         const double az = camera_.azimuth_deg, el = camera_.elevation_deg;
@@ -222,7 +224,7 @@ class Viewer {
     std::snprintf(line, sizeof line, "lookup %.1f ms + drawing %.1f ms = %.1f ms | %s %s | LOD %d%s%s | az %.1f el %.1f",
                   1e3 * t.cpu_seconds(), 1e3 * t.draw_seconds, 1e3 * t.total_seconds(),
                   camera_.projection == Projection::kParallel ? "parallel" : "perspective",
-                  filter_ == ColourFilter::kLinear ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
+                  filter_ == ColourFilter::kInterpolated ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
                   gpu_ ? " | GPU decode" : "", meshes_.empty() ? "" : (meshes_on_ ? " | meshes" : " | meshes off"),
                   camera_.azimuth_deg, camera_.elevation_deg);
     status_ = message_.empty() ? line : std::string(line) + " | " + message_;
@@ -277,7 +279,7 @@ class Viewer {
     std::printf("screenshot %s: azimuth %.6g elevation %.6g distance %.6g ortho-height %.6g %s %s lod %d%s\n",
                 path.c_str(), camera_.azimuth_deg, camera_.elevation_deg, camera_.distance, camera_.ortho_height,
                 camera_.projection == Projection::kParallel ? "parallel" : "perspective",
-                filter_ == ColourFilter::kLinear ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
+                filter_ == ColourFilter::kInterpolated ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
                 gpu_ ? " gpu" : "");
     std::printf("status: %s\n", status_.c_str());
     std::fflush(stdout);
@@ -388,7 +390,7 @@ int main(int argc, char** argv) {
   app.add_option("--distance", a.distance, "Start distance (default: the fit of `slf view`)");
   app.add_option("--fov", a.fov, "Perspective vertical field of view, degrees")->capture_default_str();
   app.add_flag("--parallel", a.parallel, "Start in parallel projection");
-  app.add_option("--filter", a.filter, "nearest or linear")->capture_default_str();
+  app.add_option("--filter", a.filter, "nearest or interpolated (linear: the old spelling, until slf 1.1)")->capture_default_str();
   app.add_option("--mesh", a.meshes, "Polygon mesh drawn with the field, in world coordinates (M toggles)");
   app.add_option("--lod", a.lod, "Start level of detail (0..3)")->check(CLI::Range(0, 3));
   app.add_flag("--gpu-decode", a.gpu, "Start with GPU decoding (G toggles)");
