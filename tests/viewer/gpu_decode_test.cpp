@@ -102,8 +102,8 @@ void compare_paths(const Case& c) {
   // Levels of detail: the GPU reads the same coarse samples as FieldLevelOfDetail.
   auto& reader = static_cast<ReaderColourSource&>(*loaded->source);
   for (int m = 1; m <= reader.max_level_of_detail(); ++m)
-    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kLinear}) {
-      SCOPED_TRACE("level of detail " + std::to_string(m) + (f == ColourFilter::kLinear ? " linear" : " nearest"));
+    for (ColourFilter f : {ColourFilter::kNearest, ColourFilter::kInterpolated}) {
+      SCOPED_TRACE("level of detail " + std::to_string(m) + (f == ColourFilter::kInterpolated ? " linear" : " nearest"));
       ASSERT_TRUE(reader.set_level_of_detail(m).ok());
       ASSERT_TRUE((*decoder)->set_level_of_detail(m).ok());
       const Camera camera = viewer_test::small_camera(Projection::kPerspective, 75, 15);
