@@ -81,7 +81,7 @@ StatusOr<PixelScore> score_per_pixel(const Field& field, const MeshIntersector* 
                                      const Views& views, int threads, const fs::path& first_view_png) {
   DepthCorrectedRenderer renderer(field, proxy, threads);
   DepthCorrectOptions options;
-  options.filter = ColourFilter::kLinear;
+  options.filter = ColourFilter::kInterpolated;
   options.mode = mode;
   PixelScore out;
   out.score = {0, kPsnrCapDb};

@@ -73,7 +73,7 @@ InnerField& inner() {
 }
 
 RgbaImage render_dc(const Field& field, const MeshIntersector* proxy, const Camera& cam,
-                    ColourFilter filter = ColourFilter::kLinear, DepthCorrectStats* stats = nullptr,
+                    ColourFilter filter = ColourFilter::kInterpolated, DepthCorrectStats* stats = nullptr,
                     int threads = 2, bool occlusion = true,
                     DepthCorrectMode mode = DepthCorrectMode::kNearestRays) {
   DepthCorrectOptions o;
@@ -196,7 +196,7 @@ TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
   wall.triangles = {{0, 1, 2}};
   const MeshIntersector behind = intersector(wall);
   const double far = psnr_rgb(render_dc(field, &behind, cam), truth);
-  const double far_vertex = psnr_rgb(render_dc(field, &behind, cam, ColourFilter::kLinear, nullptr, 2, true,
+  const double far_vertex = psnr_rgb(render_dc(field, &behind, cam, ColourFilter::kInterpolated, nullptr, 2, true,
                                                DepthCorrectMode::kVertexDirections),
                                      truth);
   std::printf("proxy outside the sphere: %.2f dB, behind it: %.2f dB (vertex directions %.2f dB), plain %.2f dB\n",
