@@ -108,16 +108,23 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
     consider(walk);
     for (uint32_t nb : sel.neighbours[walk]) consider(nb);
   }
-  std::sort(candidates.begin(), candidates.begin() + count, [](const Candidate& a, const Candidate& b) {
+  // A total order, so the result does not depend on the sort. Only the best few are needed
+  // unless many are occluded: order the first kSortedFirst, and the rest only if the walk
+  // below gets there.
+  auto before = [](const Candidate& a, const Candidate& b) {
     if (a.penalty != b.penalty) return a.penalty < b.penalty;
     if (a.vertex != b.vertex) return a.vertex < b.vertex;
     return a.cell.row != b.cell.row ? a.cell.row < b.cell.row : a.cell.col < b.cell.col;
-  });
+  };
+  constexpr int kSortedFirst = 2 * (kSelectedRays + 1);
+  const int sorted = std::min(count, kSortedFirst);
+  std::partial_sort(candidates.begin(), candidates.begin() + sorted, candidates.begin() + count, before);
   // The kSelectedRays best unoccluded rays, and the next one's penalty as the ULR threshold.
   const double tolerance = occluder ? kOcclusionTolerance * occluder->scale() : 0.0;
   std::array<const Candidate*, kSelectedRays + 1> chosen{};
   int kept = 0;
   for (int i = 0; i < count && kept <= kSelectedRays; ++i) {
+    if (i == sorted) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
     const Candidate& cand = candidates[size_t(i)];
     if (occluder) {
       const glm::dvec3 p = d.centre + d.radius * sel.unit_vertices[cand.vertex];
