@@ -460,7 +460,10 @@ def validate(path) -> List[Issue]:
     """Checks the file at ``path`` against spec/slf.md with the independent validator behind
     ``slf validate`` (spec/validator.md). Returns its issues (empty: the file is valid; warnings
     alone leave it valid). Raises :class:`Error` only when the file cannot be read."""
-    v = _capi.validate_lib()
+    try:
+        v = _capi.validate_lib()
+    except ImportError as e:  # a call's failure, not the import's: the reader itself works
+        raise Error(ErrorCode.UNSUPPORTED, str(e)) from None
     text = ctypes.c_void_p()
     rc = v.slf_validate_json(os.fsencode(path), ctypes.byref(text))
     if rc != 0:

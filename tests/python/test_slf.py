@@ -203,6 +203,26 @@ def test_validate(sample_path, tmp_path):
     assert e.value.code == slf.ErrorCode.IO and "missing.slf" in e.value.message
 
 
+def test_validate_without_its_library_raises_the_one_error_type(sample_path, tmp_path):
+    # Nowhere to find libslf_validate.so.1 (an empty SLF_LIBRARY_DIR and package folder; no
+    # system-wide copy on a test machine): the call fails as slf.Error, the reader goes on. In a
+    # fresh process: dlopen would return a copy this one has loaded already.
+    code = ("import sys, slf, slf._capi\n"
+            "slf._capi._HERE = sys.argv[2]\n"
+            "try:\n"
+            "    slf.validate(sys.argv[1])\n"
+            "except slf.Error as e:\n"
+            "    print(e.code.name, e.message)\n"
+            "print(slf.open(sys.argv[1]).sphere(0).shape)\n")
+    env = dict(os.environ, SLF_LIBRARY_DIR=str(tmp_path))
+    if "SLF_LIBRARY_DIR" in os.environ:  # the reader itself from where this run finds it
+        os.symlink(os.path.join(os.environ["SLF_LIBRARY_DIR"], "libslf.so.1"), tmp_path / "libslf.so.1")
+    out = subprocess.run([sys.executable, "-c", code, sample_path, str(tmp_path)], env=env, check=True,
+                         capture_output=True, text=True).stdout.splitlines()
+    assert out[0].startswith("UNSUPPORTED ") and "libslf_validate.so.1" in out[0]
+    assert out[1] == "(32, 64, 3)"
+
+
 def test_the_example_writes_a_png_of_the_view(sample_path, tmp_path):
     out = tmp_path / "view.png"
     subprocess.run([sys.executable, EXAMPLE, sample_path, str(out), "48"], check=True, capture_output=True)
