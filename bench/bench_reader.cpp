@@ -9,6 +9,7 @@
 #include <ctime>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "format/container/field_writer.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
+#include "slf.h"
 #include "slf/field.h"
 
 namespace {
@@ -189,6 +191,101 @@ void BM_Open(benchmark::State& state) {
   state.counters["file_bytes"] = double(std::filesystem::file_size(f.path));
 }
 BENCHMARK(BM_Open)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
+
+// Whole directional spheres (Field::decode_sphere and the C API's slf_decode_sphere) against
+// decoding the units that hold them with Field::decode_unit, in the same run, at directional
+// levels 4-8 (octahedron level 1: 18 spheres; 3 units at level 4, 576 at level 8). Counters:
+// `samples_per_s` (sphere samples returned), `unit_samples_per_s` (the baseline: unit pixels
+// decoded, padding slots included), `vs_decode_unit` = the first over the second.
+struct SphereFixture {
+  std::string path;
+  std::unique_ptr<Field> field;
+  double unit_ns_per_sample = 0;  // Field::decode_unit over every unit, per pixel
+  ~SphereFixture() {
+    std::error_code ignored;
+    if (!path.empty()) std::filesystem::remove(path, ignored);
+  }
+};
+
+const SphereFixture& sphere_fixture(int level) {
+  static std::map<int, SphereFixture> made;
+  auto it = made.find(level);
+  if (it != made.end()) return it->second;
+  SphereFixture& x = made[level];
+  x.path = (std::filesystem::temp_directory_path() /
+            ("slf-bench-sphere-" + std::to_string(::getpid()) + "-" + std::to_string(level) + ".slf")).string();
+  FieldDescription d;
+  d.positional_level = 1;
+  d.directional_level = level;
+  d.group_size = 4;
+  d.vertex_count = uint64_t(positional_vertex_count(d.positional_base, d.positional_level));
+  const auto layout = *UnitLayout::Create(level, int64_t(d.vertex_count));
+  const int w = layout.sphere_width(), h = layout.sphere_height();
+  std::vector<uint8_t> sphere(size_t(w) * size_t(h) * 3);
+  auto fill = [&](int64_t v) -> const uint8_t* {
+    for (int r = 0; r < h; ++r)
+      for (int c = 0; c < w; ++c)
+        for (int k = 0; k < 3; ++k)
+          sphere[(size_t(r) * size_t(w) + size_t(c)) * 3 + size_t(k)] = uint8_t(
+              128 + 100 * std::sin(0.05 * r + 0.3 * double(v) + k) * std::cos(0.04 * c - 0.2 * double(v)));
+    return sphere.data();
+  };
+  auto writer = FieldWriter::Create(x.path, d, {});
+  if (!writer.ok()) std::abort();
+  EncodeOptions eo;
+  eo.kmeans_iterations = 2;
+  for (int64_t u = 0; u < layout.unit_count(); u += d.group_size) {
+    std::vector<UnitImage> units;
+    for (int64_t k = u; k < std::min<int64_t>(layout.unit_count(), u + d.group_size); ++k)
+      units.push_back(*layout.gather_unit(k, 3, fill));
+    if (!(*writer)->add_group(*encode_group(units, eo)).ok()) std::abort();
+  }
+  if (!(*writer)->finish().ok()) std::abort();
+  x.field = std::move(Field::Open(x.path)).value();
+  if (!x.field->verify_all().ok()) std::abort();
+  double best = 1e300;
+  for (int rep = 0; rep < 3; ++rep) {
+    const double start = cpu_ns();
+    for (uint64_t u = 0; u < x.field->unit_count(); ++u) benchmark::DoNotOptimize(x.field->decode_unit(u)->pixels.data());
+    best = std::min(best, cpu_ns() - start);
+  }
+  x.unit_ns_per_sample = best / (double(x.field->unit_count()) * kUnitPixels);
+  return x;
+}
+
+void BM_DecodeSphere(benchmark::State& state) {
+  const int level = int(state.range(0));
+  const bool c_api = state.range(1) != 0;
+  const SphereFixture& f = sphere_fixture(level);
+  const Field& field = *f.field;
+  slf_field* handle = nullptr;
+  if (c_api && slf_open(f.path.c_str(), nullptr, &handle) != SLF_OK) {
+    state.SkipWithError(slf_last_error_message());
+    return;
+  }
+  const size_t bytes = size_t(sphere_samples(level)) * 3;
+  std::vector<uint8_t> out(bytes);
+  double ns = 0;
+  uint64_t vertex = 0;
+  for (auto _ : state) {
+    const double start = cpu_ns();
+    if (c_api) {
+      if (slf_decode_sphere(handle, vertex, out.data(), out.size()) != SLF_OK) std::abort();
+      benchmark::DoNotOptimize(out.data());
+    } else {
+      benchmark::DoNotOptimize(field.decode_sphere(vertex)->data());
+    }
+    ns += cpu_ns() - start;
+    vertex = (vertex + 1) % field.vertex_count();
+  }
+  if (handle) slf_close(handle);
+  const double samples = double(state.iterations()) * double(sphere_samples(level));
+  state.counters["samples_per_s"] = samples / (ns * 1e-9);
+  state.counters["unit_samples_per_s"] = 1e9 / f.unit_ns_per_sample;
+  state.counters["vs_decode_unit"] = (samples / ns) * f.unit_ns_per_sample;
+  state.SetLabel(std::string(c_api ? "slf_decode_sphere" : "Field::decode_sphere") + ", level " + std::to_string(level));
+}
+BENCHMARK(BM_DecodeSphere)->ArgsProduct({{4, 5, 6, 7, 8}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // The checksum that dominates opening a big file (every chunk's CRC-32C is verified): the
 // SSE4.2 instruction against slicing-by-8 on the same 4 MiB, ratio to software in this run.

@@ -38,6 +38,7 @@ struct ConvertArgs {
   double key_threshold = 0.06;
   int cameras_per_ray = 4, refine_steps = 8, hull_resolution = 96;
   bool no_occlusion = false, no_proxy_chunk = false, no_depth_maps = false;
+  MeshStorageArgs mesh_storage;
   std::vector<std::string> hold_out;
 };
 
@@ -88,6 +89,8 @@ int run_convert(const ConvertArgs& a) {
   o.zstd = !a.no_zstd;
   o.zstd_level = a.zstd_level;
   o.unit_frame_groups = a.unit_frames;
+  o.mesh_encoding = a.mesh_storage.encoding();
+  o.store_generated_mesh = !a.mesh_storage.omit;
   o.rgba = a.rgba;
   o.colour_space = a.linear ? ColourSpace::kLinear : ColourSpace::kSrgb;
   o.threads = a.threads;
@@ -243,6 +246,7 @@ std::function<int()> setup_convert(CLI::App& sub) {
                "Framed unit data (format 1.1, spec/slf.md section 8.1): the unit data as independent frames of N "
                "groups each, so a reader decodes only the frames it touches; 0: one frame (format 1.0)")
       ->check(CLI::Range(0, 1 << 20))->capture_default_str();
+  add_mesh_storage_options(g, a->mesh_storage);
   g.add_flag("--rgba", a->rgba, "RGBA8 field (straight alpha; uncovered rays get the background's alpha, 0 by default)");
   g.add_flag("--linear", a->linear, "Mark the values as linear (default: sRGB-encoded, as image files hold them)");
   auto& s = *sub.add_option_group("Sampling", "Resampling the source");

@@ -22,6 +22,7 @@ namespace slf::cli {
 namespace {
 
 struct RenderSceneOptions {
+  MeshStorageArgs mesh_storage;
   std::string scene_path;
   std::string builtin;
   bool phantom = false;
@@ -203,6 +204,8 @@ int run(const RenderSceneOptions& o) {
       bo.radius = o.radius;
     }
     bo.rgba = o.rgba;
+    bo.mesh_encoding = o.mesh_storage.encoding();
+    bo.store_generated_mesh = !o.mesh_storage.omit;
     bo.metadata.push_back({"source", builtin.empty() ? o.scene_path : "built-in scene " + builtin});
     bo.metadata.push_back({"sampling", "exact rays from slf render-scene"});
     // The scene's own surface is the exact depth proxy, so an exact-ray field renders sharp
@@ -285,6 +288,7 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--radius", o->radius,
                  "With --slf: positional sphere radius about the origin (default: from the scene's bounds); "
                  "1e-15 to 1e15")->check(radius_range());
+  add_mesh_storage_options(sub, o->mesh_storage, "With --slf: ");
   sub.add_flag("--rgba", o->rgba,
                "With --slf: 4 channels, straight alpha (rays that see nothing have alpha 0), so the field "
                "composites over other geometry in hybrid views");

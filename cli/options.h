@@ -13,6 +13,7 @@
 
 #include "converters/text_tokens.h"
 #include "format/container/field_description.h"
+#include "format/container/mesh_chunk.h"
 #include "format/core/status.h"
 #include "viewer/render_backend.h"
 
@@ -29,6 +30,25 @@ inline CLI::Validator radius_range() {
         return "radius " + text + " is outside [1e-15, 1e15] (the bounds of spec/slf.md)";
       },
       "RADIUS in [1e-15, 1e15]");
+}
+
+// How a command that writes a field stores its meshes (spec/slf.md sections 3 and 6):
+// `--mesh-coding raw|draco` and `--omit-mesh`. The same two options on every such command.
+struct MeshStorageArgs {
+  std::string coding = "draco";
+  bool omit = false;
+  MeshEncoding encoding() const { return coding == "raw" ? MeshEncoding::kRaw : MeshEncoding::kDraco; }
+};
+template <typename Group>
+inline void add_mesh_storage_options(Group& g, MeshStorageArgs& a, const std::string& prefix = "") {
+  g.add_option("--mesh-coding", a.coding,
+               prefix + "How the positional mesh and the depth proxy are stored: raw f32/u32 (readable without "
+                        "Draco) or Draco (smaller)")
+      ->check(CLI::IsMember({"raw", "draco"}))
+      ->capture_default_str();
+  g.add_flag("--omit-mesh", a.omit,
+             prefix + "Leave the generated positional mesh out of the file: readers regenerate it from the base and "
+                      "level (format 1.1, required feature bit 1; readers of 1.0 refuse such files)");
 }
 
 // Camera indices "U,V" (`--hold-out`, `--only`), each a whole number in 0..65535 (no slab

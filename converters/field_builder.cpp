@@ -99,7 +99,8 @@ std::vector<uint8_t> serialise_plan(const Plan& plan, int shard_index, int shard
   for (const auto* c : {&plan.writer.units, &plan.writer.index, &plan.writer.tables, &plan.writer.mesh,
                         &plan.writer.metadata, &plan.writer.proxy})
     put_compression(w, *c);
-  w.u8(uint8_t(plan.writer.mesh_encoding));
+  // Bit 7: the generated mesh is left out (WriterOptions::store_generated_mesh false).
+  w.u8(uint8_t(uint8_t(plan.writer.mesh_encoding) | (plan.writer.store_generated_mesh ? 0 : 0x80)));
   w.u32(plan.writer.unit_frame_units);
   w.u32(uint32_t(shard_index));
   w.u32(uint32_t(shard_count));
@@ -265,6 +266,8 @@ StatusOr<Plan> make_plan(const BuildOptions& o, const glm::dvec3& centre, double
   if (o.zstd) plan.writer = WriterOptions::all_zstd(o.zstd_level);
   if (o.unit_frame_groups < 0 || o.unit_frame_groups > 1 << 20)
     return InvalidArgument("unit frames must be 0..2^20 groups, got " + std::to_string(o.unit_frame_groups));
+  plan.writer.mesh_encoding = o.mesh_encoding;
+  plan.writer.store_generated_mesh = o.store_generated_mesh;
   if (o.proxy) {
     auto chunk = container::encode_proxy_chunk(*o.proxy, o.proxy_origin, plan.writer.mesh_encoding);
     if (!chunk.ok()) return chunk.status().with_context("depth proxy");
@@ -573,9 +576,11 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
     c->zstd = r.u8() != 0;
     c->level = int32_t(r.u32());
   }
-  uint8_t mesh_encoding = r.u8();
+  const uint8_t mesh_byte = r.u8();
+  const uint8_t mesh_encoding = mesh_byte & 0x7F;
   if (mesh_encoding > 1) return FormatError("'" + shards[0].reader.path() + "': bad mesh encoding");
   plan.writer.mesh_encoding = MeshEncoding(mesh_encoding);
+  plan.writer.store_generated_mesh = (mesh_byte & 0x80) == 0;
   plan.writer.unit_frame_units = r.u32();
   r.bytes(32);
   uint32_t meta = r.u32();

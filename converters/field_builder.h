@@ -14,6 +14,7 @@
 
 #include "converters/source/radiance_source.h"
 #include "format/container/field_description.h"
+#include "format/container/mesh_chunk.h"
 #include "format/container/proxy.h"
 #include "format/core/progress.h"
 #include "format/core/status.h"
@@ -37,6 +38,8 @@ struct BuildOptions {
   // Framed unit data (spec/slf.md section 8.1): UDAT as independent frames of this many
   // groups, so a reader decodes only the frames its lookups touch. 0: one frame (format 1.0).
   int unit_frame_groups = 0;
+  MeshEncoding mesh_encoding = MeshEncoding::kDraco;  // PMSH and prxy: raw or Draco
+  bool store_generated_mesh = true;  // false: no PMSH, readers regenerate it (format 1.1)
 
   // Positional sphere. Unset values are derived from the source's bounds(): the centre of
   // the box and radius = half its diagonal (the smallest sphere about the centre that

@@ -24,6 +24,7 @@ constexpr int kChunkCount = 1012;
 constexpr int kTableEnd = 1013;
 constexpr int kTableOffset = 1014;
 constexpr int kTableCrc = 1015;
+constexpr int kFeatureVersion = 1016;
 
 // 2xxx: chunk table and chunk bytes (sections 2 and 4)
 constexpr int kChunkTypeLetters = 2001;
@@ -108,6 +109,8 @@ constexpr int kMeshNotClosed = 6011;
 constexpr int kMeshOrientation = 6012;
 constexpr int kMeshNotGenerated = 6013;
 constexpr int kMeshLimit = 6014;
+constexpr int kMeshOmittedPresent = 6015;
+constexpr int kMeshOmittedExplicit = 6016;
 
 // 7xxx: meta metadata (section 10)
 constexpr int kMetaOverrun = 7001;
@@ -165,6 +168,7 @@ inline constexpr IssueKind kRows[] = {
     {c::kTableEnd, S::kFatal, "table_end", "table_offset + 40 * chunk_count is not file_size"},
     {c::kTableOffset, S::kFatal, "table_offset", "table_offset is below 64 or not a multiple of 8"},
     {c::kTableCrc, S::kFatal, "table_crc", "table_crc does not match the chunk table"},
+    {c::kFeatureVersion, S::kError, "feature_version", "a required-feature bit in a file of an older minor version than the bit's"},
 
     {c::kChunkTypeLetters, S::kError, "chunk_type", "chunk type is not four ASCII letters"},
     {c::kChunkCoding, S::kError, "chunk_coding", "chunk coding is not 0 (none) or 1 (zstd)"},
@@ -177,7 +181,7 @@ inline constexpr IssueKind kRows[] = {
     {c::kChunkCrc, S::kError, "chunk_crc", "chunk crc does not match its stored bytes"},
     {c::kRawLengthUncoded, S::kError, "raw_length_uncoded", "coding 0 but raw_length differs from stored_length"},
     {c::kZstdEmpty, S::kError, "zstd_empty", "coding 1 with raw_length 0"},
-    {c::kUnknownCritical, S::kError, "unknown_critical", "critical chunk type unknown to version 1.0"},
+    {c::kUnknownCritical, S::kError, "unknown_critical", "critical chunk type unknown to version 1.1"},
     {c::kUnknownAncillary, S::kWarning, "unknown_ancillary", "ancillary chunk type unknown (skipped)"},
     {c::kDuplicateChunk, S::kError, "duplicate_chunk", "a chunk type that may appear once appears again"},
     {c::kMissingChunk, S::kError, "missing_chunk", "a required chunk is absent"},
@@ -244,6 +248,8 @@ inline constexpr IssueKind kRows[] = {
     {c::kMeshOrientation, S::kError, "mesh_orientation", "a triangle faces inward, or the mesh is not star-shaped about the origin"},
     {c::kMeshNotGenerated, S::kError, "mesh_not_generated", "kind 0 but the vertices are not the generated sphere's"},
     {c::kMeshLimit, S::kError, "mesh_limit", "mesh counts exceed the validator's limits: not decoded"},
+    {c::kMeshOmittedPresent, S::kError, "mesh_omitted_present", "required feature bit 1 (mesh omitted) but a PMSH chunk is present"},
+    {c::kMeshOmittedExplicit, S::kError, "mesh_omitted_explicit", "required feature bit 1 (mesh omitted) with an explicit mesh (kind 1)"},
 
     {c::kMetaOverrun, S::kError, "meta_overrun", "a metadata record runs past the chunk"},
     {c::kMetaTrailing, S::kError, "meta_trailing", "bytes after the last metadata record"},

@@ -38,8 +38,10 @@ constexpr uint64_t kEntryBytes = 40;
 constexpr uint64_t kMaxChunks = 65536;
 constexpr uint32_t kZstdMagic = 0xFD2FB528u;
 constexpr int kZstdWindowLogMax = 27;  // 128 MiB decoder window at most
-constexpr uint16_t kKnownVersionMinor = 1;  // 1.1: framed unit data
+constexpr uint16_t kKnownVersionMinor = 1;  // 1.1: framed unit data, generated mesh omitted
 constexpr uint64_t kFramedUnitsBit = 1;     // required feature bit 0 (spec/slf.md section 8.1)
+constexpr uint64_t kMeshOmittedBit = 2;     // required feature bit 1 (spec/slf.md section 3.1)
+constexpr uint16_t kVersionMinorGeneratedMeshOmitted = 1;
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -173,9 +175,15 @@ class Checker {
     if (header_size != kHeaderBytes) add(c::kHeaderSize, 12, "header_size is " + to_string(header_size) + ", expected 64");
     const uint64_t required = load_u64le(file_ + 16);
     framed_units_ = (required & kFramedUnitsBit) != 0;
-    if (required & ~kFramedUnitsBit)
+    mesh_omitted_ = (required & kMeshOmittedBit) != 0;
+    if (required & ~(kFramedUnitsBit | kMeshOmittedBit))
       add(c::kRequiredFeatures, 16,
-          "required_features is " + to_string(required) + ": only bit 0 (framed unit data) is defined in 1.1");
+          "required_features is " + to_string(required) +
+              ": only bits 0 (framed unit data) and 1 (generated mesh omitted) are defined in 1.1");
+    if (mesh_omitted_ && version_minor_ < kVersionMinorGeneratedMeshOmitted)
+      add(c::kFeatureVersion, 16,
+          "required feature bit 1 (generated mesh omitted) in a version 1." + to_string(version_minor_) +
+              " file: the bit belongs to 1.1");
     const uint64_t compatible = load_u64le(file_ + 24);
     if (compatible != 0)
       add(c::kCompatibleFeatures, 24, "compatible_features is " + to_string(compatible) + " (writers write 0)");
@@ -387,7 +395,10 @@ class Checker {
     if (!fdsc) missing("FDSC");
     if (!uidx) missing("UIDX");
     if (!udat) missing("UDAT");
-    if (!pmsh) missing("PMSH");
+    if (!pmsh && !mesh_omitted_) missing("PMSH");
+    if (pmsh && mesh_omitted_)
+      add(c::kMeshOmittedPresent, pmsh->entry_offset,
+          "chunk 'PMSH' present although required feature bit 1 says the generated mesh is omitted");
     if (framed_units_ && !ufrm)
       add(c::kUnitFrames, 16, "required feature bit 0 (framed unit data) is set but there is no 'UFRM' chunk");
     if (!framed_units_ && ufrm)
@@ -399,6 +410,9 @@ class Checker {
       if (d.vq == 1 && !ctab) missing("CTAB");
       if (d.vq == 0 && ctab) add(c::kUnexpectedColourTables, ctab->entry_offset, "chunk 'CTAB' present although vq = 0");
     }
+    if (mesh_omitted_ && d.present && d.kind == 1)
+      add(c::kMeshOmittedExplicit, 16,
+          "required feature bit 1 (generated mesh omitted) with positional_kind 1: an explicit mesh must be stored");
     if (meta) check_metadata(*meta);
     if (pmsh && d.present) check_mesh(*pmsh, d);
     if (prxy) check_proxy(*prxy);
@@ -1008,53 +1022,36 @@ class Checker {
     }
     if (!indices_ok) return;
 
-    // Closed and consistently wound: every directed edge once, and its reverse once.
-    std::vector<uint64_t> edges;
-    edges.reserve(3 * ts.size());
-    for (const auto& tri : ts)
-      for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(tri[k]) * v + tri[(k + 1) % 3]);
-    std::sort(edges.begin(), edges.end());
-    for (size_t i = 0; i < edges.size(); ++i) {
-      const uint64_t a = edges[i] / v, b = edges[i] % v;
-      const bool repeated = i + 1 < edges.size() && edges[i + 1] == edges[i];
-      const bool reverse = std::binary_search(edges.begin(), edges.end(), b * v + a);
-      if (repeated || !reverse) {
+    // Closed and consistently wound, outward and star-shaped: the rules of spec/slf.md
+    // section 6, checked by the same function the reader uses.
+    std::vector<glm::dvec3> points(vs.size());
+    for (uint64_t i = 0; i < v; ++i) points[i] = {vs[i][0], vs[i][1], vs[i][2]};
+    if (!vertices_ok) {
+      // Zero or non-finite vertices: only the topology can be checked.
+      for (auto& p : points) p = {1, 0, 0};
+    }
+    const MeshShapeFault f = find_mesh_shape_fault(points, ts);
+    switch (f.kind) {
+      case MeshShapeFault::kNone: break;
+      case MeshShapeFault::kRepeatedEdge:
+      case MeshShapeFault::kOpenEdge:
         add(c::kMeshNotClosed, at(e, 16),
-            "PMSH edge " + to_string(a) + " -> " + to_string(b) +
-                (repeated ? " is used by two triangles with the same winding" : " has no opposite edge (open mesh)"));
-        return;
-      }
+            "PMSH edge " + to_string(f.from) + " -> " + to_string(f.to) +
+                (f.kind == MeshShapeFault::kRepeatedEdge ? " is used by two triangles with the same winding"
+                                                         : " has no opposite edge (open mesh)"));
+        break;
+      case MeshShapeFault::kInward:
+        if (vertices_ok)
+          add(c::kMeshOrientation, triangle_at(f.triangle),
+              "PMSH triangle " + to_string(f.triangle) + " is clockwise or flat seen from outside");
+        break;
+      case MeshShapeFault::kNotStarShaped:
+        if (vertices_ok)
+          add(c::kMeshOrientation, at(e, 16),
+              "PMSH triangles cover the sphere " + std::to_string(f.coverings) +
+                  " times seen from the origin (not star-shaped)");
+        break;
     }
-    if (!vertices_ok) return;
-    // Outward and star-shaped about the origin: each triangle seen from the origin winds
-    // positively, and the solid angles add up to one covering of the sphere.
-    double total = 0;
-    for (uint64_t i = 0; i < ts.size(); ++i) {
-      double p[3][3];
-      for (int k = 0; k < 3; ++k)
-        for (int j = 0; j < 3; ++j) p[k][j] = vs[ts[i][k]][j];
-      const double det = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
-                         p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
-                         p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
-      if (!(det > 0)) {
-        add(c::kMeshOrientation, triangle_at(i),
-            "PMSH triangle " + to_string(i) + " is clockwise or flat seen from outside");
-        return;
-      }
-      double len[3], dot01 = 0, dot12 = 0, dot20 = 0;
-      for (int k = 0; k < 3; ++k) len[k] = std::sqrt(p[k][0] * p[k][0] + p[k][1] * p[k][1] + p[k][2] * p[k][2]);
-      for (int j = 0; j < 3; ++j) {
-        dot01 += p[0][j] * p[1][j];
-        dot12 += p[1][j] * p[2][j];
-        dot20 += p[2][j] * p[0][j];
-      }
-      const double denom = len[0] * len[1] * len[2] + dot01 * len[2] + dot12 * len[0] + dot20 * len[1];
-      total += 2 * std::atan2(det, denom);
-    }
-    const double coverings = total / (4 * M_PI);
-    if (!(std::fabs(coverings - 1) < 1e-6))
-      add(c::kMeshOrientation, at(e, 16),
-          "PMSH triangles cover the sphere " + std::to_string(coverings) + " times seen from the origin (not star-shaped)");
   }
 
   void check_metadata(const Entry& e) {
@@ -1147,6 +1144,7 @@ class Checker {
   std::map<int, size_t> per_code_;
   uint16_t version_minor_ = 0;
   bool framed_units_ = false;  // required feature bit 0
+  bool mesh_omitted_ = false;  // required feature bit 1: no PMSH, the mesh is regenerated
   uint64_t end_ = 0;
   uint64_t table_offset_ = 0;
   uint32_t chunk_count_ = 0;

@@ -376,6 +376,31 @@ struct IncrementalOp {
   }
 };
 
+// One 8 x 8 block (LL3 node (bi, bj)) from its 64 coefficients, through the tree: level 3
+// gives its 2 x 2 children, level 2 their 4 x 4, level 1 the 8 x 8 pixels. The sums are those
+// of decode_pixel in another order of the same integer additions: identical results.
+template <int CH, bool VQ, RankMethod R>
+struct BlockOp {
+  static void run(const UnitView& u, int bi, int bj, uint8_t* out, size_t stride) {
+    int32_t avg[4];
+    fetch<CH, VQ, R, true>(u, bi, bj, avg);
+    int32_t l3[4][4];
+    children<CH, VQ, R>(u, 3, bi, bj, avg, l3);
+    int32_t l2[4][4][4];  // [level-3 child][its child][channel]
+    for (int k = 0; k < 4; ++k) children<CH, VQ, R>(u, 2, 2 * bi + (k >> 1), 2 * bj + (k & 1), l3[k], l2[k]);
+    for (int y = 0; y < 4; ++y) {
+      for (int x = 0; x < 4; ++x) {
+        int32_t px[4][4];
+        children<CH, VQ, R>(u, 1, 4 * bi + y, 4 * bj + x, l2[(y >> 1) * 2 + (x >> 1)][(y & 1) * 2 + (x & 1)], px);
+        for (int q = 0; q < 4; ++q) {
+          uint8_t* dst = out + size_t(2 * y + (q >> 1)) * stride + size_t(2 * x + (q & 1)) * CH;
+          for (int c = 0; c < CH; ++c) dst[c] = clamp_byte(px[q][c]);
+        }
+      }
+    }
+  }
+};
+
 std::string at_subblock(int sb) {
   return "subblock " + std::to_string(sb) + " (row " + std::to_string(sb / kSubblocksPerRow) +
          ", col " + std::to_string(sb % kSubblocksPerRow) + ")";
@@ -538,6 +563,19 @@ void decode_unit(const UnitView& u, uint8_t* out) {
     }
   }
   codec::inverse_haar(coeffs.data(), ch, out);
+}
+
+void decode_region(const UnitView& u, int row0, int col0, int rows, int cols, uint8_t* out, size_t stride) {
+  const size_t ch = size_t(u.channels);
+  if ((row0 | col0 | rows | cols) % kSubblockSize != 0) {
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) decode_pixel(u, row0 + r, col0 + c, out + size_t(r) * stride + size_t(c) * ch);
+    return;
+  }
+  for (int r = 0; r < rows; r += kSubblockSize)
+    for (int c = 0; c < cols; c += kSubblockSize)
+      dispatch<BlockOp>(u, RankMethod::kPopcount, (row0 + r) / kSubblockSize, (col0 + c) / kSubblockSize,
+                        out + size_t(r) * stride + size_t(c) * ch, stride);
 }
 
 double unit_alpha(const EncodedUnit& unit) { return double(unit.coefficient_count) / kUnitPixels; }

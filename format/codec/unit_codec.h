@@ -142,6 +142,15 @@ void decode_pixel_incremental(const UnitView& unit, int row, int col, PathCursor
 // Whole-unit reconstruction (kUnitPixels * channels bytes).
 void decode_unit(const UnitView& unit, uint8_t* out);
 
+// The pixels [row0, row0 + rows) x [col0, col0 + cols) of the unit, row r of the region at
+// out + r * out_row_stride (bytes), each pixel `channels` bytes. Identical to decode_unit's
+// pixels there. A region aligned to 8 x 8 (row0, col0, rows, cols multiples of 8) is
+// reconstructed an 8 x 8 block at a time from its 64 coefficients (1 average, 3 + 12 + 48
+// details), one fetch per pixel; other regions pixel by pixel (decode_pixel). The region must
+// lie inside the unit.
+void decode_region(const UnitView& unit, int row0, int col0, int rows, int cols, uint8_t* out,
+                   size_t out_row_stride);
+
 // The paper's alpha (coefficients kept / 16384) and beta (non-null subblocks / 256).
 double unit_alpha(const EncodedUnit& unit);
 double unit_beta(const EncodedUnit& unit);

@@ -17,7 +17,10 @@ namespace slf::container {
 
 inline constexpr std::array<uint8_t, 8> kSignature = {0x89, 'S', 'L', 'F', 0x0D, 0x0A, 0x1A, 0x0A};
 constexpr uint16_t kVersionMajor = 1;
+// The minor version a writer writes is the smallest whose features the file uses: 0, or 1
+// with a feature bit of 1.1 (spec/slf.md sections 3 and 12).
 constexpr uint16_t kVersionMinor = 0;
+constexpr uint16_t kVersionMinorGeneratedMeshOmitted = 1;
 constexpr uint64_t kHeaderSize = 64;
 constexpr uint64_t kChunkEntrySize = 40;
 constexpr uint64_t kFieldDescriptionSize = 256;
@@ -27,10 +30,13 @@ constexpr uint32_t kMaxChunkCount = 65536;
 // Required-feature bit 0 (version 1.1): UDAT is stored as independent frames indexed by UFRM
 // (spec/slf.md section 8.1), so one group of units decodes alone.
 constexpr uint64_t kFeatureFramedUnits = 1;
-constexpr uint64_t kKnownRequiredFeatures = kFeatureFramedUnits;
 constexpr uint16_t kVersionMinorFramedUnits = 1;  // the minor version that defines it
 constexpr uint64_t kUnitFramesHeadSize = 8;
 constexpr uint64_t kUnitFrameRecordSize = 16;
+// Required-feature bit 1 (version 1.1): a generated positional mesh (kind 0) is not stored;
+// there is no PMSH chunk and readers regenerate the mesh from FDSC's base and level.
+constexpr uint64_t kFeatureGeneratedMeshOmitted = 2;
+constexpr uint64_t kKnownRequiredFeatures = kFeatureFramedUnits | kFeatureGeneratedMeshOmitted;
 
 using ChunkType = std::array<char, 4>;
 inline constexpr ChunkType kUnitData = {'U', 'D', 'A', 'T'};

@@ -31,6 +31,9 @@ struct FieldWriter::Impl {
   bool finished = false;
   Status failure;  // sticky: once a write fails, the writer refuses everything
 
+  // PMSH is written unless the caller left a generated mesh out (WriterOptions).
+  bool stores_mesh() const { return options.store_generated_mesh; }
+
   Status check_group(const EncodedGroup& g) const;
   Status write_group(const EncodedGroup& g);
   Status write_spooled(ChunkType type, SpoolFile& spool, const ChunkCompression& c,
@@ -68,15 +71,20 @@ StatusOr<std::unique_ptr<FieldWriter>> FieldWriter::Create(const std::string& pa
   TriangleMesh generated;
   if (description.positional_kind == PositionalKind::kExplicitMesh) {
     if (!mesh) return InvalidArgument(where + "an explicit-mesh field needs its mesh");
-  } else if (!mesh) {
+  } else if (!mesh && impl->stores_mesh()) {
     SLF_ASSIGN_OR_RETURN(generated, make_positional_sphere(description.positional_base,
                                                            description.positional_level));
     mesh = &generated;
   }
-  if (mesh->vertices.size() != description.vertex_count)
+  if (mesh && mesh->vertices.size() != description.vertex_count)
     return InvalidArgument(where + "the mesh has " + std::to_string(mesh->vertices.size()) +
                            " vertices, the description says " + std::to_string(description.vertex_count));
-  SLF_ASSIGN_OR_RETURN(std::vector<uint8_t> mesh_bytes, encode_mesh_chunk(*mesh, options.mesh_encoding));
+  std::vector<uint8_t> mesh_bytes;
+  if (!options.store_generated_mesh && description.positional_kind == PositionalKind::kExplicitMesh)
+    return InvalidArgument(where + "an explicit mesh cannot be left out of the file (only a generated one)");
+  if (impl->stores_mesh()) {
+    SLF_ASSIGN_OR_RETURN(mesh_bytes, encode_mesh_chunk(*mesh, options.mesh_encoding));
+  }
   generated = {};
 
   SLF_ASSIGN_OR_RETURN(impl->file, AtomicFile::Create(path));
@@ -84,8 +92,10 @@ StatusOr<std::unique_ptr<FieldWriter>> FieldWriter::Create(const std::string& pa
   const std::array<uint8_t, kHeaderSize> zeros{};
   SLF_RETURN_IF_ERROR(impl->file->write(zeros.data(), zeros.size()));
   SLF_ASSIGN_OR_RETURN(impl->index, SpoolFile::Create());
-  SLF_ASSIGN_OR_RETURN(impl->mesh, SpoolFile::Create());
-  SLF_RETURN_IF_ERROR(impl->mesh->write(mesh_bytes.data(), mesh_bytes.size()));
+  if (impl->stores_mesh()) {
+    SLF_ASSIGN_OR_RETURN(impl->mesh, SpoolFile::Create());
+    SLF_RETURN_IF_ERROR(impl->mesh->write(mesh_bytes.data(), mesh_bytes.size()));
+  }
   if (description.vq) {
     SLF_ASSIGN_OR_RETURN(impl->tables, SpoolFile::Create());
   }
@@ -222,7 +232,7 @@ Status FieldWriter::finish() {
   if (m.frames.units_per_frame)
     SLF_RETURN_IF_ERROR(m.write_bytes(kUnitFrames, serialise_unit_frames(m.frames), m.options.index, entries));
   if (m.desc.vq) SLF_RETURN_IF_ERROR(m.write_spooled(kColourTables, *m.tables, m.options.tables, entries));
-  SLF_RETURN_IF_ERROR(m.write_spooled(kPositionalMesh, *m.mesh, m.options.mesh, entries));
+  if (m.stores_mesh()) SLF_RETURN_IF_ERROR(m.write_spooled(kPositionalMesh, *m.mesh, m.options.mesh, entries));
 
   FieldDescription& d = m.desc;
   d.unit_count = m.unit_count;
@@ -239,7 +249,11 @@ Status FieldWriter::finish() {
   Header h;
   if (m.frames.units_per_frame) {
     h.version_minor = kVersionMinorFramedUnits;
-    h.required_features = kFeatureFramedUnits;
+    h.required_features |= kFeatureFramedUnits;
+  }
+  if (!m.stores_mesh()) {
+    h.version_minor = kVersionMinorGeneratedMeshOmitted;
+    h.required_features |= kFeatureGeneratedMeshOmitted;
   }
   h.table_offset = m.file->size();
   h.chunk_count = uint32_t(entries.size());

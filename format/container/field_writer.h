@@ -35,6 +35,11 @@ struct WriterOptions {
   // by a UFRM chunk, so a reader decodes and verifies only the frames a lookup touches.
   // 0: one frame for the whole chunk, the version 1.0 layout.
   uint32_t unit_frame_units = 0;
+  // false: a generated positional mesh (kind 0) is left out of the file (no PMSH; required
+  // feature bit 1, version 1.1) and readers regenerate it. Readers of 1.0 cannot read such a
+  // file (they refuse the unknown feature bit), hence not the default. InvalidArgument with
+  // an explicit mesh, which cannot be regenerated.
+  bool store_generated_mesh = true;
 
   // Every chunk but FDSC through zstd at `level`.
   static WriterOptions all_zstd(int level) {

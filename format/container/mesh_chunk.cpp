@@ -217,6 +217,18 @@ StatusOr<std::vector<uint8_t>> encode(const TriangleMesh& mesh, MeshEncoding enc
 
 }  // namespace
 
+StatusOr<TriangleMesh> generated_mesh_as_stored(PositionalBase base, int level) {
+  SLF_ASSIGN_OR_RETURN(TriangleMesh mesh, make_positional_sphere(base, level));
+  for (glm::dvec3& v : mesh.vertices) {
+    // Through memory: GCC 12.2's SLP vectoriser drops the rounding of a double -> float ->
+    // double round trip done on x and y together (-O2 and up), leaving the doubles as they were.
+    volatile float f[3] = {float(v.x), float(v.y), float(v.z)};
+    v = glm::dvec3(f[0], f[1], f[2]);
+  }
+  canonicalise_triangles(mesh.triangles);
+  return mesh;
+}
+
 void canonicalise_triangles(std::vector<std::array<uint32_t, 3>>& triangles) {
   for (auto& t : triangles) {
     const int first = int(std::min_element(t.begin(), t.end()) - t.begin());

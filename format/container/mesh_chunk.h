@@ -55,6 +55,11 @@ struct MeshChunkCounts {
 StatusOr<MeshChunkCounts> parse_proxy_head(std::span<const uint8_t> bytes, const MeshChunkLimits& limits);
 StatusOr<ProxyMesh> decode_proxy_chunk(std::span<const uint8_t> bytes, const MeshChunkLimits& limits);
 
+// A generated positional mesh as a reader presents it whether it is stored (PMSH) or left out
+// (required feature bit 1, spec/slf.md section 3.1): the generated sphere's vertices rounded to
+// f32 and widened back, triangles in canonical order.
+StatusOr<TriangleMesh> generated_mesh_as_stored(PositionalBase base, int level);
+
 // Each triangle rotated so its smallest index is first (winding kept), then sorted.
 void canonicalise_triangles(std::vector<std::array<uint32_t, 3>>& triangles);
 

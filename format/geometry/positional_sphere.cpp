@@ -234,4 +234,55 @@ double mean_random_order_angle(const std::vector<glm::dvec3>& vertices, uint64_t
   return mean_consecutive_angle(shuffled);
 }
 
+MeshShapeFault find_mesh_shape_fault(const std::vector<glm::dvec3>& vs,
+                                     const std::vector<std::array<uint32_t, 3>>& ts) {
+  MeshShapeFault fault;
+  const uint64_t v = vs.size();
+  std::vector<uint64_t> edges;
+  edges.reserve(3 * ts.size());
+  for (const auto& tri : ts)
+    for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(tri[size_t(k)]) * v + tri[size_t((k + 1) % 3)]);
+  std::sort(edges.begin(), edges.end());
+  for (size_t i = 0; i < edges.size(); ++i) {
+    const uint64_t a = edges[i] / v, b = edges[i] % v;
+    const bool repeated = i + 1 < edges.size() && edges[i + 1] == edges[i];
+    if (repeated || !std::binary_search(edges.begin(), edges.end(), b * v + a)) {
+      fault.kind = repeated ? MeshShapeFault::kRepeatedEdge : MeshShapeFault::kOpenEdge;
+      fault.from = uint32_t(a);
+      fault.to = uint32_t(b);
+      return fault;
+    }
+  }
+  // Van Oosterom and Strackee, in the order of spec/slf.md section 6.
+  double total = 0;
+  for (uint64_t i = 0; i < ts.size(); ++i) {
+    double p[3][3];
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j) p[k][j] = vs[ts[i][size_t(k)]][j];
+    const double det = p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
+                       p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
+                       p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
+    if (!(det > 0)) {
+      fault.kind = MeshShapeFault::kInward;
+      fault.triangle = i;
+      return fault;
+    }
+    double len[3], dot01 = 0, dot12 = 0, dot20 = 0;
+    for (int k = 0; k < 3; ++k) len[k] = std::sqrt(p[k][0] * p[k][0] + p[k][1] * p[k][1] + p[k][2] * p[k][2]);
+    for (int j = 0; j < 3; ++j) {
+      dot01 += p[0][j] * p[1][j];
+      dot12 += p[1][j] * p[2][j];
+      dot20 += p[2][j] * p[0][j];
+    }
+    const double denom = len[0] * len[1] * len[2] + dot01 * len[2] + dot12 * len[0] + dot20 * len[1];
+    total += 2 * std::atan2(det, denom);
+  }
+  const double coverings = total / (4 * M_PI);
+  if (!(std::fabs(coverings - 1) < 1e-6)) {
+    fault.kind = MeshShapeFault::kNotStarShaped;
+    fault.coverings = coverings;
+  }
+  return fault;
+}
+
 }  // namespace slf

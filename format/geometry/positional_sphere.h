@@ -42,4 +42,18 @@ const char* positional_base_name(PositionalBase base);  // "octahedron", "icosah
 double mean_consecutive_angle(const std::vector<glm::dvec3>& vertices);
 double mean_random_order_angle(const std::vector<glm::dvec3>& vertices, uint64_t seed = 1);
 
+// spec/slf.md section 6: a positional mesh is closed and consistently wound (every directed
+// edge in one triangle, its reverse in one other: validator 6011), every triangle faces
+// outward (det(p0, p1, p2) > 0) and the solid angles seen from the origin cover the sphere
+// once (6012). The first fault found, in this order; kind kNone for a good mesh. Indices
+// must already be < V and distinct per triangle, vertices finite and non-zero.
+struct MeshShapeFault {
+  enum Kind { kNone, kRepeatedEdge, kOpenEdge, kInward, kNotStarShaped } kind = kNone;
+  uint32_t from = 0, to = 0;  // the edge (kRepeatedEdge, kOpenEdge)
+  uint64_t triangle = 0;      // kInward
+  double coverings = 0;       // kNotStarShaped: the solid angles' sum over 4 pi
+};
+MeshShapeFault find_mesh_shape_fault(const std::vector<glm::dvec3>& vertices,
+                                     const std::vector<std::array<uint32_t, 3>>& triangles);
+
 }  // namespace slf

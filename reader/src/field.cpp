@@ -62,6 +62,7 @@ struct Field::Impl {
   std::unique_ptr<uint8_t[]> udat_frames;  // the content, where frames are decoded or read to
   std::unique_ptr<std::once_flag[]> frame_once;
   std::vector<Status> frame_status;
+  bool mesh_omitted = false;  // required feature bit 1: the mesh is regenerated, not read
   std::atomic<uint64_t> memory{0};
   std::unique_ptr<std::atomic<uint8_t>[]> unit_state;
   std::once_flag bulk_once;
@@ -144,6 +145,8 @@ struct Field::Impl {
   Status load_frame_now(uint64_t f);
   Status load_bulk();
   Status load_mesh();
+  Status regenerate_mesh();
+  Status check_mesh_shape(const TriangleMesh& m) const;
   Status load_proxy();
   Status decode_proxy();  // load_proxy's work once the chunk's bytes are loaded
   Status build_locator();
@@ -263,6 +266,20 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   auto parsed = parse_chunk_table(table, h);
   if (!parsed.ok()) return parsed.status().with_context(quoted_path());
   entries = std::move(*parsed);
+  // spec/slf.md section 2: the bytes between a chunk's end and the next 8-byte boundary are
+  // zero (validator code 2008), so a file has exactly one valid byte sequence. At most 7
+  // bytes a chunk; the table parse already bounded every chunk by table_offset.
+  for (const ChunkEntry& e : entries) {
+    const uint64_t end = e.offset + e.stored_length;
+    const size_t n = size_t(align_up(end, 8) - end);
+    if (n == 0) continue;
+    uint8_t pad[8] = {};
+    SLF_RETURN_IF_ERROR(file->read(end, n, pad));
+    for (size_t i = 0; i < n; ++i)
+      if (pad[i] != 0)
+        return FormatError(where() + "padding byte at offset " + std::to_string(end + i) + " after chunk '" +
+                           type_name(e.type) + "' is " + std::to_string(pad[i]) + ", not 0");
+  }
   const ChunkEntry* fdsc = nullptr;
   const ChunkEntry* meta = nullptr;
   for (const ChunkEntry& e : entries) {
@@ -277,8 +294,15 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     if (e.type == kProxy) prxy.entry = &e;
     if (e.type == kUnitFrames) ufrm_entry = &e;
   }
+  // Format 1.1, required feature bit 1: a generated mesh left out of the file (no PMSH).
+  mesh_omitted = (h.required_features & kFeatureGeneratedMeshOmitted) != 0;
+  if (mesh_omitted && h.version_minor < kVersionMinorGeneratedMeshOmitted)
+    return FormatError(where() + "required feature bit 1 (generated mesh omitted) in a version 1." +
+                       std::to_string(h.version_minor) + " file: it belongs to 1.1");
+  if (mesh_omitted && pmsh.entry)
+    return FormatError(where() + "chunk 'PMSH' present although required feature bit 1 says the mesh is omitted");
   for (auto [entry, name] : {std::pair{fdsc, "FDSC"}, {udat.entry, "UDAT"}, {uidx.entry, "UIDX"},
-                             {pmsh.entry, "PMSH"}})
+                             {mesh_omitted ? fdsc : pmsh.entry, "PMSH"}})
     if (!entry) return FormatError(where() + "required chunk '" + std::string(name) + "' is missing");
 
   LazyChunk fdsc_chunk;
@@ -289,6 +313,9 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   if (!d.ok()) return d.status().with_context(quoted_path());
   desc = *d;
   release(fdsc_chunk);
+  if (mesh_omitted && desc.positional_kind != PositionalKind::kGenerated)
+    return FormatError(where() + "required feature bit 1 (generated mesh omitted) with an explicit mesh "
+                       "(positional_kind 1), which cannot be regenerated");
   if (desc.vertex_count > opts.limits.max_vertices)
     return LimitExceeded(where() + std::to_string(desc.vertex_count) + " vertices exceed the limit of " +
                          std::to_string(opts.limits.max_vertices));
@@ -478,6 +505,7 @@ Status Field::Impl::load_bulk() {
 Status Field::Impl::load_mesh() {
   std::call_once(mesh_once, [&] {
     mesh_status = [&]() -> Status {
+      if (mesh_omitted) return regenerate_mesh();
       if (pmsh.entry->raw_length < kMeshHeaderSize)
         return FormatError(where() + "'PMSH' is shorter than its 24-byte head");
       SLF_RETURN_IF_ERROR(load_chunk(pmsh));
@@ -486,6 +514,7 @@ Status Field::Impl::load_mesh() {
       ml.max_triangles = options.limits.max_triangles;
       auto m = decode_mesh_chunk({pmsh.data, size_t(pmsh.entry->raw_length)}, desc.vertex_count, ml);
       if (!m.ok()) return m.status().with_context(quoted_path());
+      SLF_RETURN_IF_ERROR(check_mesh_shape(*m));
       mesh = std::move(*m);
       release(pmsh);
       pmsh.owned = {};
@@ -493,6 +522,46 @@ Status Field::Impl::load_mesh() {
     }();
   });
   return mesh_status;
+}
+
+// spec/slf.md section 6: closed, outward, star-shaped (validator 6011, 6012) and, with a
+// generated sphere, its vertices (6013): what `ray` relies on to find a point's triangle.
+Status Field::Impl::check_mesh_shape(const TriangleMesh& m) const {
+  const std::string at = where() + "'PMSH' at offset " + std::to_string(pmsh.entry->offset) + ": ";
+  const MeshShapeFault f = find_mesh_shape_fault(m.vertices, m.triangles);
+  switch (f.kind) {
+    case MeshShapeFault::kNone: break;
+    case MeshShapeFault::kRepeatedEdge:
+      return FormatError(at + "edge " + std::to_string(f.from) + " -> " + std::to_string(f.to) +
+                         " is used by two triangles with the same winding");
+    case MeshShapeFault::kOpenEdge:
+      return FormatError(at + "edge " + std::to_string(f.from) + " -> " + std::to_string(f.to) +
+                         " has no opposite edge (open mesh)");
+    case MeshShapeFault::kInward:
+      return FormatError(at + "triangle " + std::to_string(f.triangle) + " is clockwise or flat seen from outside");
+    case MeshShapeFault::kNotStarShaped:
+      return FormatError(at + "the triangles cover the sphere " + std::to_string(f.coverings) +
+                         " times seen from the origin (not star-shaped)");
+  }
+  if (desc.positional_kind != PositionalKind::kGenerated) return Status::Ok();
+  SLF_ASSIGN_OR_RETURN(TriangleMesh generated, generated_mesh_as_stored(desc.positional_base, desc.positional_level));
+  for (size_t i = 0; i < m.vertices.size(); ++i)
+    if (m.vertices[i] != generated.vertices[i])
+      return FormatError(at + "vertex " + std::to_string(i) + " is not the generated sphere's vertex rounded to f32");
+  return Status::Ok();
+}
+
+// spec/slf.md section 6: a generated mesh reads as the generated sphere's vertices rounded to
+// f32, triangles in canonical order: exactly what a stored PMSH of the same field reads as.
+Status Field::Impl::regenerate_mesh() {
+  const uint64_t triangles = 2 * desc.vertex_count - 4;  // V = 2 + F / 2
+  if (triangles > options.limits.max_triangles)
+    return LimitExceeded(where() + "the generated mesh's " + std::to_string(triangles) +
+                         " triangles exceed the limit of " + std::to_string(options.limits.max_triangles));
+  auto generated = generated_mesh_as_stored(desc.positional_base, desc.positional_level);
+  if (!generated.ok()) return generated.status().with_context(where() + "regenerating the positional mesh");
+  mesh = std::move(*generated);
+  return Status::Ok();
 }
 
 Status Field::Impl::load_proxy() {
@@ -772,25 +841,17 @@ StatusOr<std::vector<uint8_t>> Field::decode_sphere(uint64_t vertex) const {
   if (vertex >= m.desc.vertex_count)
     return OutOfRange("vertex " + std::to_string(vertex) + " >= " + std::to_string(m.desc.vertex_count));
   const int w = m.sphere->width(), h = m.sphere->height(), ch = m.desc.channels;
-  std::vector<uint8_t> out(size_t(w) * size_t(h) * size_t(ch));
-  const bool whole_units = int64_t(w) * h >= 8192;
-  std::vector<uint8_t> unit_pixels;
-  int64_t decoded_unit = -1;
-  for (int r = 0; r < h; ++r) {
-    for (int c = 0; c < w; ++c) {
-      const UnitLayout::Location loc = m.layout->locate(int64_t(vertex), r, c);
+  const size_t stride = size_t(w) * size_t(ch);
+  std::vector<uint8_t> out(size_t(h) * stride);
+  // The sphere is one tile of a unit (L <= 5) or a grid of whole units (L >= 6): each piece
+  // is decoded once, straight into place (spec/slf.md section 5.3).
+  const int piece_h = std::min(h, kUnitSize), piece_w = std::min(w, kUnitSize);
+  for (int r0 = 0; r0 < h; r0 += piece_h) {
+    for (int c0 = 0; c0 < w; c0 += piece_w) {
+      const UnitLayout::Location loc = m.layout->locate(int64_t(vertex), r0, c0);
       SLF_RETURN_IF_ERROR(m.unit_ready(uint64_t(loc.unit)));
-      uint8_t* dst = &out[(size_t(r) * size_t(w) + size_t(c)) * size_t(ch)];
-      if (!whole_units) {
-        decode_pixel(m.view_unchecked(uint64_t(loc.unit)), loc.row, loc.col, dst);
-        continue;
-      }
-      if (loc.unit != decoded_unit) {
-        unit_pixels.resize(size_t(kUnitPixels) * size_t(ch));
-        slf::decode_unit(m.view_unchecked(uint64_t(loc.unit)), unit_pixels.data());
-        decoded_unit = loc.unit;
-      }
-      std::memcpy(dst, &unit_pixels[(size_t(loc.row) * kUnitSize + size_t(loc.col)) * size_t(ch)], size_t(ch));
+      decode_region(m.view_unchecked(uint64_t(loc.unit)), loc.row, loc.col, piece_h, piece_w,
+                    out.data() + size_t(r0) * stride + size_t(c0) * size_t(ch), stride);
     }
   }
   return out;

@@ -47,6 +47,25 @@ std::vector<uint8_t> decode_all(const UnitView& v) {
       }
       if (::testing::Test::HasFailure()) return whole;
     }
+  // decode_region: the whole unit, the tiles of every directional level's sphere (aligned
+  // 8 x 8 blocks from level 2 up, pixel by pixel below), and a ragged region, into a strided
+  // buffer with a guard byte after each row.
+  struct Region { int r0, c0, rows, cols; };
+  for (const Region& g : {Region{0, 0, 128, 128}, Region{64, 0, 64, 128}, Region{32, 64, 32, 64},
+                          Region{8, 16, 8, 16}, Region{4, 8, 4, 8}, Region{2, 4, 2, 4}, Region{3, 5, 17, 9}}) {
+    const size_t stride = size_t(g.cols) * size_t(ch) + 1;
+    std::vector<uint8_t> region(size_t(g.rows) * stride, 0xA5);
+    decode_region(v, g.r0, g.c0, g.rows, g.cols, region.data(), stride);
+    for (int r = 0; r < g.rows; ++r) {
+      for (int c = 0; c < g.cols; ++c)
+        for (int k = 0; k < ch; ++k)
+          EXPECT_EQ(region[size_t(r) * stride + size_t(c) * size_t(ch) + size_t(k)],
+                    whole[(size_t(g.r0 + r) * kUnitSize + size_t(g.c0 + c)) * size_t(ch) + size_t(k)])
+              << "region " << g.r0 << "," << g.c0 << " " << g.rows << "x" << g.cols << " pixel " << r << "," << c;
+      EXPECT_EQ(region[size_t(r) * stride + stride - 1], 0xA5);
+      if (::testing::Test::HasFailure()) return whole;
+    }
+  }
   return whole;
 }
 

@@ -37,3 +37,17 @@ add_test(NAME reader.install_consumer
 # Needs libslf.so built (it is part of `all`); a consumer build takes a few seconds.
 set_tests_properties(reader.install_consumer PROPERTIES FIXTURES_REQUIRED slf_sample LABELS "reader;no-asan"
                      TIMEOUT 300)
+
+# The conformance vectors of spec/vectors/ (README there): the generator that made them, a
+# check that it still makes exactly the committed bytes, and the reader read against them.
+add_executable(slf_make_test_vectors make_test_vectors.cpp)
+target_link_libraries(slf_make_test_vectors PRIVATE slf slf_container nlohmann_json::nlohmann_json)
+slf_target_defaults(slf_make_test_vectors)
+add_test(NAME reader.test_vectors_reproduce
+         COMMAND slf_make_test_vectors --check ${PROJECT_SOURCE_DIR}/spec/vectors)
+set_tests_properties(reader.test_vectors_reproduce PROPERTIES LABELS reader)
+slf_add_gtest(test_reader_vectors SOURCES vectors_test.cpp LIBS slf slf_container nlohmann_json::nlohmann_json)
+# ... and `slf validate` finds every vector valid (exit 0).
+file(GLOB SLF_TEST_VECTORS ${PROJECT_SOURCE_DIR}/spec/vectors/*.slf)
+add_test(NAME reader.test_vectors_validate COMMAND slf_tool validate ${SLF_TEST_VECTORS})
+set_tests_properties(reader.test_vectors_validate PROPERTIES LABELS reader)

@@ -14,6 +14,8 @@
 #include <glm/geometric.hpp>
 
 #include "format/container/chunks.h"
+#include "format/core/bytes.h"
+#include "format/core/crc32c.h"
 #include "format/container/mesh_chunk.h"
 #include "slf.h"
 #include "slf/field.h"
@@ -156,6 +158,20 @@ std::vector<uint8_t> all_reads(const Field& f) {
   return out;
 }
 
+// all_reads of the file at `path` opened in each mode, appended to `reads`; `check` sees each
+// opened field first.
+void append_reads_in_both_modes(const std::string& path, std::vector<std::vector<uint8_t>>& reads,
+                                const std::function<void(const Field&)>& check = {}) {
+  for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+    OpenOptions o;
+    o.mode = mode;
+    auto f = open_ok(path, o);
+    ASSERT_TRUE(f);
+    if (check) check(*f);
+    reads.push_back(all_reads(*f));
+  }
+}
+
 TEST(Reader, ZstdAndDracoDoNotChangeWhatIsRead) {
   std::vector<std::vector<uint8_t>> reads;
   for (bool zstd : {false, true}) {
@@ -165,16 +181,51 @@ TEST(Reader, ZstdAndDracoDoNotChangeWhatIsRead) {
       p.writer.mesh_encoding = mesh;
       const auto path = temp_path("same.slf");
       write_field(path.string(), p);
-      for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
-        OpenOptions o;
-        o.mode = mode;
-        auto f = open_ok(path.string(), o);
-        ASSERT_TRUE(f);
-        reads.push_back(all_reads(*f));
-      }
+      append_reads_in_both_modes(path.string(), reads);
     }
   }
   for (size_t i = 1; i < reads.size(); ++i) EXPECT_EQ(reads[i], reads[0]) << "variant " << i;
+}
+
+// Format 1.1, required feature bit 1: a generated mesh left out reads exactly as the stored
+// one (raw or Draco), for every base, in both modes; the file says 1.1 and has no PMSH.
+TEST(Reader, OmittedGeneratedMeshReadsAsTheStoredOne) {
+  for (PositionalBase base : {PositionalBase::kOctahedron, PositionalBase::kIcosahedron, PositionalBase::kBipyramid16}) {
+    SCOPED_TRACE(int(base));
+    std::vector<std::vector<uint8_t>> reads;
+    for (int variant = 0; variant < 3; ++variant) {
+      FieldParams p;
+      p.base = base;
+      p.writer.mesh_encoding = variant == 1 ? MeshEncoding::kDraco : MeshEncoding::kRaw;
+      p.writer.store_generated_mesh = variant != 2;
+      const auto path = temp_path("omit.slf");
+      write_field(path.string(), p);
+      append_reads_in_both_modes(path.string(), reads, [&](const Field& f) {
+        const FileInfo& info = f.file_info();
+        const bool has_pmsh = std::any_of(info.chunks.begin(), info.chunks.end(),
+                                          [](const auto& c) { return c.type == "PMSH"; });
+        EXPECT_EQ(has_pmsh, variant != 2);
+        EXPECT_EQ(info.version_minor, variant == 2 ? 1 : 0);
+        EXPECT_EQ(info.required_features, variant == 2 ? kFeatureGeneratedMeshOmitted : 0u);
+      });
+    }
+    for (size_t i = 1; i < reads.size(); ++i) {
+      ASSERT_EQ(reads[i].size(), reads[0].size()) << "variant " << i;
+      const auto diff = std::mismatch(reads[i].begin(), reads[i].end(), reads[0].begin());
+      EXPECT_EQ(diff.first, reads[i].end()) << "variant " << i << " differs at byte " << (diff.first - reads[i].begin())
+                                            << " of " << reads[i].size();
+    }
+  }
+  FieldParams explicit_mesh;
+  explicit_mesh.explicit_mesh = true;
+  explicit_mesh.writer.store_generated_mesh = false;
+  const auto path = temp_path("omit_explicit.slf");
+  const TriangleMesh mesh = *make_positional_sphere(explicit_mesh.base, explicit_mesh.positional_level);
+  auto made = FieldWriter::Create(path.string(), testing::make_description(explicit_mesh), explicit_mesh.writer, &mesh);
+  ASSERT_FALSE(made.ok());
+  EXPECT_EQ(made.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(made.status().message().find("explicit mesh cannot be left out"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(Reader, LookupsAgreeWithSamplesAndEachOther) {
@@ -360,7 +411,7 @@ TEST(Reader, WrongSignatureNewerMajorAndCrcDamage) {
   EXPECT_NE(s.message().find("newer major version"), std::string::npos) << s.to_string();
 
   LooseFile feature = testing::take_apart(bytes);
-  feature.header.required_features = 2;  // bit 0 is framed unit data (1.1); bit 1 is unknown
+  feature.header.required_features = 4;  // bits 0 and 1 are 1.1's framed units and omitted mesh
   s = open_bytes(testing::assemble(feature));
   EXPECT_EQ(s.code(), ErrorCode::kUnsupported);
   EXPECT_NE(s.message().find("required feature"), std::string::npos) << s.to_string();
@@ -408,6 +459,118 @@ TEST(Reader, UnknownCriticalChunkFailsUnknownAncillaryIsSkipped) {
   ASSERT_TRUE(with && without);
   EXPECT_EQ(all_reads(*with), all_reads(*without));
   EXPECT_EQ(with->file_info().chunks.size(), without->file_info().chunks.size() + 1);
+}
+
+// The three ways bit 1 can contradict the rest of the file, each rejected at open.
+TEST(Reader, OmittedMeshBitIsCheckedAgainstVersionChunksAndKind) {
+  FieldParams p;
+  p.writer.mesh_encoding = MeshEncoding::kRaw;
+  const auto stored = read_bytes([&] {
+    const auto path = temp_path("stored.slf");
+    write_field(path.string(), p);
+    return path.string();
+  }());
+  p.writer.store_generated_mesh = false;
+  const auto omitted = read_bytes([&] {
+    const auto path = temp_path("omitted.slf");
+    write_field(path.string(), p);
+    return path.string();
+  }());
+  ASSERT_TRUE(open_bytes(omitted).ok());
+  const auto with_header = [](std::vector<uint8_t> b, uint16_t minor, uint64_t required) {
+    store_u16le(&b[10], minor);
+    store_u64le(&b[16], required);
+    store_u32le(&b[60], crc32c(b.data(), 60));
+    return b;
+  };
+  Status s = open_bytes(with_header(omitted, 0, 2));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("belongs to 1.1"), std::string::npos) << s.to_string();
+  s = open_bytes(with_header(stored, 1, 2));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("'PMSH' present"), std::string::npos) << s.to_string();
+  s = open_bytes(with_header(omitted, 1, 6));
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupported) << s.to_string();
+  // Bit 0 cleared: a 1.0 file without PMSH.
+  s = open_bytes(with_header(omitted, 0, 0));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("required chunk 'PMSH' is missing"), std::string::npos) << s.to_string();
+  // An explicit-mesh kind with the bit: FDSC bytes 0..2 = 1, 0, 0 (vertex count stays valid).
+  LooseFile loose = testing::take_apart(omitted);
+  auto* fdsc = testing::find_chunk(loose, kFieldDesc);
+  ASSERT_NE(fdsc, nullptr);
+  fdsc->stored[0] = 1;
+  fdsc->stored[1] = fdsc->stored[2] = 0;
+  s = open_bytes(testing::assemble(loose));
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("explicit mesh"), std::string::npos) << s.to_string();
+}
+
+// spec/slf.md section 6: the reader checks the mesh's shape when it first loads it (validator
+// 6011, 6012) and, with a generated sphere, its vertices (6013); open itself still succeeds.
+TEST(Reader, MeshShapeAndGeneratedVerticesAreCheckedWhenTheMeshIsLoaded) {
+  FieldParams p;
+  p.writer.mesh_encoding = MeshEncoding::kRaw;
+  const auto stored = read_bytes([&] {
+    const auto path = temp_path("shape.slf");
+    write_field(path.string(), p);
+    return path.string();
+  }());
+  const auto with_mesh = [&](const std::function<void(std::vector<uint8_t>&, uint64_t v, uint64_t t)>& edit) {
+    LooseFile loose = testing::take_apart(stored);
+    auto* pmsh = testing::find_chunk(loose, kPositionalMesh);
+    edit(pmsh->stored, load_u64le(&pmsh->stored[8]), load_u64le(&pmsh->stored[16]));
+    const auto path = temp_path("shape_bad.slf");
+    write_bytes(path, testing::assemble(loose));
+    auto f = Field::Open(path.string());
+    EXPECT_TRUE(f.ok()) << f.status().to_string();
+    return f.ok() ? (*f)->mesh().status() : f.status();
+  };
+  EXPECT_TRUE(with_mesh([](auto&, uint64_t, uint64_t) {}).ok());
+  // Every triangle wound the other way: still closed, but inward.
+  Status s = with_mesh([](std::vector<uint8_t>& b, uint64_t v, uint64_t t) {
+    for (uint64_t i = 0; i < t; ++i)
+      for (int k = 0; k < 4; ++k) std::swap(b[24 + 12 * v + 12 * i + 4 + k], b[24 + 12 * v + 12 * i + 8 + k]);
+  });
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("clockwise or flat"), std::string::npos) << s.to_string();
+  // One triangle wound the other way: an edge used twice in the same direction.
+  s = with_mesh([](std::vector<uint8_t>& b, uint64_t v, uint64_t) {
+    for (int k = 0; k < 4; ++k) std::swap(b[24 + 12 * v + 4 + k], b[24 + 12 * v + 8 + k]);
+  });
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("same winding"), std::string::npos) << s.to_string();
+  // Vertex 0 moved by one f32 ulp: still star-shaped, but not the generated sphere's.
+  s = with_mesh([](std::vector<uint8_t>& b, uint64_t, uint64_t) { store_u32le(&b[24], load_u32le(&b[24]) + 1); });
+  EXPECT_EQ(s.code(), ErrorCode::kFormatError);
+  EXPECT_NE(s.message().find("not the generated sphere's vertex"), std::string::npos) << s.to_string();
+}
+
+// spec/slf.md section 2: padding between chunks MUST be zero (validator code 2008); no CRC
+// covers it, so only this check catches it. Every padding byte of the file, in both modes.
+TEST(Reader, NonZeroPaddingBetweenChunksIsRejectedInBothModes) {
+  LooseFile loose = testing::take_apart(read_bytes(small_file()));
+  loose.chunks.insert(loose.chunks.begin() + 1, loose_chunk({'z', 'Z', 'Z', 'Z'}, {1, 2, 3, 4, 5}));
+  const auto good = testing::assemble(loose);
+  ASSERT_TRUE(open_bytes(good).ok());
+  const LooseFile laid_out = testing::take_apart(good);
+  int padding_bytes = 0;
+  for (const auto& c : laid_out.chunks) {
+    const uint64_t end = c.entry.offset + c.entry.stored_length;
+    for (uint64_t b = end; b % 8 != 0; ++b) {
+      ++padding_bytes;
+      std::vector<uint8_t> bad = good;
+      bad[b] = 0x01;
+      for (OpenMode mode : {OpenMode::kMmap, OpenMode::kPread}) {
+        OpenOptions o;
+        o.mode = mode;
+        const Status s = open_bytes(bad, o);
+        EXPECT_EQ(s.code(), ErrorCode::kFormatError) << s.to_string();
+        EXPECT_NE(s.message().find("padding byte at offset " + std::to_string(b)), std::string::npos) << s.to_string();
+      }
+    }
+  }
+  EXPECT_GE(padding_bytes, 3);  // the 5-byte chunk's 3 at least
 }
 
 TEST(Reader, DeclaredSizesOfTwoToTheFortyAllocateNothing) {

@@ -68,6 +68,7 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
   d.vertex_count = 6;
   WriterOptions wo;
   wo.mesh_encoding = options.draco_mesh ? MeshEncoding::kDraco : MeshEncoding::kRaw;
+  wo.store_generated_mesh = !options.omit_mesh;
   wo.units.zstd = options.zstd_units;
   wo.proxy.zstd = options.zstd_proxy;
   wo.unit_frame_units = options.unit_frame_units;
@@ -304,7 +305,10 @@ void header_cases(Maker& m) {
   m.add(c::kVersionMajor, "version_major", m.header([](Bytes& b) { store_u16le(&b[8], 2); }));
   m.add(c::kVersionMinorNewer, "version_minor", m.header([](Bytes& b) { store_u16le(&b[10], 2); }));
   m.add(c::kHeaderSize, "header_size", m.header([](Bytes& b) { store_u32le(&b[12], 128); }));
-  m.add(c::kRequiredFeatures, "required_features", m.header([](Bytes& b) { store_u64le(&b[16], 2); }));
+  m.add(c::kRequiredFeatures, "required_features", m.header([](Bytes& b) { store_u64le(&b[16], 4); }));
+  // Bit 1 (1.1: the generated mesh omitted) in a 1.0 file whose PMSH is still there.
+  m.add(c::kFeatureVersion, "feature_version", m.header([](Bytes& b) { store_u64le(&b[16], 2); }),
+        {c::kMeshOmittedPresent});
   m.add(c::kCompatibleFeatures, "compatible_features", m.header([](Bytes& b) { store_u64le(&b[24], 4); }));
   m.add(c::kHeaderReserved, "header_reserved", m.header([](Bytes& b) { store_u32le(&b[56], 1); }));
   m.add(c::kFileTruncated, "file_truncated", Bytes(m.base().begin(), m.base().end() - 40));
@@ -376,6 +380,19 @@ void table_cases(Maker& m) {
   m.add(c::kMissingChunk, "missing_pmsh", m.edit([](RawFile& f) {
           std::erase_if(f.chunks, [](const RawChunk& ch) { return std::memcmp(ch.type.data(), "PMSH", 4) == 0; });
         }));
+  const auto omit_mesh = [](Bytes b) {  // required feature bit 1, version 1.1
+    store_u16le(&b[10], 1);
+    store_u64le(&b[16], 2);
+    fix_header_crc(b);
+    return b;
+  };
+  m.add(c::kMeshOmittedPresent, "mesh_omitted_present", omit_mesh(m.base()));
+  m.add(c::kMeshOmittedExplicit, "mesh_omitted_explicit", omit_mesh(m.edit([](RawFile& f) {
+          std::erase_if(f.chunks, [](const RawChunk& ch) { return std::memcmp(ch.type.data(), "PMSH", 4) == 0; });
+          Bytes& d = f.content("FDSC");
+          d[0] = 1;  // explicit mesh: base and level 0
+          d[1] = d[2] = 0;
+        })));
   m.add(c::kMissingChunk, "missing_ctab", m.edit([](RawFile& f) {
           std::erase_if(f.chunks, [](const RawChunk& ch) { return std::memcmp(ch.type.data(), "CTAB", 4) == 0; });
         }));

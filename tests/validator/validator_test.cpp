@@ -58,7 +58,8 @@ TEST(ValidatorBase, WriterFilesAreValidWithoutAnyIssue) {
   const std::vector<corpus::BaseOptions> variants = {
       {}, {.vq = false}, {.draco_mesh = true}, {.zstd_units = true}, {.vq = false, .draco_mesh = true, .zstd_units = true},
       {.proxy = true}, {.draco_mesh = true, .proxy = true}, {.vq = false, .zstd_units = true, .proxy = true, .zstd_proxy = true},
-      {.draco_mesh = true, .proxy = true, .zstd_proxy = true}};
+      {.draco_mesh = true, .proxy = true, .zstd_proxy = true}, {.omit_mesh = true},
+      {.vq = false, .zstd_units = true, .proxy = true, .omit_mesh = true}};
   for (const auto& options : variants) {
     auto file = corpus::make_base_file(options);
     ASSERT_TRUE(file.ok()) << file.status().to_string();
