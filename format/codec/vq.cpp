@@ -129,12 +129,29 @@ void assign(NearestSearch search, const Distinct& d, const std::vector<double>& 
     assign_pruned(d, centres, k, channels, assignment, best, threads);
 }
 
+// Stable LSD radix sort on the low `bytes` bytes of key(element), one byte a pass: the
+// packed keys are channels bytes wide, and distinct-vector sorting was the largest part of
+// the colour-table time. Stable, so pairs (key, input index) come out exactly as std::sort
+// orders them.
+template <typename T, typename Key>
+void radix_sort(std::vector<T>& v, int bytes, Key key) {
+  std::vector<T> out(v.size());
+  for (int b = 0; b < bytes; ++b) {
+    const int shift = 8 * b;
+    size_t start[257] = {};
+    for (const T& e : v) ++start[((key(e) >> shift) & 0xFFu) + 1];
+    for (int i = 0; i < 256; ++i) start[i + 1] += start[i];
+    for (const T& e : v) out[start[(key(e) >> shift) & 0xFFu]++] = e;
+    v.swap(out);
+  }
+}
+
 }  // namespace
 
 int64_t count_distinct(const std::vector<WeightedVector>& vectors, int channels) {
   std::vector<uint32_t> keys(vectors.size());
   for (size_t i = 0; i < vectors.size(); ++i) keys[i] = pack(vectors[i].v, channels);
-  std::sort(keys.begin(), keys.end());
+  radix_sort(keys, channels, [](uint32_t k) { return k; });
   return std::unique(keys.begin(), keys.end()) - keys.begin();
 }
 
@@ -145,7 +162,7 @@ Distinct make_distinct(const std::vector<WeightedVector>& vectors, int channels,
                        std::vector<uint32_t>& distinct_of) {
   std::vector<std::pair<uint32_t, uint32_t>> keyed(vectors.size());
   for (size_t i = 0; i < vectors.size(); ++i) keyed[i] = {pack(vectors[i].v, channels), uint32_t(i)};
-  std::sort(keyed.begin(), keyed.end());
+  radix_sort(keyed, channels, [](const std::pair<uint32_t, uint32_t>& e) { return e.first; });
   Distinct d;
   distinct_of.assign(vectors.size(), 0);
   for (size_t i = 0; i < keyed.size(); ++i) {
