@@ -90,9 +90,12 @@ TEST(TestVectors, ReaderReadsEveryVectorAsExpectedInBothModes) {
         std::snprintf(crc, sizeof crc, "0x%08x", crc32c(sphere->data(), sphere->size()));
         EXPECT_EQ(crc, s["crc32c"].get<std::string>()) << "vertex " << v;
         const std::string hex_samples = to_hex(*sphere);
-        if (s.contains("samples")) EXPECT_EQ(hex_samples, s["samples"].get<std::string>()) << "vertex " << v;
-        if (s.contains("samples_0_255"))
+        if (s.contains("samples")) {
+          EXPECT_EQ(hex_samples, s["samples"].get<std::string>()) << "vertex " << v;
+        }
+        if (s.contains("samples_0_255")) {
           EXPECT_EQ(hex_samples.substr(0, s["samples_0_255"].get<std::string>().size()), s["samples_0_255"]);
+        }
         // Sample by sample as well, through the cursor (the incremental path).
         for (int r = 0; r < h; r += (h > 64 ? 7 : 1))
           for (int c = 0; c < w; c += (w > 64 ? 5 : 1)) {
