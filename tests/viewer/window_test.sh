@@ -25,14 +25,14 @@ quit
 SCRIPT
 xvfb-run -a -s "-screen 0 640x480x24" "$viewer" --demo --size 96x80 --script session.txt > session.log
 cat session.log
-grep -q "screenshot shot_linear.png: azimuth -10 elevation 10 .* perspective linear" session.log
-grep -q "screenshot shot_parallel.png: azimuth -10 elevation 10 .* parallel linear" session.log
+grep -q "screenshot shot_linear.png: azimuth -10 elevation 10 .* perspective interpolated" session.log
+grep -q "screenshot shot_parallel.png: azimuth -10 elevation 10 .* parallel interpolated" session.log
 grep -q "status: lookup .* ms + drawing .* ms" session.log
 # The parallel shot was zoomed in one notch: ortho height 2.2222 / 1.1.
 ortho=$(sed -n 's/^screenshot shot_parallel.png: .* ortho-height \([0-9.e+-]*\) .*/\1/p' session.log)
 check() {
   local shot=$1; shift
-  "$slf" view --demo --size 96x80 --azimuth -10 --elevation 10 --filter linear "$@" -o "ref_$shot" \
+  "$slf" view --demo --size 96x80 --azimuth -10 --elevation 10 --filter interpolated "$@" -o "ref_$shot" \
     --compare "$shot" | tee compare.log
   psnr=$(sed -n 's/^PSNR against .*: \(.*\) dB$/\1/p' compare.log)
   if [ "$psnr" != "inf" ] && ! awk -v p="$psnr" 'BEGIN { exit !(p >= 50) }'; then

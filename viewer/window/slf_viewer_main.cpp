@@ -7,7 +7,7 @@
 // is a separate executable so that `slf` itself never links GLFW or X11.
 //
 // Input: left drag orbits (0.4 degrees per pixel), the wheel zooms (x 1.1 per notch), keys:
-// N nearest/linear, P parallel/perspective, M meshes on/off, L / K level of detail up/down,
+// N nearest/interpolated, P parallel/perspective, M meshes on/off, L / K level of detail up/down,
 // G GPU decoding on/off, S screenshot, R reset, Q or Esc quit. A status line under the picture
 // (and the window title) gives the frame time split into lookup and drawing. --script FILE
 // replays the same events from a command file (the test hook).
@@ -224,7 +224,7 @@ class Viewer {
     std::snprintf(line, sizeof line, "lookup %.1f ms + drawing %.1f ms = %.1f ms | %s %s | LOD %d%s%s | az %.1f el %.1f",
                   1e3 * t.cpu_seconds(), 1e3 * t.draw_seconds, 1e3 * t.total_seconds(),
                   camera_.projection == Projection::kParallel ? "parallel" : "perspective",
-                  filter_ == ColourFilter::kInterpolated ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
+                  filter_ == ColourFilter::kInterpolated ? "interpolated" : "nearest", reader_ ? reader_->level_of_detail() : 0,
                   gpu_ ? " | GPU decode" : "", meshes_.empty() ? "" : (meshes_on_ ? " | meshes" : " | meshes off"),
                   camera_.azimuth_deg, camera_.elevation_deg);
     status_ = message_.empty() ? line : std::string(line) + " | " + message_;
@@ -279,7 +279,7 @@ class Viewer {
     std::printf("screenshot %s: azimuth %.6g elevation %.6g distance %.6g ortho-height %.6g %s %s lod %d%s\n",
                 path.c_str(), camera_.azimuth_deg, camera_.elevation_deg, camera_.distance, camera_.ortho_height,
                 camera_.projection == Projection::kParallel ? "parallel" : "perspective",
-                filter_ == ColourFilter::kInterpolated ? "linear" : "nearest", reader_ ? reader_->level_of_detail() : 0,
+                filter_ == ColourFilter::kInterpolated ? "interpolated" : "nearest", reader_ ? reader_->level_of_detail() : 0,
                 gpu_ ? " gpu" : "");
     std::printf("status: %s\n", status_.c_str());
     std::fflush(stdout);
@@ -379,7 +379,7 @@ class Viewer {
 
 int main(int argc, char** argv) {
   CLI::App app{"slf-viewer: turn a spherical light field in a window (spec/viewer.md section 12). Drag: orbit; "
-               "wheel: zoom; N nearest/linear, P parallel/perspective, M meshes, L/K level of detail up/down, "
+               "wheel: zoom; N nearest/interpolated, P parallel/perspective, M meshes, L/K level of detail up/down, "
                "G GPU decoding, S screenshot, R reset, Q quit"};
   slf::Args a;
   app.add_option("FILE", a.input, "The .slf field");
