@@ -91,7 +91,8 @@ expect 1 "is 64x64, the view 32x32" "$slf" view "$work/t.slf" -o "$work/x.png" -
 # One name per idea: --filter nearest|interpolated everywhere; the old "linear" still reads
 # as interpolated for one release, with a note.
 "$slf" view --demo --size 32x32 -o "$work/interp.png" --filter interpolated 2>"$work/err.txt" || fail "view --filter interpolated"
-[ ! -s "$work/err.txt" ] || fail "view --filter interpolated printed a note"
+# (the note itself, not any stderr: a sanitizer build prints its suppression summary there)
+! grep -q "deprecated" "$work/err.txt" || fail "view --filter interpolated printed a deprecation note"
 "$slf" view --demo --size 32x32 -o "$work/linear.png" --filter linear 2>"$work/err.txt" || fail "view --filter linear"
 grep -q "deprecated: use --filter interpolated" "$work/err.txt" || fail "view --filter linear gave no deprecation note"
 cmp -s "$work/interp.png" "$work/linear.png" || fail "--filter linear is not --filter interpolated"
