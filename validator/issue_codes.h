@@ -4,6 +4,8 @@
 // published, keeps its meaning: new checks get new numbers.
 #pragma once
 
+#include <cstdlib>
+
 #include "validator/validator.h"
 
 namespace slf::validator::code {
@@ -300,15 +302,25 @@ constexpr const IssueKind* find_in_catalogue(int code) {
 // A code the catalogue holds, its severity taken from there at compile time: a check cannot
 // report a code that the catalogue (and so spec/validator.md) lacks, nor with another
 // severity. Built implicitly from a code constant: add(code::kHeaderCrc, ...).
+// clang 14 miscompiles a full-expression that holds a consteval call beside temporaries with
+// destructors (the fuzz build double-freed a message string in check_mesh_geometry). There the
+// constructor is constexpr and an uncatalogued code aborts at run time; GCC, which builds the
+// release and sanitizer suites, still refuses it at compile time.
+#if defined(__clang__) && __clang_major__ < 15
+#define SLF_CATALOGUE_EVAL constexpr
+#else
+#define SLF_CATALOGUE_EVAL consteval
+#endif
 struct CataloguedCode {
   int code;
   Severity severity;
-  consteval CataloguedCode(int c)  // NOLINT: implicit by design
+  SLF_CATALOGUE_EVAL CataloguedCode(int c)  // NOLINT: implicit by design
       : code(c), severity(catalogue_index(c) >= 0 ? catalogue_rows::kRows[catalogue_index(c)].severity
                                                    : not_catalogued()) {}
 
  private:
-  static Severity not_catalogued();  // not constexpr: using it fails the build
+  // Not constexpr: reaching it in a consteval constructor fails the build.
+  static Severity not_catalogued() { std::abort(); }
 };
 
 }  // namespace slf::validator
