@@ -192,21 +192,29 @@ void BM_FieldFrame(benchmark::State& state) {
 // lookup (lod 0, incremental cursors) over the same frames, so `x_lookup_vs_full` is the
 // lookup-time ratio; `psnr_vs_full_db` compares frame 0 at this level with frame 0 at full
 // detail (the picture the level gives up).
-double lod_lookup_seconds(ReaderColourSource& source, int lod, Projection projection, ColourFilter filter,
-                          int frames, RgbaImage* first_image) {
+// Mean lookup and total seconds of `frames` frames of the file's field through the CPU-lookup
+// path at its current level of detail: the baseline of the LOD and GPU rows. Frame 0's
+// picture goes to first_image when asked.
+struct MeanFrame {
+  double lookup_seconds = 0, total_seconds = 0;
+};
+MeanFrame cpu_path_mean_frame(Projection projection, ColourFilter filter, int frames,
+                              RgbaImage* first_image = nullptr) {
   Fixture& f = fixture();
-  if (!source.set_level_of_detail(lod).ok()) std::abort();
   HybridView view(f.backend.get(), f.file_renderer.get(), {});
   ViewOptions options;
   options.filter = filter;
-  double lookup = 0;
+  MeanFrame mean;
   for (int k = 0; k < frames; ++k) {
     auto t = view.render(bench_camera(projection, k), options);
     if (!t.ok()) std::abort();
-    lookup += t->lookup_seconds;
+    mean.lookup_seconds += t->lookup_seconds;
+    mean.total_seconds += t->total_seconds();
     if (k == 0 && first_image) *first_image = *view.image();
   }
-  return lookup / frames;
+  mean.lookup_seconds /= frames;
+  mean.total_seconds /= frames;
+  return mean;
 }
 
 void BM_LodFrame(benchmark::State& state) {
@@ -216,7 +224,8 @@ void BM_LodFrame(benchmark::State& state) {
   const Projection projection = state.range(1) ? Projection::kPerspective : Projection::kParallel;
   const ColourFilter filter = state.range(2) ? ColourFilter::kInterpolated : ColourFilter::kNearest;
   RgbaImage full, coarse;
-  const double full_lookup = lod_lookup_seconds(source, 0, projection, filter, 10, &full);
+  if (!source.set_level_of_detail(0).ok()) std::abort();
+  const double full_lookup = cpu_path_mean_frame(projection, filter, 10, &full).lookup_seconds;
   if (!source.set_level_of_detail(lod).ok()) std::abort();
   HybridView view(f.backend.get(), f.file_renderer.get(), {});
   ViewOptions options;
@@ -240,20 +249,6 @@ void BM_LodFrame(benchmark::State& state) {
 // GPU decoding (spec/viewer.md section 11) against the CPU-lookup path on the same file, the
 // same frames, in the same run: `x_vs_cpu` = GPU frame time / CPU frame time. On OSMesa the
 // "GPU" is llvmpipe, i.e. the shader runs on the CPU cores too.
-double cpu_path_frame_seconds(Projection projection, ColourFilter filter, int frames) {
-  Fixture& f = fixture();
-  HybridView view(f.backend.get(), f.file_renderer.get(), {});
-  ViewOptions options;
-  options.filter = filter;
-  double total = 0;
-  for (int k = 0; k < frames; ++k) {
-    auto t = view.render(bench_camera(projection, k), options);
-    if (!t.ok()) std::abort();
-    total += t->total_seconds();
-  }
-  return total / frames;
-}
-
 void BM_GpuDecodeFrame(benchmark::State& state) {
   Fixture& f = fixture();
   const Projection projection = state.range(0) ? Projection::kPerspective : Projection::kParallel;
@@ -271,7 +266,7 @@ void BM_GpuDecodeFrame(benchmark::State& state) {
   ViewOptions options;
   options.filter = filter;
   if (!view.render(bench_camera(projection, 0), options).ok()) std::abort();  // shader JIT on first use
-  const double cpu = cpu_path_frame_seconds(projection, filter, 10);
+  const double cpu = cpu_path_mean_frame(projection, filter, 10).total_seconds;
   int frame = 0;
   FrameTiming sum;
   if (!timed_frames(state, view, projection, options, sum, frame)) return;
