@@ -19,6 +19,13 @@ option(SLF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(SLF_SANITIZE_THREAD "Build with ThreadSanitizer (the tsan preset: the reader's concurrency stress test)" OFF)
 
 include(GNUInstallDirs)
+
+# Hidden by default: the installed shared libraries (libslf.so, libslf_validate.so) export
+# what SLF_API (include/slf/export.h) marks and their version scripts let through, the slf_*
+# C API and the slf:: public C++ API; the static libraries inside them export nothing.
+set(CMAKE_C_VISIBILITY_PRESET hidden)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 include(cmake/SlfWarnings.cmake)
 
 find_package(Threads REQUIRED)
@@ -54,6 +61,10 @@ if(SLF_SANITIZE_THREAD)
 endif()
 
 # Layers, bottom first: each folder depends only on the ones above it in this list.
+# include/slf/: the public vocabulary (Status, the value types, limits, SLF_API), installed
+# with the reader and used by every layer.
+add_library(slf_public_headers INTERFACE)
+target_include_directories(slf_public_headers INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 add_subdirectory(format)      # core, geometry, codec, image and mesh files, the .slf container
 add_subdirectory(reader)      # public reader library and C API (slf::slf)
 add_subdirectory(converters)  # slabs, lumigraphs, camera grids -> fields; exporters

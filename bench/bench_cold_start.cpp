@@ -41,6 +41,7 @@
 #include "format/core/parallel.h"
 #include "format/geometry/directional_sphere.h"
 #include "scene/camera.h"
+#include "slf/advanced.h"
 #include "viewer/reader_colour_source.h"
 
 namespace slf {
@@ -70,7 +71,7 @@ Status rewrite(const std::string& from, const std::string& to, const WriterOptio
   for (uint64_t first = 0; first < units; first += g) {
     EncodedGroup group;
     for (uint64_t u = first; u < std::min(units, first + g); ++u) {
-      SLF_ASSIGN_OR_RETURN(UnitView v, field->unit_view(u));
+      SLF_ASSIGN_OR_RETURN(UnitView v, slf::advanced::unit_view(*field, u));
       EncodedUnit e;
       e.nonnull_subblocks = v.nonnull_subblocks;
       e.coefficient_count = v.coefficient_count;
@@ -115,7 +116,7 @@ class RawArrayColourSource final : public VertexColourSource {
           auto it = cache.find(uint64_t(loc.unit));
           if (it == cache.end()) {
             if (cache.size() >= 64) cache.clear();
-            SLF_ASSIGN_OR_RETURN(UnitImage img, field->decode_unit(uint64_t(loc.unit)));
+            SLF_ASSIGN_OR_RETURN(UnitImage img, slf::advanced::decode_unit(*field, uint64_t(loc.unit)));
             it = cache.emplace(uint64_t(loc.unit), std::move(img)).first;
           }
           const UnitImage& img = it->second;

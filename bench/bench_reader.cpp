@@ -19,6 +19,7 @@
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
 #include "slf.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 
 namespace {
@@ -246,7 +247,7 @@ const SphereFixture& sphere_fixture(int level) {
   double best = 1e300;
   for (int rep = 0; rep < 3; ++rep) {
     const double start = cpu_ns();
-    for (uint64_t u = 0; u < x.field->unit_count(); ++u) benchmark::DoNotOptimize(x.field->decode_unit(u)->pixels.data());
+    for (uint64_t u = 0; u < x.field->unit_count(); ++u) benchmark::DoNotOptimize(slf::advanced::decode_unit(*x.field, u)->pixels.data());
     best = std::min(best, cpu_ns() - start);
   }
   x.unit_ns_per_sample = best / (double(x.field->unit_count()) * kUnitPixels);

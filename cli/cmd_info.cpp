@@ -10,6 +10,7 @@
 
 #include "cli/command.h"
 #include "format/geometry/geometry_report.h"
+#include "format/geometry/positional_sphere.h"  // positional_base_name
 #include "slf/field.h"
 
 namespace slf::cli {
@@ -47,7 +48,7 @@ struct Figures {
 Figures figures(const Field& f) {
   const FieldDescription& d = f.description();
   Figures x;
-  x.raw_bytes = d.vertex_count * uint64_t(f.directional_sphere().cell_count()) * uint64_t(d.channels);
+  x.raw_bytes = d.vertex_count * uint64_t(f.sphere_width()) * uint64_t(f.sphere_height()) * uint64_t(d.channels);
   x.measured_ratio = double(x.raw_bytes) / double(f.file_info().file_size);
   return x;
 }
@@ -86,8 +87,8 @@ nlohmann::ordered_json to_json(const Field& f) {
   field["vertices"] = d.vertex_count;
   field["directional"] = {{"level", d.directional_level},
                           {"map", map_name(d.directional_map)},
-                          {"width", f.directional_sphere().width()},
-                          {"height", f.directional_sphere().height()}};
+                          {"width", f.sphere_width()},
+                          {"height", f.sphere_height()}};
   field["units"] = d.unit_count;
   field["unit_placement"] = d.unit_placement;
   field["group_size"] = d.group_size;
@@ -151,8 +152,8 @@ void write_text(std::ostream& out, const Field& f) {
         << ", " << d.vertex_count << " vertices\n";
   else
     out << "  positional sphere: explicit mesh, " << d.vertex_count << " vertices\n";
-  out << "  directional spheres: level " << d.directional_level << " (" << f.directional_sphere().width() << " x "
-      << f.directional_sphere().height() << "), " << map_name(d.directional_map) << " map\n";
+  out << "  directional spheres: level " << d.directional_level << " (" << f.sphere_width() << " x "
+      << f.sphere_height() << "), " << map_name(d.directional_map) << " map\n";
   out << "  units: " << d.unit_count << " (placement " << d.unit_placement << "), groups of " << d.group_size
       << ": " << f.group_count() << ", VQ " << (d.vq ? "on" : "off") << "\n";
   out << "  colour: " << (d.channels == 4 ? "RGBA8" : "RGB8") << ", " << colour_space_name(d.colour_space)

@@ -11,6 +11,7 @@
 #include "converters/slab_geometry.h"
 #include "format/core/file_io.h"
 #include "format/core/parallel.h"
+#include "slf/advanced.h"
 
 namespace slf {
 
@@ -260,13 +261,13 @@ StatusOr<Image> sphere_image(const Field& field, uint64_t vertex) {
   if (vertex >= field.vertex_count())
     return OutOfRange("vertex " + std::to_string(vertex) + " >= " + std::to_string(field.vertex_count()));
   SLF_ASSIGN_OR_RETURN(auto bytes, field.decode_sphere(vertex));
-  const auto& s = field.directional_sphere();
+  const auto& s = slf::advanced::directional_sphere(field);
   return bytes_to_image(bytes.data(), s.width(), s.height(), field.channels());
 }
 
 StatusOr<Image> unit_image(const Field& field, uint64_t unit) {
   if (unit >= field.unit_count()) return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(field.unit_count()));
-  SLF_ASSIGN_OR_RETURN(UnitImage u, field.decode_unit(unit));
+  SLF_ASSIGN_OR_RETURN(UnitImage u, slf::advanced::decode_unit(field, unit));
   return bytes_to_image(u.pixels.data(), kUnitSize, kUnitSize, u.channels);
 }
 

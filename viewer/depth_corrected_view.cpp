@@ -11,6 +11,7 @@
 
 #include "format/core/parallel.h"
 #include "format/mesh/mesh.h"
+#include "slf/advanced.h"
 
 namespace slf {
 namespace {
@@ -62,7 +63,7 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
                                            const glm::dvec3& x, LookupCursor* cursor,
                                            const MeshIntersector* occluder, uint32_t& walk, int64_t& dropped) {
   const FieldDescription& d = field.description();
-  const DirectionalSphere& sphere = field.directional_sphere();
+  const DirectionalSphere& sphere = slf::advanced::directional_sphere(field);
   // Candidate cells: the stencils of omega and of six directions one cell angle around it.
   std::array<Cell, 28> cells;
   int cell_count = 0;
@@ -207,7 +208,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
     walk_start_.assign(size_t(workers_), 0);
   }
   const RaySelection selection{unit_vertices_, neighbours_,
-                               std::sqrt(4.0 * kPi / double(field_.directional_sphere().cell_count()))};
+                               std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count()))};
   const bool opaque = d.channels == 3;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
   const float bg_a = options.background[3];

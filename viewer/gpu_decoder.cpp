@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 
+#include "slf/advanced.h"
 #include "slf/lod.h"
 #include "viewer/gpu_decode_shader.h"
 
@@ -45,7 +46,7 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   uint64_t unit_bytes_total = 0;
   std::vector<UnitView> views(static_cast<size_t>(units));
   for (uint64_t u = 0; u < units; ++u) {
-    SLF_ASSIGN_OR_RETURN(views[size_t(u)], field.unit_view(u));  // checked by the reader
+    SLF_ASSIGN_OR_RETURN(views[size_t(u)], slf::advanced::unit_view(field, u));  // checked by the reader
     const UnitView& v = views[size_t(u)];
     unit_bytes_total += 256 + 10ull * v.nonnull_subblocks + uint64_t(v.coefficient_count) * (v.table ? 1 : v.channels);
   }

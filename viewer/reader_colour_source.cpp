@@ -4,6 +4,7 @@
 #include <cstring>
 #include <string>
 
+#include "format/container/field_description.h"  // sphere_samples
 #include "format/core/parallel.h"
 
 namespace slf {

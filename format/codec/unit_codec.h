@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "format/core/status.h"
+#include "slf/types.h"  // DecodeStats
 
 namespace slf {
 
@@ -122,17 +123,6 @@ struct PathCursor {
   int32_t key[kHaarLevels] = {-1, -1, -1};
   int16_t value[kHaarLevels][4][4] = {};
   void reset() { unit = nullptr; key[0] = key[1] = key[2] = -1; }
-};
-
-struct DecodeStats {
-  uint64_t lookups = 0;
-  uint64_t level_hits = 0;    // levels reused from the cursor
-  uint64_t level_misses = 0;  // levels recomputed
-  // Fraction of path levels reused (0 when nothing was looked up).
-  double hit_rate() const {
-    const uint64_t all = level_hits + level_misses;
-    return all ? double(level_hits) / double(all) : 0.0;
-  }
 };
 
 void decode_pixel_incremental(const UnitView& unit, int row, int col, PathCursor& cursor,

@@ -10,23 +10,15 @@
 #include "format/container/proxy.h"
 #include "format/core/status.h"
 #include "format/geometry/positional_sphere.h"
+#include "slf/types.h"  // MeshEncoding, ProxyMesh
 
 namespace slf {
-
-enum class MeshEncoding : uint8_t { kRaw = 0, kDraco = 1 };
 
 struct MeshChunkLimits {
   uint64_t max_vertices = uint64_t(1) << 26;  // PMSH
   uint64_t max_triangles = uint64_t(1) << 27;
   uint64_t max_proxy_vertices = uint64_t(1) << 24;  // prxy
   uint64_t max_proxy_triangles = uint64_t(1) << 25;
-};
-
-// A depth proxy as read from a file.
-struct ProxyMesh {
-  TriangleMesh mesh;  // model-frame vertices (the f32 values widened), triangles in canonical order
-  ProxyOrigin origin = ProxyOrigin::kUnspecified;
-  MeshEncoding encoding = MeshEncoding::kRaw;  // how the file stores it
 };
 
 namespace container {

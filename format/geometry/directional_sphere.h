@@ -8,24 +8,11 @@
 #include <glm/vec3.hpp>
 
 #include "format/core/status.h"
+#include "slf/types.h"  // DirectionalMap, Cell
 
 namespace slf {
 
-// How a direction is carried onto the octahedron. Stored in the .slf field description.
-enum class DirectionalMap : uint8_t {
-  kOctahedral = 0,  // (x,y,z)/(|x|+|y|+|z|): subdivision lines are planes x,y,z = i/2^L
-  kEqualArea = 1,   // Clarberg's equal-area sphere-octahedron map: every leaf has equal solid angle
-};
-
 constexpr int kMaxDirectionalLevel = 8;
-
-// One leaf of the directional sphere, as a position in the sphere's array
-// (width 2^(L+2) columns, height 2^(L+1) rows; row 0 is the top row).
-struct Cell {
-  int row = 0;
-  int col = 0;
-  friend bool operator==(const Cell&, const Cell&) = default;
-};
 
 // Up to four cells with non-negative weights that sum to 1, for interpolated lookup; only the
 // first `count` entries are used, and none of them has weight 0.

@@ -9,23 +9,11 @@
 #include <glm/vec3.hpp>
 
 #include "format/core/status.h"
+#include "slf/types.h"  // PositionalBase, TriangleMesh
 
 namespace slf {
 
-enum class PositionalBase : uint8_t {
-  kOctahedron = 0,    // 8 faces
-  kIcosahedron = 1,   // 20 faces
-  kBipyramid16 = 2,   // 16 faces: octagonal bipyramid
-};
-
 constexpr int kMaxPositionalLevel = 10;
-
-struct TriangleMesh {
-  // Unit sphere, in storage order: along a 3-D Hilbert curve (spec/geometry.md section 2),
-  // so that consecutive vertices are neighbours.
-  std::vector<glm::dvec3> vertices;
-  std::vector<std::array<uint32_t, 3>> triangles;  // counter-clockwise seen from outside
-};
 
 // Base subdivided `level` times, projected to the unit sphere, vertices in the documented
 // spatially coherent order. level in [0, kMaxPositionalLevel].

@@ -7,6 +7,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "slf/export.h" /* SLF_API: what the shared library exports */
 
 #ifdef __cplusplus
 extern "C" {
@@ -62,7 +63,7 @@ typedef struct slf_open_options {
 } slf_open_options;
 
 /* Fills the defaults (and struct_size). */
-void slf_open_options_init(slf_open_options* options);
+SLF_API void slf_open_options_init(slf_open_options* options);
 
 typedef struct slf_field_info {
   size_t struct_size; /* sizeof(slf_field_info); fields past it are not written */
@@ -89,38 +90,38 @@ typedef struct slf_field_info {
 
 /* Opens `path`. options may be NULL (defaults). On failure *out is NULL and
  * slf_last_error_message() describes the problem. */
-slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out);
-void slf_close(slf_field* field);
+SLF_API slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out);
+SLF_API void slf_close(slf_field* field);
 
 /* The message of the last failed call on this thread ("" if none). Valid until the next
  * failing call on the same thread. */
-const char* slf_last_error_message(void);
+SLF_API const char* slf_last_error_message(void);
 /* A short name for a code, e.g. "format error". */
-const char* slf_error_name(slf_error code);
+SLF_API const char* slf_error_name(slf_error code);
 
-slf_error slf_field_info_get(const slf_field* field, slf_field_info* info);
+SLF_API slf_error slf_field_info_get(const slf_field* field, slf_field_info* info);
 
-slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
-void slf_cursor_destroy(slf_cursor* cursor);
+SLF_API slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
+SLF_API void slf_cursor_destroy(slf_cursor* cursor);
 
 /* omega: the viewing ray's direction in the model frame's axes (spec/slf.md 5.2).
  * rgba receives 4 bytes (alpha 255 for RGB fields). cursor may be NULL. */
-slf_error slf_lookup(const slf_field* field, slf_cursor* cursor, uint64_t vertex,
+SLF_API slf_error slf_lookup(const slf_field* field, slf_cursor* cursor, uint64_t vertex,
                      const double omega[3], int filter, uint8_t rgba[4]);
 /* Vertices first .. first + count - 1 at one direction; rgba receives 4 * count bytes. */
-slf_error slf_lookup_batch(const slf_field* field, slf_cursor* cursor, const double omega[3],
+SLF_API slf_error slf_lookup_batch(const slf_field* field, slf_cursor* cursor, const double omega[3],
                            uint64_t first, uint64_t count, int filter, uint8_t* rgba);
 /* A ray through the model-frame point p (not the centre) along omega. */
-slf_error slf_ray(const slf_field* field, slf_cursor* cursor, const double p[3],
+SLF_API slf_error slf_ray(const slf_field* field, slf_cursor* cursor, const double p[3],
                   const double omega[3], int filter, uint8_t rgba[4]);
 /* The vertex's directional sphere, height rows of width samples of `channels` bytes;
  * out_size must be at least width * height * channels. */
-slf_error slf_decode_sphere(const slf_field* field, uint64_t vertex, uint8_t* out, size_t out_size);
+SLF_API slf_error slf_decode_sphere(const slf_field* field, uint64_t vertex, uint8_t* out, size_t out_size);
 
-slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64_t* triangle_count);
+SLF_API slf_error slf_mesh_counts(const slf_field* field, uint64_t* vertex_count, uint64_t* triangle_count);
 /* Copies the mesh: vertices (3 floats each, in `frame`) and triangles (3 indices each, counter-
  * clockwise seen from outside). Either pointer may be NULL; capacities are in elements. */
-slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity,
+SLF_API slf_error slf_mesh(const slf_field* field, int frame, float* vertices, uint64_t vertex_capacity,
                    uint32_t* triangles, uint64_t triangle_capacity);
 
 typedef struct slf_proxy_info {
@@ -137,7 +138,7 @@ typedef struct slf_proxy_info {
  * the stored vertices are SLF_FRAME_MODEL) and the triangles (3 indices each, counter-
  * clockwise seen from outside). Either pointer may be NULL; capacities are in elements. Call
  * with both NULL to learn the counts. */
-slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int frame, float* vertices,
+SLF_API slf_error slf_field_proxy(const slf_field* field, slf_proxy_info* info, int frame, float* vertices,
                           uint64_t vertex_capacity, uint32_t* triangles, uint64_t triangle_capacity);
 
 /* Depth-corrected rendering (spec/viewer.md). The first point (t > 0) where the model-frame
@@ -149,7 +150,7 @@ typedef struct slf_proxy_hit {
   double point[3];    /* model frame */
   uint64_t triangle;  /* index in the proxy's canonical triangle order */
 } slf_proxy_hit;
-slf_error slf_proxy_intersect(const slf_field* field, const double origin[3], const double direction[3],
+SLF_API slf_error slf_proxy_intersect(const slf_field* field, const double origin[3], const double direction[3],
                               slf_proxy_hit* hit);
 typedef struct slf_ray_through_info {
   size_t struct_size; /* sizeof(slf_ray_through_info); fields past it are not written */
@@ -161,7 +162,7 @@ typedef struct slf_ray_through_info {
  * vertex of p's triangle looks up the direction of its line through x. occlusion non-zero:
  * vertices whose segment to x the file's proxy blocks drop out (no proxy: none drop). info
  * may be NULL. */
-slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3],
+SLF_API slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const double p[3], const double omega[3],
                           const double x[3], int filter, int occlusion, uint8_t rgba[4],
                           slf_ray_through_info* info);
 /* Batched forms for renderers and bindings (Python's numpy calls): count independent items,
@@ -169,28 +170,28 @@ slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const doub
  * count single calls without their per-call overhead. On failure the message names the item
  * at fault; the outputs of the items before it are written, the rest are unspecified. */
 /* (vertices[i], omegas[3i..3i+2]) pairs, e.g. a perspective view of vertex colours. */
-slf_error slf_lookup_pairs(const slf_field* field, slf_cursor* cursor, uint64_t count, const uint64_t* vertices,
+SLF_API slf_error slf_lookup_pairs(const slf_field* field, slf_cursor* cursor, uint64_t count, const uint64_t* vertices,
                            const double* omegas, int filter, uint8_t* rgba);
 /* slf_ray for each (points[i], omegas[i]). */
-slf_error slf_ray_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+SLF_API slf_error slf_ray_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
                         const double* omegas, int filter, uint8_t* rgba);
 /* slf_ray_through for each (points[i], omegas[i], xs[i]). fell_back may be NULL; else it
  * receives count bytes, 1 where every vertex was occluded (slf_ray_through_info.fell_back). */
-slf_error slf_ray_through_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
+SLF_API slf_error slf_ray_through_batch(const slf_field* field, slf_cursor* cursor, uint64_t count, const double* points,
                                 const double* omegas, const double* xs, int filter, int occlusion, uint8_t* rgba,
                                 uint8_t* fell_back);
 /* slf_proxy_intersect for each (origins[i], directions[i]). Each output may be NULL: hit
  * (count bytes, 0 or 1), t (count doubles, +infinity on a miss), points (3 doubles each, NaN
  * on a miss), triangles (count indices, UINT64_MAX on a miss). */
-slf_error slf_proxy_intersect_batch(const slf_field* field, uint64_t count, const double* origins,
+SLF_API slf_error slf_proxy_intersect_batch(const slf_field* field, uint64_t count, const double* origins,
                                     const double* directions, uint8_t* hit, double* t, double* points,
                                     uint64_t* triangles);
 
-uint64_t slf_metadata_count(const slf_field* field);
+SLF_API uint64_t slf_metadata_count(const slf_field* field);
 /* Entry i in key order; the strings live as long as the field. */
-slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value);
+SLF_API slf_error slf_metadata_at(const slf_field* field, uint64_t index, const char** key, const char** value);
 /* SLF_ERROR_NOT_FOUND if the key is absent. */
-slf_error slf_metadata_get(const slf_field* field, const char* key, const char** value);
+SLF_API slf_error slf_metadata_get(const slf_field* field, const char* key, const char** value);
 
 #ifdef __cplusplus
 }

@@ -8,6 +8,7 @@
 #include <new>
 #include <string>
 
+#include "format/container/field_description.h"  // model_to_world
 #include "slf/field.h"
 
 struct slf_field {
@@ -190,8 +191,8 @@ slf_error slf_field_info_get(const slf_field* field, slf_field_info* info) {
   o.positional_level = d.positional_level;
   o.directional_level = d.directional_level;
   o.directional_map = int(d.directional_map);
-  o.directional_width = field->field->directional_sphere().width();
-  o.directional_height = field->field->directional_sphere().height();
+  o.directional_width = field->field->sphere_width();
+  o.directional_height = field->field->sphere_height();
   o.group_size = d.group_size;
   o.vq = d.vq ? 1 : 0;
   o.channels = d.channels;
@@ -256,8 +257,8 @@ slf_error slf_ray(const slf_field* field, slf_cursor* cursor, const double p[3],
 slf_error slf_decode_sphere(const slf_field* field, uint64_t vertex, uint8_t* out, size_t out_size) {
   if (!field || !out) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_decode_sphere: NULL argument");
   return guarded([&] {
-    const auto& ds = field->field->directional_sphere();
-    const size_t need = size_t(ds.width()) * size_t(ds.height()) * size_t(field->field->channels());
+    const size_t need = size_t(field->field->sphere_width()) * size_t(field->field->sphere_height()) *
+                        size_t(field->field->channels());
     if (out_size < need) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_decode_sphere: output buffer too small");
     auto img = field->field->decode_sphere(vertex);
     if (!img.ok()) return fail(img.status());

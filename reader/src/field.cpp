@@ -1,4 +1,5 @@
 #include "slf/field.h"
+#include "slf/advanced.h"
 
 #include <algorithm>
 #include <atomic>
@@ -42,7 +43,8 @@ enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2 };
 
 }  // namespace
 
-struct Field::Impl {
+// Hidden although Field is exported: its members are not part of libslf.so's interface.
+struct [[gnu::visibility("hidden")]] Field::Impl {
   std::unique_ptr<RandomAccessFile> file;
   OpenOptions options;
   FileInfo info;
@@ -231,11 +233,20 @@ struct Field::Impl {
 Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Field::~Field() = default;
 
+struct LookupCursor::Paths {
+  std::vector<PathCursor> at;  // one per vertex
+};
+
 LookupCursor::LookupCursor(const Field& field)
-    : owner_(field.impl_.get()), paths_(size_t(field.vertex_count())) {}
+    : owner_(field.impl_.get()), paths_(std::make_unique<Paths>()) {
+  paths_->at.resize(size_t(field.vertex_count()));
+}
+LookupCursor::~LookupCursor() = default;
+LookupCursor::LookupCursor(LookupCursor&&) noexcept = default;
+LookupCursor& LookupCursor::operator=(LookupCursor&&) noexcept = default;
 
 void LookupCursor::reset() {
-  for (PathCursor& p : paths_) p.reset();
+  for (PathCursor& p : paths_->at) p.reset();
   stats = {};
 }
 
@@ -622,7 +633,8 @@ StatusOr<std::unique_ptr<Field>> Field::Open(const std::string& path, const Open
 
 const FieldDescription& Field::description() const { return impl_->desc; }
 const FileInfo& Field::file_info() const { return impl_->info; }
-const DirectionalSphere& Field::directional_sphere() const { return *impl_->sphere; }
+int Field::sphere_width() const { return impl_->sphere->width(); }
+int Field::sphere_height() const { return impl_->sphere->height(); }
 uint64_t Field::vertex_count() const { return impl_->desc.vertex_count; }
 uint64_t Field::unit_count() const { return impl_->desc.unit_count; }
 uint64_t Field::group_count() const { return impl_->group_count; }
@@ -639,7 +651,7 @@ std::optional<std::string_view> Field::metadata_value(std::string_view key) cons
 
 Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe,
                                Rgba& out) {
-  PathCursor* path = cursor ? &cursor->paths_[vertex] : nullptr;
+  PathCursor* path = cursor ? &cursor->paths_->at[vertex] : nullptr;
   DecodeStats* stats = cursor ? &cursor->stats : nullptr;
   out = {0, 0, 0, 255};
   if (filter == Filter::kNearest) return decode_sample(vertex, probe.nearest, path, stats, out.data());
@@ -820,21 +832,35 @@ StatusOr<std::optional<SurfaceHit>> Field::intersect_proxy(const glm::dvec3& ori
   return mesh->first_hit(origin, direction, 0.0, std::numeric_limits<double>::infinity());
 }
 
-StatusOr<UnitView> Field::unit_view(uint64_t unit) const {
-  if (unit >= impl_->desc.unit_count)
-    return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(impl_->desc.unit_count));
-  SLF_RETURN_IF_ERROR(impl_->unit_ready(unit));
-  return impl_->view_unchecked(unit);
+// slf/advanced.h: the unit- and group-level calls, with the Field's internals.
+struct detail::FieldAccess {
+  static Field::Impl& impl(const Field& field) { return *field.impl_; }
+};
+
+namespace advanced {
+
+const DirectionalSphere& directional_sphere(const Field& field) {
+  return *detail::FieldAccess::impl(field).sphere;
 }
 
-StatusOr<UnitImage> Field::decode_unit(uint64_t unit) const {
-  SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(unit));
+StatusOr<UnitView> unit_view(const Field& field, uint64_t unit) {
+  auto& m = detail::FieldAccess::impl(field);
+  if (unit >= m.desc.unit_count)
+    return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(m.desc.unit_count));
+  SLF_RETURN_IF_ERROR(m.unit_ready(unit));
+  return m.view_unchecked(unit);
+}
+
+StatusOr<UnitImage> decode_unit(const Field& field, uint64_t unit) {
+  SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(field, unit));
   UnitImage img;
-  img.channels = impl_->desc.channels;
+  img.channels = field.channels();
   img.pixels.resize(size_t(kUnitPixels) * size_t(img.channels));
   slf::decode_unit(v, img.pixels.data());
   return img;
 }
+
+}  // namespace advanced
 
 StatusOr<std::vector<uint8_t>> Field::decode_sphere(uint64_t vertex) const {
   Impl& m = *impl_;
@@ -857,15 +883,15 @@ StatusOr<std::vector<uint8_t>> Field::decode_sphere(uint64_t vertex) const {
   return out;
 }
 
-StatusOr<EncodedGroup> Field::encoded_group(uint64_t group) const {
-  Impl& m = *impl_;
+StatusOr<EncodedGroup> advanced::encoded_group(const Field& field, uint64_t group) {
+  auto& m = detail::FieldAccess::impl(field);
   if (group >= m.group_count)
     return OutOfRange("group " + std::to_string(group) + " >= " + std::to_string(m.group_count));
   EncodedGroup g;
   const uint64_t first = group * uint64_t(m.desc.group_size);
   const uint64_t last = std::min(m.desc.unit_count, first + uint64_t(m.desc.group_size));
   for (uint64_t u = first; u < last; ++u) {
-    SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(u));
+    SLF_ASSIGN_OR_RETURN(UnitView v, unit_view(field, u));
     EncodedUnit e;
     e.nonnull_subblocks = v.nonnull_subblocks;
     e.coefficient_count = v.coefficient_count;

@@ -16,6 +16,7 @@
 #include "format/codec/unit_layout.h"
 #include "format/container/field_writer.h"
 #include "format/core/file_io.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 #include "tests/converters/test_util.h"
 
@@ -68,7 +69,7 @@ Errors compare(const std::string& path, Use use, glm::vec4 background = glm::vec
   auto field = Field::Open(path);
   EXPECT_TRUE(field.ok()) << field.status().to_string();
   if (!field.ok()) return {1e9, 1e9};
-  const auto& dir = (*field)->directional_sphere();
+  const auto& dir = slf::advanced::directional_sphere(**field);
   auto verts = (*field)->model_vertices();
   Errors e;
   uint64_t n = 0;

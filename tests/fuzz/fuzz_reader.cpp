@@ -2,6 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "slf/advanced.h"
 #include "slf/field.h"
 #include "tests/fuzz/crc_fixup.h"
 #include "tests/fuzz/fuzz_util.h"
@@ -36,8 +37,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   slf::Rgba out[4];
   (void)f.lookup_vertices(dirs[1], 0, out, slf::Filter::kNearest, &cursor);
   (void)f.ray(glm::dvec3(0.5, 0.25, 0.1), dirs[2], slf::Filter::kInterpolated, &cursor);
-  (void)f.decode_unit(0);
-  (void)f.encoded_group(0);
+  (void)slf::advanced::decode_unit(f, 0);
+  (void)slf::advanced::encoded_group(f, 0);
   (void)f.mesh();
   (void)f.proxy();
   (void)f.metadata_value("creator");

@@ -27,6 +27,12 @@ target_link_libraries(reader_concurrency_stress PRIVATE slf Threads::Threads)
 slf_target_defaults(reader_concurrency_stress)
 add_test(NAME reader.concurrency_stress COMMAND reader_concurrency_stress ${SLF_SAMPLE_FIELD})
 set_tests_properties(reader.concurrency_stress PROPERTIES FIXTURES_REQUIRED slf_sample LABELS reader TIMEOUT 120)
+# libslf.so and libslf_validate.so export their C API and (libslf) the public C++ API only.
+add_test(NAME reader.exported_symbols
+         COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIBSLF=$<TARGET_FILE:slf_shared>
+                 -DLIBVALIDATE=$<TARGET_FILE:slf_validate_shared>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/exported_symbols.cmake)
+set_tests_properties(reader.exported_symbols PROPERTIES LABELS reader)
 # Debian's python3 (numpy) runs the README's Python program; tests/python finds the same one.
 find_program(SLF_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME reader.install_consumer

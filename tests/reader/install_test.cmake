@@ -10,6 +10,14 @@ include(${CMAKE_CURRENT_LIST_DIR}/../run_checked.cmake)
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component slf_reader)
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix} --component slf_python)
 
+# Only the public headers are installed: nothing of format/, no slf/advanced.h or slf/lod.h.
+file(GLOB_RECURSE headers RELATIVE ${prefix}/include ${prefix}/include/*)
+list(SORT headers)
+set(public_headers "slf.h;slf/export.h;slf/field.h;slf/limits.h;slf/mesh_intersector.h;slf/status.h;slf/types.h;slf_validate.h")
+if(NOT headers STREQUAL public_headers)
+  message(FATAL_ERROR "installed headers: ${headers}; expected the public ones: ${public_headers}")
+endif()
+
 # The README's examples ("Reading fields in your own tools"): each is the fenced block after a
 # "<!-- tested: NAME -->" line, written to WORK_DIR/NAME.
 file(READ ${SOURCE_DIR}/README.md readme)

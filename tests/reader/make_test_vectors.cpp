@@ -29,6 +29,7 @@
 #include "format/container/field_writer.h"
 #include "format/core/crc32c.h"
 #include "format/geometry/directional_sphere.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 
 namespace fs = std::filesystem;
@@ -280,7 +281,7 @@ Status write_vector(const VectorSpec& spec, const fs::path& dir) {
   j["spheres"] = spheres;
 
   // Lookups at every vertex for a few directions, both filters, from the reference reader.
-  const DirectionalSphere& ds = field->directional_sphere();
+  const DirectionalSphere& ds = slf::advanced::directional_sphere(*field);
   Json lookups = Json::array();
   for (const glm::dvec3& dir : lookup_directions()) {
     Json per_vertex_nearest = Json::array(), per_vertex_interpolated = Json::array();

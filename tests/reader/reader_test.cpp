@@ -18,6 +18,7 @@
 #include "format/core/crc32c.h"
 #include "format/container/mesh_chunk.h"
 #include "slf.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 #include "tests/container/field_fixture.h"
 #include "tests/container/file_surgery.h"
@@ -62,7 +63,7 @@ std::unique_ptr<Field> open_ok(const std::string& path, OpenOptions o = {}) {
 
 // Every sample of every sphere, read through the file, equals the codec's reconstruction.
 void expect_round_trip(const testing::WrittenField& ref, const Field& field) {
-  const auto& ds = field.directional_sphere();
+  const auto& ds = slf::advanced::directional_sphere(field);
   LookupCursor cursor(field);
   for (uint64_t v = 0; v < ref.desc.vertex_count; ++v) {
     auto sphere = field.decode_sphere(v);
@@ -234,7 +235,7 @@ TEST(Reader, LookupsAgreeWithSamplesAndEachOther) {
   write_field(path.string(), p);
   auto f = open_ok(path.string());
   ASSERT_TRUE(f);
-  const auto& ds = f->directional_sphere();
+  const auto& ds = slf::advanced::directional_sphere(*f);
   LookupCursor cursor(*f);
   const glm::dvec3 dirs[] = {{0, 0, 1}, {1, 0, 0}, {0.2, 0.5, -0.8}, {-1, -1, 0}, {0, 1e-320, -1}};
   for (const auto& d : dirs) {
@@ -345,7 +346,7 @@ TEST(Reader, EncodedGroupsRebuildTheSameFile) {
   auto w = FieldWriter::Create(copy.string(), f->description(), p.writer);
   ASSERT_TRUE(w.ok());
   for (uint64_t g = 0; g < f->group_count(); ++g) {
-    auto group = f->encoded_group(g);
+    auto group = slf::advanced::encoded_group(*f, g);
     ASSERT_TRUE(group.ok()) << group.status().to_string();
     ASSERT_TRUE((*w)->add_group(*group).ok());
   }

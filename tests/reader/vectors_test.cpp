@@ -11,6 +11,7 @@
 
 #include "format/core/crc32c.h"
 #include "format/geometry/directional_sphere.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 
 namespace slf {
@@ -107,7 +108,7 @@ TEST(TestVectors, ReaderReadsEveryVectorAsExpectedInBothModes) {
       }
       for (const Json& l : j["lookups"]) {
         const glm::dvec3 dir = vec3(l["direction"]);
-        auto cell = f.directional_sphere().locate(dir);
+        auto cell = slf::advanced::directional_sphere(f).locate(dir);
         ASSERT_TRUE(cell.ok());
         EXPECT_EQ(cell->row, l["nearest_cell"][0].get<int>());
         EXPECT_EQ(cell->col, l["nearest_cell"][1].get<int>());

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "format/core/bytes.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 #include "tests/validator/corpus.h"
 #include "validator/validator.h"
@@ -33,7 +34,7 @@ std::vector<std::vector<uint8_t>> all_units(const std::string& path, OpenMode mo
   EXPECT_TRUE(field.ok()) << field.status().to_string();
   std::vector<std::vector<uint8_t>> out;
   for (uint64_t u = 0; u < (*field)->description().unit_count; ++u) {
-    auto img = (*field)->decode_unit(u);
+    auto img = slf::advanced::decode_unit(**field, u);
     EXPECT_TRUE(img.ok()) << img.status().to_string();
     out.push_back(img->pixels);
   }
@@ -74,9 +75,9 @@ TEST(FramedUnits, DamagedFrameFailsOnlyItsUnits) {
     options.mode = mode;
     auto field = Field::Open(path, options);
     ASSERT_TRUE(field.ok()) << field.status().to_string();
-    EXPECT_TRUE((*field)->decode_unit(0).ok());
-    EXPECT_TRUE((*field)->decode_unit(2).ok());
-    auto bad = (*field)->decode_unit(1);
+    EXPECT_TRUE(slf::advanced::decode_unit(**field, 0).ok());
+    EXPECT_TRUE(slf::advanced::decode_unit(**field, 2).ok());
+    auto bad = slf::advanced::decode_unit(**field, 1);
     ASSERT_FALSE(bad.ok());
     EXPECT_EQ(bad.status().code(), ErrorCode::kChecksumMismatch) << bad.status().to_string();
     EXPECT_NE(bad.status().message().find("frame 1"), std::string::npos) << bad.status().message();

@@ -10,6 +10,7 @@
 
 #include "converters/field_builder.h"
 #include "format/codec/unit_codec.h"
+#include "slf/advanced.h"
 #include "tests/viewer/viewer_test_util.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/inner_sphere_source.h"
@@ -127,7 +128,7 @@ std::string* LevelOfDetailField::path_ = nullptr;
 TEST_F(LevelOfDetailField, CoarseSamplesAreBlockMeansAndLevelZeroIsTheField) {
   auto field = Field::Open(*path_);
   ASSERT_TRUE(field.ok()) << field.status().to_string();
-  const DirectionalSphere& fine = (*field)->directional_sphere();
+  const DirectionalSphere& fine = slf::advanced::directional_sphere(**field);
   ASSERT_EQ(fine.level(), 4);
   EXPECT_FALSE(FieldLevelOfDetail::Create(**field, -1).ok());
   const auto too_far = FieldLevelOfDetail::Create(**field, 4);

@@ -4,6 +4,8 @@
 #ifndef SLF_VALIDATE_H_
 #define SLF_VALIDATE_H_
 
+#include "slf/export.h" /* SLF_API: what the shared library exports */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -14,10 +16,10 @@ extern "C" {
  * "suppressed"}]}. An invalid file is a successful check with issues; only input/output
  * failures (and a NULL argument) return non-zero: the slf_error code (slf.h), with
  * slf_validate_last_error_message() describing it and *json NULL. */
-int slf_validate_json(const char* path, char** json);
-void slf_validate_free(char* json);
+SLF_API int slf_validate_json(const char* path, char** json);
+SLF_API void slf_validate_free(char* json);
 /* The message of the last failed call on this thread ("" if none). */
-const char* slf_validate_last_error_message(void);
+SLF_API const char* slf_validate_last_error_message(void);
 
 #ifdef __cplusplus
 }

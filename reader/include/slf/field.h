@@ -1,6 +1,8 @@
 // Reading .slf files (spec/slf.md): open by memory map or pread, lazy chunk decoding under
 // caller-set limits, and lock-free concurrent lookups whose incremental-decoding state lives
-// in a caller-owned cursor (one per thread).
+// in a caller-owned cursor (one per thread). The installed C++ API: it includes only other
+// installed headers (slf/*.h). Unit- and group-level calls for tools inside this project
+// (the file's coded units, its directional sphere's geometry) are in slf/advanced.h.
 #pragma once
 
 #include <array>
@@ -15,30 +17,13 @@
 
 #include <glm/vec3.hpp>
 
-#include "format/codec/unit_codec.h"
-#include "format/container/field_description.h"
-#include "format/container/mesh_chunk.h"
-#include "format/container/proxy.h"
-#include "format/core/status.h"
-#include "format/geometry/directional_sphere.h"
-#include "format/geometry/positional_sphere.h"
+#include "slf/export.h"
+#include "slf/limits.h"
 #include "slf/mesh_intersector.h"
+#include "slf/status.h"
+#include "slf/types.h"
 
 namespace slf {
-
-// What a hostile file may make the reader spend. Every declared size is compared with these
-// before anything is allocated for it.
-struct Limits {
-  uint64_t max_memory_bytes = uint64_t(4) << 30;  // all chunk bytes the reader allocates
-  uint64_t max_chunk_bytes = uint64_t(2) << 30;   // raw_length of any one chunk it loads
-  uint32_t max_chunks = 1024;
-  uint64_t max_vertices = uint64_t(1) << 26;
-  uint64_t max_units = uint64_t(1) << 26;
-  uint64_t max_triangles = uint64_t(1) << 27;
-  uint64_t max_metadata_entries = 4096;
-  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
-  uint64_t max_proxy_triangles = uint64_t(1) << 25;
-};
 
 enum class OpenMode : uint8_t { kMmap = 0, kPread = 1 };
 
@@ -82,6 +67,9 @@ struct FileInfo {
 };
 
 class Field;
+namespace detail {
+struct FieldAccess;  // slf/advanced.h's way in
+}
 
 // What Field::ray_through did with the positional triangle's vertices.
 struct SurfaceRayInfo {
@@ -96,21 +84,26 @@ struct SurfaceRayInfo {
 // at a shallow angle.
 inline constexpr double kOcclusionTolerance = 1e-3;
 
-// Incremental-decoding state for every directional sphere of one field (one PathCursor per
-// sphere, as the paper keeps one stack per sphere). Not shared between threads.
-class LookupCursor {
+// Incremental-decoding state for every directional sphere of one field (one path cache per
+// sphere, as the paper keeps one stack per sphere). Not shared between threads; movable.
+class SLF_API LookupCursor {
  public:
   explicit LookupCursor(const Field& field);
+  ~LookupCursor();
+  LookupCursor(LookupCursor&&) noexcept;
+  LookupCursor& operator=(LookupCursor&&) noexcept;
   void reset();
   DecodeStats stats;
 
  private:
   friend class Field;
+  friend struct detail::FieldAccess;
+  struct Paths;
   const void* owner_ = nullptr;
-  std::vector<PathCursor> paths_;
+  std::unique_ptr<Paths> paths_;
 };
 
-class Field {
+class SLF_API Field {
  public:
   static StatusOr<std::unique_ptr<Field>> Open(const std::string& path, const OpenOptions& options = {});
   ~Field();
@@ -119,11 +112,13 @@ class Field {
 
   const FieldDescription& description() const;
   const FileInfo& file_info() const;
-  const DirectionalSphere& directional_sphere() const;
   uint64_t vertex_count() const;
   uint64_t unit_count() const;
   uint64_t group_count() const;
   int channels() const;
+  // A directional sphere's array: sphere_height() rows of sphere_width() cells (spec/geometry.md).
+  int sphere_width() const;
+  int sphere_height() const;
 
   // --- Lookups. Directions are in the model frame's global axes (spec/slf.md 5.2), finite
   // and non-zero; omega points along the viewing ray. A null cursor decodes from scratch.
@@ -162,14 +157,9 @@ class Field {
   StatusOr<std::optional<SurfaceHit>> intersect_proxy(const glm::dvec3& origin, const glm::dvec3& direction) const;
 
   // --- Whole images.
-  // The vertex's directional sphere: height() rows of width() samples, `channels` bytes each.
+  // The vertex's directional sphere: sphere_height() rows of sphere_width() samples,
+  // `channels` bytes each.
   StatusOr<std::vector<uint8_t>> decode_sphere(uint64_t vertex) const;
-  StatusOr<UnitImage> decode_unit(uint64_t unit) const;
-  // A checked view into the file's bytes; valid while the Field lives.
-  StatusOr<UnitView> unit_view(uint64_t unit) const;
-  // Group j's units and table as the encoder produced them (for joining files without
-  // re-encoding: FieldWriter::add_group accepts it).
-  StatusOr<EncodedGroup> encoded_group(uint64_t group) const;
 
   // --- Geometry. The mesh on the normalised sphere (triangles in canonical order).
   StatusOr<const TriangleMesh*> mesh() const;
@@ -190,11 +180,11 @@ class Field {
   // Bytes the reader currently holds for decoded or read chunks.
   uint64_t memory_in_use() const;
 
-  struct Impl;
-
  private:
+  struct Impl;
   explicit Field(std::unique_ptr<Impl> impl);
   friend class LookupCursor;
+  friend struct detail::FieldAccess;
   std::unique_ptr<Impl> impl_;
 };
 

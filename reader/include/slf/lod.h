@@ -3,7 +3,8 @@
 // directional sphere is one cell of the level-(L - m) sphere (spec/geometry.md 1.4), and the
 // codec's level-m Haar average of that block is its sample: m = 3 reads the LL3 average alone
 // (one coefficient, no detail decoding), m = 1, 2 add the coarser details, m = 0 is the full
-// field. Built on Field's public API; the Field must outlive it.
+// field. Built on Field's unit-level calls (slf/advanced.h); the Field must outlive it. Used by
+// the viewer; not installed.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +13,7 @@
 #include "format/codec/unit_layout.h"
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
+#include "slf/advanced.h"
 #include "slf/field.h"
 
 namespace slf {

@@ -3,14 +3,16 @@
 // Used for depth-corrected lookups (Field::ray_through) and rendering (spec/viewer.md).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
 
 #include <glm/vec3.hpp>
 
-#include "format/core/status.h"
-#include "format/geometry/positional_sphere.h"
+#include "slf/export.h"
+#include "slf/status.h"
+#include "slf/types.h"  // TriangleMesh
 
 namespace slf {
 
@@ -20,7 +22,7 @@ struct SurfaceHit {
   uint32_t triangle = 0;  // index into the mesh's triangles
 };
 
-class MeshIntersector {
+class SLF_API MeshIntersector {
  public:
   MeshIntersector() = default;
   // Copies the mesh. Non-finite vertices, out-of-range indices or no triangles are

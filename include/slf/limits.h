@@ -1,0 +1,23 @@
+// What a hostile file may make the reader spend (slf::OpenOptions::limits; the C API's
+// slf_open_options carries the same fields). Installed; kept below format/ so that every
+// layer can share one definition.
+#pragma once
+
+#include <cstdint>
+
+namespace slf {
+
+// Every declared size is compared with these before anything is allocated for it.
+struct Limits {
+  uint64_t max_memory_bytes = uint64_t(4) << 30;  // all chunk bytes the reader allocates
+  uint64_t max_chunk_bytes = uint64_t(2) << 30;   // raw_length of any one chunk it loads
+  uint32_t max_chunks = 1024;
+  uint64_t max_vertices = uint64_t(1) << 26;
+  uint64_t max_units = uint64_t(1) << 26;
+  uint64_t max_triangles = uint64_t(1) << 27;
+  uint64_t max_metadata_entries = 4096;
+  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
+  uint64_t max_proxy_triangles = uint64_t(1) << 25;
+};
+
+}  // namespace slf
