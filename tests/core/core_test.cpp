@@ -50,6 +50,27 @@ TEST(Crc32c, HardwareAndSoftwareAgree) {
       ASSERT_EQ(crc32c_hardware(data.data() + offset, n), crc32c_software(data.data() + offset, n)) << offset << " " << n;
       ASSERT_EQ(crc32c_hardware(data.data() + offset, n, 0xDEADBEEF), crc32c_software(data.data() + offset, n, 0xDEADBEEF));
     }
+  // Long inputs: the hardware path sums three streams of 8,192 and of 256 bytes and joins them.
+  std::vector<uint8_t> big(3 * 8192 * 3 + 3 * 256 * 2 + 77);
+  for (auto& b : big) b = uint8_t((x = x * 1103515245u + 12345u) >> 23);
+  for (size_t n : {size_t(767), size_t(768), size_t(769), size_t(3 * 8192 - 1), size_t(3 * 8192), size_t(3 * 8192 + 800),
+                   size_t(6 * 8192 + 3 * 256), big.size() - 3})
+    for (size_t offset : {size_t(0), size_t(3)}) {
+      ASSERT_EQ(crc32c_hardware(big.data() + offset, n), crc32c_software(big.data() + offset, n)) << offset << " " << n;
+      ASSERT_EQ(crc32c_hardware(big.data() + offset, n, 0x1234567u), crc32c_software(big.data() + offset, n, 0x1234567u));
+    }
+}
+
+TEST(Crc32c, CombineJoinsPieces) {
+  std::vector<uint8_t> data(70000);
+  uint32_t x = 777;
+  for (auto& b : data) b = uint8_t((x = x * 1103515245u + 12345u) >> 23);
+  const uint32_t whole = crc32c(data.data(), data.size());
+  for (size_t split : {size_t(0), size_t(1), size_t(7), size_t(4096), size_t(33333), data.size() - 1, data.size()})
+    EXPECT_EQ(crc32c_combine(crc32c(data.data(), split), crc32c(data.data() + split, data.size() - split),
+                             data.size() - split),
+              whole)
+        << split;
 }
 
 TEST(Checked, OverflowIsDetected) {
