@@ -18,6 +18,7 @@ std::function<int()> setup_validate(CLI::App& sub) {
     std::string format = "text";
     bool quiet = false;
     uint64_t max_decoded_mib = 4096;
+    int threads = 0;
   };
   auto opt = std::make_shared<Options>();
   sub.add_option("files", opt->files, "The .slf files to check")->required();
@@ -27,6 +28,9 @@ std::function<int()> setup_validate(CLI::App& sub) {
                  "Most MiB of zstd-decoded chunk data held at once (one chunk at most half of it, "
                  "and never more than 2048); a larger chunk is reported as code 2017, not decoded")
       ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
+  sub.add_option("--threads", opt->threads,
+                 "Worker threads (0: all cores, or SLF_THREADS); the report does not depend on it")
+      ->check(CLI::NonNegativeNumber);
   sub.add_flag("-q,--quiet", opt->quiet, "Text format: print only the verdict line of each file");
   sub.footer(
       "Every issue has a stable code (spec/validator.md), a severity (fatal, error, warning) and a "
@@ -38,6 +42,7 @@ std::function<int()> setup_validate(CLI::App& sub) {
     validator::Limits limits;
     limits.max_decoded_bytes = opt->max_decoded_mib << 20;
     limits.max_chunk_bytes = std::min(limits.max_chunk_bytes, limits.max_decoded_bytes / 2);
+    limits.threads = opt->threads;
     for (const std::string& path : opt->files) {
       StatusOr<validator::Report> report = validator::validate_file(path, limits);
       if (!report.ok()) {

@@ -1,6 +1,7 @@
 // Exact-size zstd decoding and UTF-8 checking for the validator's own read path.
 #include <zstd.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "validator/validator_internal.h"
@@ -10,12 +11,14 @@ namespace slf::validator {
 DecodeResult decode_zstd_exact(const uint8_t* src, size_t size, uint8_t* out, uint64_t raw_length,
                                int window_log_max) {
   DecodeResult r;
-  std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+  // One decoder per thread, reset for each frame (framed unit data decodes thousands).
+  thread_local std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
   if (!ctx) {
     r.outcome = DecodeOutcome::kCorrupt;
     r.detail = "cannot create a zstd decoder";
     return r;
   }
+  ZSTD_DCtx_reset(ctx.get(), ZSTD_reset_session_and_parameters);
   ZSTD_DCtx_setParameter(ctx.get(), ZSTD_d_windowLogMax, window_log_max);
   ZSTD_inBuffer in{src, size, 0};
   ZSTD_outBuffer main{out, size_t(raw_length), 0};
@@ -49,6 +52,65 @@ DecodeResult decode_zstd_exact(const uint8_t* src, size_t size, uint8_t* out, ui
   if (main.pos < main.size) r.outcome = DecodeOutcome::kTooShort;
   else if (in.pos < in.size) r.outcome = DecodeOutcome::kTrailing;
   return r;
+}
+
+ZstdExactReader::ZstdExactReader(const uint8_t* src, size_t size, uint64_t raw_length, int window_log_max)
+    : src_(src), size_(size), raw_length_(raw_length) {
+  ZSTD_DCtx* ctx = ZSTD_createDCtx();
+  if (!ctx) {
+    result_.outcome = DecodeOutcome::kCorrupt;
+    result_.detail = "cannot create a zstd decoder";
+    done_ = true;
+    return;
+  }
+  ZSTD_DCtx_setParameter(ctx, ZSTD_d_windowLogMax, window_log_max);
+  ctx_ = ctx;
+}
+
+ZstdExactReader::~ZstdExactReader() { ZSTD_freeDCtx(static_cast<ZSTD_DCtx*>(ctx_)); }
+
+// decode_zstd_exact's loop, its output buffer [0, raw_length) cut into the callers' pieces.
+size_t ZstdExactReader::read(uint8_t* out, size_t cap) {
+  size_t total = 0;
+  auto* ctx = static_cast<ZSTD_DCtx*>(ctx_);
+  ZSTD_inBuffer in{src_, size_, in_pos_};
+  uint8_t spill_byte = 0;
+  while (!done_) {
+    ZSTD_outBuffer main{out + total, size_t(std::min<uint64_t>(cap - total, raw_length_ - produced_)), 0};
+    ZSTD_outBuffer spill{&spill_byte, 1, 0};
+    ZSTD_outBuffer* o = &spill;
+    if (produced_ < raw_length_) {
+      if (main.size == 0) break;  // the caller's piece is full
+      o = &main;
+    }
+    const size_t in_before = in.pos;
+    const size_t ret = ZSTD_decompressStream(ctx, o, &in);
+    produced_ += main.pos;
+    total += main.pos;
+    if (ZSTD_isError(ret)) {
+      result_.outcome = DecodeOutcome::kCorrupt;
+      result_.detail = ZSTD_getErrorName(ret);
+      result_.produced = produced_;
+      done_ = true;
+    } else if (spill.pos > 0) {
+      result_.outcome = DecodeOutcome::kTooLong;
+      result_.produced = produced_ + 1;
+      done_ = true;
+    } else if (ret == 0) {  // the frame is complete
+      result_.produced = produced_;
+      result_.consumed = in.pos;
+      if (produced_ < raw_length_) result_.outcome = DecodeOutcome::kTooShort;
+      else if (in.pos < in.size) result_.outcome = DecodeOutcome::kTrailing;
+      done_ = true;
+    } else if (in.pos == in_before && o->pos == 0) {
+      result_.outcome = DecodeOutcome::kCorrupt;
+      result_.detail = "the frame ends early";
+      result_.produced = produced_;
+      done_ = true;
+    }
+  }
+  in_pos_ = in.pos;
+  return total;
 }
 
 bool valid_utf8(std::string_view s) {

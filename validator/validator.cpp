@@ -8,8 +8,15 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <condition_variable>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <cstring>
+#include <exception>
+#include <utility>
 #include <map>
 #include <memory>
 #include <new>
@@ -20,6 +27,7 @@
 #include "format/core/checked.h"
 #include "format/core/crc32c.h"
 #include "format/core/file_io.h"
+#include "format/core/parallel.h"
 #include "format/core/text.h"
 #include "format/geometry/positional_sphere.h"
 #include "format/mesh/mesh.h"
@@ -42,6 +50,9 @@ constexpr uint16_t kKnownVersionMinor = 1;  // 1.1: framed unit data, generated 
 constexpr uint64_t kFramedUnitsBit = 1;     // required feature bit 0 (spec/slf.md section 8.1)
 constexpr uint64_t kMeshOmittedBit = 2;     // required feature bit 1 (spec/slf.md section 3.1)
 constexpr uint16_t kVersionMinorGeneratedMeshOmitted = 1;
+// The largest unit: 256 tags, 256 flag blocks and offsets, 16384 four-byte coefficients.
+constexpr uint64_t kMaxUnitBytes = 256 + 10 * 256 + 16384 * 4;
+constexpr uint64_t kMinUnitBlock = kMaxUnitBytes;  // a unit spans at most two stream blocks
 
 std::string hex32(uint32_t v) {
   char buf[16];
@@ -62,6 +73,14 @@ std::string type_string(const uint8_t* t) {
     }
   }
   return s;
+}
+
+// Without -mpopcnt, std::popcount is a libgcc call: this is inlined.
+inline uint32_t popcount64(uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ull);
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0Full;
+  return uint32_t((x * 0x0101010101010101ull) >> 56);
 }
 
 bool is_letter(uint8_t ch) { return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z'); }
@@ -111,10 +130,151 @@ struct IndexSummary {
   uint64_t payload_total = 0;  // sum of payload lengths (as declared by the records)
 };
 
+// Issues of a pass that runs apart (ahead of its turn, or on another thread), kept in their
+// order and merged into the report at the pass's place in the sequential order
+// (Checker::replay). It keeps the first max_issues_per_code of each code and counts the rest:
+// the report's cap can only keep fewer, and those are the first, so the merged report is the
+// one the sequential passes give.
+struct IssueBuffer {
+  explicit IssueBuffer(size_t cap) : cap(cap) {}
+  size_t cap;
+  std::vector<Issue> issues;
+  std::map<int, size_t> per_code;
+  uint64_t overflow = 0;
+  void add(CataloguedCode code, uint64_t offset, std::string message) {
+    push({code.code, code.severity, offset, std::move(message)});
+  }
+  void push(Issue&& issue) {
+    size_t& n = per_code[issue.code];
+    if (n >= cap) {
+      ++overflow;
+      return;
+    }
+    ++n;
+    issues.push_back(std::move(issue));
+  }
+};
+thread_local IssueBuffer* t_sink = nullptr;
+
+// UDAT's decoded bytes in order, produced into a ring of kSlots blocks (by a thread of its own,
+// or on demand when there is one thread) and read by the unit checks at non-decreasing
+// offsets. Memory: kSlots blocks plus one unit, whatever the chunk's raw_length.
+class UnitStream {
+ public:
+  using Fill = std::function<size_t(uint8_t*, size_t)>;  // up to n bytes; 0: nothing more
+  static constexpr uint64_t kSlots = 4;
+
+  UnitStream(size_t block, Fill fill, bool threaded)
+      : block_(block), fill_(std::move(fill)), ring_(new uint8_t[kSlots * block]) {
+    if (threaded) producer_ = std::thread([this] { produce(); });
+  }
+  ~UnitStream() {
+    try {
+      finish();
+    } catch (...) {
+    }
+  }
+
+  // Bytes [off, off + n) (n <= block), or nullptr when the data ended before them.
+  const uint8_t* get(uint64_t off, size_t n) {
+    const uint64_t first = off / block_, last = (off + n - 1) / block_;
+    std::unique_lock<std::mutex> lock(m_);
+    if (first > released_) {
+      released_ = first;
+      cv_.notify_all();
+    }
+    if (!producer_.joinable()) {
+      lock.unlock();
+      while (!ended_ && produced_ < off + n) produce_block();
+      lock.lock();
+    } else {
+      cv_.wait(lock, [&] { return ended_ || produced_ >= off + n; });
+    }
+    if (produced_ < off + n) return nullptr;
+    if (first == last) return ring_.get() + (first % kSlots) * block_ + (off - first * block_);
+    scratch_.resize(n);
+    for (uint64_t b = first, done = 0; b <= last; ++b) {
+      const uint64_t from = b == first ? off - first * block_ : 0;
+      const uint64_t len = std::min<uint64_t>(block_ - from, n - done);
+      std::memcpy(scratch_.data() + done, ring_.get() + (b % kSlots) * block_ + from, size_t(len));
+      done += len;
+    }
+    return scratch_.data();
+  }
+
+  // No more reads: the rest is produced (and dropped) to its end.
+  void finish() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      released_ = std::numeric_limits<uint64_t>::max() / 2;
+      cv_.notify_all();
+    }
+    if (producer_.joinable()) {
+      producer_.join();
+      if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
+    } else {
+      while (!ended_) produce_block();
+    }
+  }
+
+ private:
+  // Fills the next block; false once the data ended.
+  bool produce_block() {
+    uint64_t g;
+    {
+      std::unique_lock<std::mutex> lock(m_);
+      cv_.wait(lock, [&] { return blocks_ < released_ + kSlots; });
+      g = blocks_;
+    }
+    uint8_t* dst = ring_.get() + (g % kSlots) * block_;
+    size_t got = 0;
+    bool more = true;
+    while (got < block_) {
+      const size_t n = fill_(dst + got, block_ - got);
+      if (n == 0) {
+        more = false;
+        break;
+      }
+      got += n;
+    }
+    std::lock_guard<std::mutex> lock(m_);
+    ++blocks_;
+    produced_ += got;
+    ended_ = !more;
+    cv_.notify_all();
+    return more;
+  }
+  void produce() {
+    try {
+      while (produce_block()) {
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(m_);
+      error_ = std::current_exception();
+      ended_ = true;
+      cv_.notify_all();
+    }
+  }
+
+  const size_t block_;
+  Fill fill_;
+  std::unique_ptr<uint8_t[]> ring_;
+  std::vector<uint8_t> scratch_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  uint64_t released_ = 0;  // blocks before it are no longer read
+  uint64_t blocks_ = 0;    // blocks produced
+  uint64_t produced_ = 0;  // bytes produced
+  bool ended_ = false;
+  std::exception_ptr error_;
+  std::thread producer_;
+};
+
 class Checker {
  public:
   Checker(std::span<const uint8_t> bytes, const Limits& limits, Report& report)
-      : file_(bytes.data()), actual_size_(bytes.size()), limits_(limits), report_(report) {}
+      : file_(bytes.data()), actual_size_(bytes.size()), limits_(limits), report_(report),
+        threads_(resolve_thread_count(limits.threads)) {}
 
   void run() {
     if (!check_header()) return;
@@ -125,6 +285,10 @@ class Checker {
  private:
   // ---- reporting
   void add(CataloguedCode code, uint64_t offset, std::string message) {
+    if (IssueBuffer* b = t_sink) {
+      b->add(code, offset, std::move(message));
+      return;
+    }
     size_t& n = per_code_[code.code];
     if (n >= limits_.max_issues_per_code) {
       ++report_.suppressed;
@@ -133,6 +297,35 @@ class Checker {
     ++n;
     report_.issues.push_back({code.code, code.severity, offset, std::move(message)});
   }
+  // A buffer's issues, reported as if they had been added here and now (same caps, same order).
+  // Into this thread's buffer when there is one (a pass within a pass).
+  void replay(IssueBuffer& b) {
+    if (IssueBuffer* to = t_sink) {
+      for (Issue& i : b.issues) to->push(std::move(i));
+      to->overflow += b.overflow;
+      b.issues.clear();
+      b.overflow = 0;
+      return;
+    }
+    for (Issue& i : b.issues) {
+      size_t& n = per_code_[i.code];
+      if (n >= limits_.max_issues_per_code) {
+        ++report_.suppressed;
+        continue;
+      }
+      ++n;
+      report_.issues.push_back(std::move(i));
+    }
+    report_.suppressed += b.overflow;
+    b.issues.clear();
+    b.overflow = 0;
+  }
+  // Issues added on this thread go to b while the scope lives.
+  struct SinkScope {
+    IssueBuffer* saved;
+    explicit SinkScope(IssueBuffer* b) : saved(t_sink) { t_sink = b; }
+    ~SinkScope() { t_sink = saved; }
+  };
   bool has_fatal() const {
     return std::any_of(report_.issues.begin(), report_.issues.end(),
                        [](const Issue& i) { return i.severity == Severity::kFatal; });
@@ -234,6 +427,7 @@ class Checker {
     uint64_t expected = kHeaderBytes;  // where the next chunk must start
     bool layout_known = true;
     std::map<std::array<uint8_t, 4>, int> seen;
+    const std::vector<uint32_t> crcs = chunk_crcs();
     for (uint32_t i = 0; i < chunk_count_; ++i) {
       Entry& e = entries_[i];
       const uint8_t* p = file_ + table_offset_ + kEntryBytes * i;
@@ -286,7 +480,7 @@ class Checker {
           break;
         }
       if (e.in_bounds) {
-        const uint32_t crc = crc32c(file_ + e.offset, size_t(e.stored));
+        const uint32_t crc = crcs[i];
         if (crc != e.crc)
           add(c::kChunkCrc, e.entry_offset + 8,
               label + ": crc is " + hex32(e.crc) + ", its " + to_string(e.stored) + " stored bytes give " + hex32(crc));
@@ -310,52 +504,60 @@ class Checker {
     return !has_fatal();
   }
 
+  // The CRC-32C of every chunk whose stored bytes the table pass checks (in bounds, aligned,
+  // after the header), summed in pieces of 4 MiB on the threads and joined.
+  std::vector<uint32_t> chunk_crcs() const {
+    constexpr uint64_t kPiece = uint64_t(4) << 20;
+    struct Piece {
+      uint32_t chunk;
+      uint64_t begin, length;
+      uint32_t crc = 0;
+    };
+    std::vector<Piece> pieces;
+    for (uint32_t i = 0; i < chunk_count_; ++i) {
+      const uint8_t* p = file_ + table_offset_ + kEntryBytes * i;
+      const uint64_t offset = load_u64le(p + 16), stored = load_u64le(p + 24);
+      if (!range_within(offset, stored, table_offset_) || offset % 8 != 0 || offset < kHeaderBytes) continue;
+      for (uint64_t b = 0; b == 0 || b < stored; b += kPiece) pieces.push_back({i, offset + b, std::min(kPiece, stored - b)});
+    }
+    parallel_for(0, int64_t(pieces.size()),
+                 [&](int64_t k) { pieces[size_t(k)].crc = crc32c(file_ + pieces[size_t(k)].begin, size_t(pieces[size_t(k)].length)); },
+                 threads_);
+    std::vector<uint32_t> crcs(chunk_count_, 0);
+    std::vector<bool> started(chunk_count_, false);
+    for (const Piece& piece : pieces) {
+      uint32_t& c = crcs[piece.chunk];
+      c = started[piece.chunk] ? crc32c_combine(c, piece.crc, piece.length) : piece.crc;
+      started[piece.chunk] = true;
+    }
+    return crcs;
+  }
+
   const Entry* find(Kind kind) const {
     for (const Entry& e : entries_)
       if (e.kind == kind) return &e;  // a duplicate is reported; the first is checked
     return nullptr;
   }
 
+  // A chunk's content on its way: admitted (the limits, the frame header, the allocation and
+  // the decoded-bytes count, in the order of the passes), then decoded, maybe on another thread.
+  struct Pending {
+    const Entry* entry = nullptr;
+    std::optional<std::span<const uint8_t>> in_place;
+    std::unique_ptr<uint8_t[]> buf;  // zstd: raw_length bytes to decode into
+  };
+
   // The chunk's content: in place when stored as is, decoded (within the limits) for zstd.
   std::optional<std::span<const uint8_t>> content(const Entry& e) {
-    if (!e.in_bounds || e.coding > 1) return std::nullopt;
+    Pending p = admit(e);
+    return decode(p);
+  }
+
+  std::optional<std::span<const uint8_t>> decode(Pending& p) {
+    if (p.in_place || !p.buf) return p.in_place;
+    const Entry& e = *p.entry;
     const uint8_t* src = file_ + e.offset;
-    if (e.coding == 0) {
-      if (e.raw != e.stored) return std::nullopt;
-      return std::span<const uint8_t>(src, size_t(e.stored));
-    }
-    if (e.raw == 0) return std::nullopt;
-    if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
-      add(c::kChunkLimit, e.entry_offset + 32,
-          "chunk '" + e.name() + "': raw_length " + to_string(e.raw) + " exceeds the limits (" +
-              to_string(limits_.max_chunk_bytes) + " per chunk, " + to_string(limits_.max_decoded_bytes) +
-              " in all): contents not checked");
-      return std::nullopt;
-    }
-    if (e.stored < 4 || load_u32le(src) != kZstdMagic) {
-      const bool skippable = e.stored >= 4 && (load_u32le(src) & 0xFFFFFFF0u) == 0x184D2A50u;
-      add(c::kZstdNotAFrame, e.offset,
-          "chunk '" + e.name() + "': stored bytes " +
-              (skippable ? std::string("start with a skippable frame") : std::string("do not start with a zstd frame")));
-      return std::nullopt;
-    }
-    const unsigned long long declared = ZSTD_getFrameContentSize(src, size_t(e.stored));
-    if (declared == ZSTD_CONTENTSIZE_ERROR) {
-      add(c::kZstdCorrupt, e.offset, "chunk '" + e.name() + "': zstd frame header is invalid");
-      return std::nullopt;
-    }
-    if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != e.raw) {
-      add(c::kZstdContentSize, e.offset,
-          "chunk '" + e.name() + "': zstd frame declares " + to_string(declared) + " bytes, raw_length is " +
-              to_string(e.raw));
-      return std::nullopt;
-    }
-    std::unique_ptr<uint8_t[]> buf(new (std::nothrow) uint8_t[size_t(e.raw)]);
-    if (!buf) {
-      add(c::kChunkLimit, e.entry_offset + 32, "chunk '" + e.name() + "': cannot allocate " + to_string(e.raw) + " bytes");
-      return std::nullopt;
-    }
-    decoded_ += e.raw;
+    std::unique_ptr<uint8_t[]>& buf = p.buf;
     const DecodeResult r = decode_zstd_exact(src, size_t(e.stored), buf.get(), e.raw, kZstdWindowLogMax);
     switch (r.outcome) {
       case DecodeOutcome::kOk: break;
@@ -375,8 +577,63 @@ class Checker {
             "chunk '" + e.name() + "': " + to_string(e.stored - r.consumed) + " bytes after the zstd frame");
         return std::nullopt;
     }
+    std::lock_guard<std::mutex> lock(buffers_mutex_);
     decoded_buffers_.push_back(std::move(buf));
     return std::span<const uint8_t>(decoded_buffers_.back().get(), size_t(e.raw));
+  }
+
+  // stream: when not null, a frame with no declared content size is admitted for streaming
+  // (ZstdExactReader) instead of a buffer, and *stream says so.
+  Pending admit(const Entry& e, bool* stream = nullptr) {
+    Pending p;
+    p.entry = &e;
+    if (!e.in_bounds || e.coding > 1) return p;
+    const uint8_t* src = file_ + e.offset;
+    if (e.coding == 0) {
+      if (e.raw != e.stored) return p;
+      p.in_place = std::span<const uint8_t>(src, size_t(e.stored));
+      return p;
+    }
+    if (e.raw == 0) return p;
+    if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
+      add(c::kChunkLimit, e.entry_offset + 32,
+          "chunk '" + e.name() + "': raw_length " + to_string(e.raw) + " exceeds the limits (" +
+              to_string(limits_.max_chunk_bytes) + " per chunk, " + to_string(limits_.max_decoded_bytes) +
+              " in all): contents not checked");
+      return p;
+    }
+    if (e.stored < 4 || load_u32le(src) != kZstdMagic) {
+      const bool skippable = e.stored >= 4 && (load_u32le(src) & 0xFFFFFFF0u) == 0x184D2A50u;
+      add(c::kZstdNotAFrame, e.offset,
+          "chunk '" + e.name() + "': stored bytes " +
+              (skippable ? std::string("start with a skippable frame") : std::string("do not start with a zstd frame")));
+      return p;
+    }
+    const unsigned long long declared = ZSTD_getFrameContentSize(src, size_t(e.stored));
+    if (declared == ZSTD_CONTENTSIZE_ERROR) {
+      add(c::kZstdCorrupt, e.offset, "chunk '" + e.name() + "': zstd frame header is invalid");
+      return p;
+    }
+    if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != e.raw) {
+      add(c::kZstdContentSize, e.offset,
+          "chunk '" + e.name() + "': zstd frame declares " + to_string(declared) + " bytes, raw_length is " +
+              to_string(e.raw));
+      return p;
+    }
+    if (stream && declared == ZSTD_CONTENTSIZE_UNKNOWN) {
+      // Streamed (the units' pass): counted as held, decoded piecewise into a small buffer.
+      decoded_ += e.raw;
+      *stream = true;
+      return p;
+    }
+    std::unique_ptr<uint8_t[]> buf(new (std::nothrow) uint8_t[size_t(e.raw)]);
+    if (!buf) {
+      add(c::kChunkLimit, e.entry_offset + 32, "chunk '" + e.name() + "': cannot allocate " + to_string(e.raw) + " bytes");
+      return p;
+    }
+    decoded_ += e.raw;
+    p.buf = std::move(buf);
+    return p;
   }
 
   // ---- pass 3: each chunk's contents
@@ -414,9 +671,59 @@ class Checker {
       add(c::kMeshOmittedExplicit, 16,
           "required feature bit 1 (generated mesh omitted) with positional_kind 1: an explicit mesh must be stored");
     if (meta) check_metadata(*meta);
-    if (pmsh && d.present) check_mesh(*pmsh, d);
-    if (prxy) check_proxy(*prxy);
-    if (!d.usable) return;
+    // The meshes (Draco decoding, the closure and star-shape checks) run beside the tables and
+    // units when there are threads: admitted here in order, their issues merged in order.
+    const size_t cap = limits_.max_issues_per_code;
+    IssueBuffer mesh_issues(cap), proxy_issues(cap), rest_issues(cap);
+    Pending mesh_bytes, proxy_bytes;
+    const bool with_mesh = pmsh && d.present;
+    if (with_mesh) {
+      SinkScope scope(&mesh_issues);
+      mesh_bytes = admit(*pmsh);
+    }
+    if (prxy) {
+      SinkScope scope(&proxy_issues);
+      proxy_bytes = admit(*prxy);
+    }
+    std::exception_ptr mesh_error;
+    const auto meshes = [&] {
+      try {
+        if (with_mesh) {
+          SinkScope scope(&mesh_issues);
+          check_mesh(*pmsh, d, mesh_bytes);
+        }
+        if (prxy) {
+          SinkScope scope(&proxy_issues);
+          check_proxy(*prxy, proxy_bytes);
+        }
+      } catch (...) {
+        mesh_error = std::current_exception();
+      }
+    };
+    std::thread mesh_thread;
+    if (threads_ > 1 && d.usable && (with_mesh || prxy))
+      mesh_thread = std::thread(meshes);
+    else
+      meshes();
+    std::exception_ptr rest_error;
+    if (d.usable) {
+      try {
+        SinkScope scope(&rest_issues);
+        check_tables_and_units(fdsc, d, uidx, udat, ctab, ufrm);
+      } catch (...) {
+        rest_error = std::current_exception();
+      }
+    }
+    if (mesh_thread.joinable()) mesh_thread.join();
+    if (mesh_error) std::rethrow_exception(mesh_error);
+    if (rest_error) std::rethrow_exception(rest_error);
+    replay(mesh_issues);
+    replay(proxy_issues);
+    replay(rest_issues);
+  }
+
+  void check_tables_and_units(const Entry* fdsc, const Description& d, const Entry* uidx, const Entry* udat,
+                              const Entry* ctab, const Entry* ufrm) {
 
     std::vector<int> table_entries;  // per group; 0 = unusable table
     uint64_t colour_bytes = 0;
@@ -426,22 +733,21 @@ class Checker {
     std::optional<std::span<const uint8_t>> index_bytes;
     if (uidx) index_bytes = content(*uidx);
     if (index_bytes) index = check_index(*uidx, *index_bytes, d, udat);
-    if (index.usable && udat) {
-      std::optional<std::span<const uint8_t>> data;
-      if (!framed_units_)
-        data = content(*udat);
-      else if (ufrm)
-        data = framed_content(*udat, *ufrm, *index_bytes, d);
-      if (data) check_units(*udat, *data, *index_bytes, d, table_entries);
-    }
+    if (index.usable && udat) check_unit_data(*udat, ufrm, *index_bytes, d, table_entries);
     if (index.usable && fdsc) cross_check(*fdsc, d, index, udat, tables_ok, colour_bytes);
   }
 
-  // Framed unit data (spec/slf.md section 8.1): UFRM checked, then every frame's CRC, and its
-  // bytes decoded (zstd) or taken in place (none) at its first unit's data_offset. The index
-  // is usable (check_index), so every frame's raw range is known.
-  std::optional<std::span<const uint8_t>> framed_content(const Entry& e, const Entry& f_entry,
-                                                         std::span<const uint8_t> index, const Description& d) {
+  struct FramePlan {
+    std::span<const uint8_t> ufrm;  // UFRM's content
+    uint64_t per = 0, frames = 0;
+    std::vector<uint64_t> starts;   // stored offsets, and UDAT's stored_length last
+  };
+
+  // Framed unit data (spec/slf.md section 8.1): UFRM checked, then (check_frame) every frame's
+  // CRC, and its bytes decoded (zstd) or taken in place (none) at its first unit's data_offset.
+  // The index is usable (check_index), so every frame's raw range is known.
+  std::optional<FramePlan> plan_frames(const Entry& e, const Entry& f_entry, std::span<const uint8_t> index,
+                                       const Description& d) {
     auto fb = content(f_entry);
     if (!fb || !e.in_bounds || e.coding > 1) return std::nullopt;
     const std::span<const uint8_t> b = *fb;
@@ -470,18 +776,12 @@ class Checker {
                                    to_string(e.stored) + ")");
     }
     starts[size_t(frames)] = e.stored;
-    std::unique_ptr<uint8_t[]> buf;
     if (e.coding == 1) {
       if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
         add(c::kChunkLimit, e.entry_offset + 32, "chunk 'UDAT': raw_length " + to_string(e.raw) + " exceeds the limits: contents not checked");
         return std::nullopt;
       }
-      buf.reset(new (std::nothrow) uint8_t[size_t(e.raw)]);
-      if (!buf) {
-        add(c::kChunkLimit, e.entry_offset + 32, "chunk 'UDAT': cannot allocate " + to_string(e.raw) + " bytes");
-        return std::nullopt;
-      }
-      decoded_ += e.raw;
+      decoded_ += e.raw;  // counted as held; decoded frame by frame into a small buffer
     }
     // Without coding a frame's stored range is its raw range: placement first, then CRCs.
     for (uint64_t f = 0; e.coding == 0 && f < frames; ++f) {
@@ -491,43 +791,198 @@ class Checker {
                                    ", without coding it must be unit " + to_string(f * per) + "'s data_offset " +
                                    to_string(raw_begin));
     }
-    bool ok = true;
-    for (uint64_t f = 0; f < frames; ++f) {
-      const uint8_t* src = file_ + e.offset + starts[size_t(f)];
-      const uint64_t n = starts[size_t(f) + 1] - starts[size_t(f)];
-      const std::string label = "'UDAT' frame " + to_string(f);
-      const uint64_t first = f * per, next = first + per;
-      const uint64_t raw_begin = load_u64le(index.data() + 16 * first);
-      const uint64_t raw_end = next < d.units ? load_u64le(index.data() + 16 * next) : e.raw;
-      const uint32_t crc = crc32c(src, size_t(n));
-      const uint32_t stored_crc = load_u32le(b.data() + 8 + 16 * f + 8);
-      if (crc != stored_crc) {
-        add(c::kUnitFrameCrc, e.offset + starts[size_t(f)],
-            label + ": UFRM says crc " + hex32(stored_crc) + ", its " + to_string(n) + " stored bytes give " + hex32(crc));
-        ok = false;
-        continue;
-      }
-      if (e.coding == 0) continue;
-      if (raw_end < raw_begin || raw_end > e.raw) { ok = false; continue; }  // reported by check_index
-      const DecodeResult r = decode_zstd_exact(src, size_t(n), buf.get() + raw_begin, raw_end - raw_begin, kZstdWindowLogMax);
-      if (r.outcome != DecodeOutcome::kOk) {
-        const uint64_t where = e.offset + starts[size_t(f)];
-        const std::string m = label + ": does not decode to its " + to_string(raw_end - raw_begin) + " bytes (units " +
-                              to_string(first) + ".." + to_string(std::min(next, d.units) - 1) + ")" +
-                              (r.detail.empty() ? std::string() : ": " + r.detail);
-        if (r.outcome == DecodeOutcome::kCorrupt)
-          add(c::kZstdCorrupt, where, m);
-        else if (r.outcome == DecodeOutcome::kTrailing)
-          add(c::kZstdTrailing, where, m + " (bytes after the frame)");
-        else
-          add(c::kZstdLength, where, m + " (wrong length)");
-        ok = false;
-      }
+    return FramePlan{b, per, frames, std::move(starts)};
+  }
+
+  // Frame f's CRC and (zstd) decoding into *out, resized to the frame's raw bytes; false when
+  // it fails. raw_begin: where its bytes belong in the unit data.
+  bool check_frame(const Entry& e, const FramePlan& plan, std::span<const uint8_t> index, const Description& d,
+                   uint64_t f, std::vector<uint8_t>* out, uint64_t* raw_begin_out) {
+    const uint8_t* src = file_ + e.offset + plan.starts[size_t(f)];
+    const uint64_t n = plan.starts[size_t(f) + 1] - plan.starts[size_t(f)];
+    const std::string label = "'UDAT' frame " + to_string(f);
+    const uint64_t first = f * plan.per, next = first + plan.per;
+    const uint64_t raw_begin = load_u64le(index.data() + 16 * first);
+    const uint64_t raw_end = next < d.units ? load_u64le(index.data() + 16 * next) : e.raw;
+    const uint32_t crc = crc32c(src, size_t(n));
+    const uint32_t stored_crc = load_u32le(plan.ufrm.data() + 8 + 16 * f + 8);
+    if (crc != stored_crc) {
+      add(c::kUnitFrameCrc, e.offset + plan.starts[size_t(f)],
+          label + ": UFRM says crc " + hex32(stored_crc) + ", its " + to_string(n) + " stored bytes give " + hex32(crc));
+      return false;
     }
-    if (!ok) return std::nullopt;
-    if (e.coding == 0) return std::span<const uint8_t>(file_ + e.offset, size_t(e.stored));
-    decoded_buffers_.push_back(std::move(buf));
-    return std::span<const uint8_t>(decoded_buffers_.back().get(), size_t(e.raw));
+    if (e.coding == 0) return true;
+    if (raw_end < raw_begin || raw_end > e.raw) return false;  // reported by check_index
+    out->resize(size_t(raw_end - raw_begin));
+    *raw_begin_out = raw_begin;
+    const DecodeResult r = decode_zstd_exact(src, size_t(n), out->data(), raw_end - raw_begin, kZstdWindowLogMax);
+    if (r.outcome != DecodeOutcome::kOk) {
+      const uint64_t where = e.offset + plan.starts[size_t(f)];
+      const std::string m = label + ": does not decode to its " + to_string(raw_end - raw_begin) + " bytes (units " +
+                            to_string(first) + ".." + to_string(std::min(next, d.units) - 1) + ")" +
+                            (r.detail.empty() ? std::string() : ": " + r.detail);
+      if (r.outcome == DecodeOutcome::kCorrupt)
+        add(c::kZstdCorrupt, where, m);
+      else if (r.outcome == DecodeOutcome::kTrailing)
+        add(c::kZstdTrailing, where, m + " (bytes after the frame)");
+      else
+        add(c::kZstdLength, where, m + " (wrong length)");
+      return false;
+    }
+    return true;
+  }
+
+  // UDAT's units (section 8). Uncompressed data is checked in place (split between the
+  // threads); zstd data is streamed through UnitStream, decoded by a thread of its own while
+  // the units are checked. The passes' order of issues is kept: the decoding's own issues first
+  // (in the order of its frames), and the units' only when all of the data decoded.
+  void check_unit_data(const Entry& e, const Entry* ufrm, std::span<const uint8_t> index, const Description& d,
+                       const std::vector<int>& table_entries) {
+    if (!framed_units_) {
+      bool stream = false;
+      Pending p = admit(e, &stream);
+      if (!stream) {
+        if (auto data = decode(p)) check_units_in_place(e, *data, index, d, table_entries);
+        return;
+      }
+      ZstdExactReader reader(file_ + e.offset, size_t(e.stored), e.raw, kZstdWindowLogMax);
+      IssueBuffer units(limits_.max_issues_per_code);
+      stream_units(e, [&](uint8_t* out, size_t n) { return reader.read(out, n); }, index, d, table_entries, units);
+      const DecodeResult& r = reader.result();
+      if (r.outcome == DecodeOutcome::kOk)
+        replay(units);
+      else
+        report_decode(e, r);
+      return;
+    }
+    if (!ufrm) return;
+    std::optional<FramePlan> plan = plan_frames(e, *ufrm, index, d);
+    if (!plan) return;
+    if (e.coding == 0) {
+      bool ok = true;
+      for (uint64_t f = 0; f < plan->frames; ++f) ok = check_frame(e, *plan, index, d, f, nullptr, nullptr) && ok;
+      if (ok) check_units_in_place(e, std::span<const uint8_t>(file_ + e.offset, size_t(e.stored)), index, d, table_entries);
+      return;
+    }
+    // Frames in order into the stream: zeros before the first frame's raw_begin (none in a
+    // valid file), then each frame's bytes; after a failed frame nothing more is streamed, but
+    // every later frame is still checked, as the sequential pass does.
+    IssueBuffer frame_issues(limits_.max_issues_per_code), units(limits_.max_issues_per_code);
+    std::vector<uint8_t> frame;
+    uint64_t next_frame = 0, pos = 0, frame_begin = 0, frame_used = 0, gap = 0;
+    bool ok = true;
+    const auto fill = [&](uint8_t* out, size_t n) -> size_t {
+      SinkScope scope(&frame_issues);
+      for (;;) {
+        if (ok && gap > 0) {  // before the first frame's raw_begin (none in a valid file): zeros
+          const size_t k = size_t(std::min<uint64_t>(n, gap));
+          std::memset(out, 0, k);
+          gap -= k;
+          pos += k;
+          return k;
+        }
+        if (ok && frame_used < frame.size()) {
+          const size_t k = std::min<size_t>(n, frame.size() - size_t(frame_used));
+          std::memcpy(out, frame.data() + frame_used, k);
+          frame_used += k;
+          pos += k;
+          return k;
+        }
+        if (next_frame == plan->frames) return 0;
+        frame_used = 0;
+        frame.clear();
+        if (!check_frame(e, *plan, index, d, next_frame++, &frame, &frame_begin)) ok = false;
+        if (!ok) {
+          frame.clear();
+          continue;
+        }
+        if (frame_begin > pos) gap = frame_begin - pos;
+      }
+    };
+    stream_units(e, fill, index, d, table_entries, units);
+    replay(frame_issues);
+    if (ok) replay(units);
+  }
+
+  void report_decode(const Entry& e, const DecodeResult& r) {
+    switch (r.outcome) {
+      case DecodeOutcome::kOk: break;
+      case DecodeOutcome::kCorrupt:
+        add(c::kZstdCorrupt, e.offset, "chunk '" + e.name() + "': zstd frame does not decode: " + r.detail);
+        break;
+      case DecodeOutcome::kTooLong:
+        add(c::kZstdLength, e.offset, "chunk '" + e.name() + "': zstd frame decodes to more than raw_length " + to_string(e.raw));
+        break;
+      case DecodeOutcome::kTooShort:
+        add(c::kZstdLength, e.offset,
+            "chunk '" + e.name() + "': zstd frame decodes to " + to_string(r.produced) + " bytes, raw_length is " +
+                to_string(e.raw));
+        break;
+      case DecodeOutcome::kTrailing:
+        add(c::kZstdTrailing, e.offset + r.consumed,
+            "chunk '" + e.name() + "': " + to_string(e.stored - r.consumed) + " bytes after the zstd frame");
+        break;
+    }
+  }
+
+  // The units read from a stream of the unit data's raw_length bytes; their issues into `units`.
+  void stream_units(const Entry& e, UnitStream::Fill fill, std::span<const uint8_t> index, const Description& d,
+                    const std::vector<int>& table_entries, IssueBuffer& units) {
+    UnitStream stream(size_t(std::max<uint64_t>(limits_.unit_block_bytes, kMinUnitBlock)), std::move(fill),
+                      threads_ > 1);
+    {
+      SinkScope scope(&units);
+      check_units(e, e.raw, index, d, table_entries,
+                  [&](uint64_t off, size_t n) { return stream.get(off, n); }, 0, d.units, 0);
+    }
+    stream.finish();
+  }
+
+  // Data in place: the units in `threads_` contiguous ranges at once, each range's issues
+  // apart, merged in unit order.
+  void check_units_in_place(const Entry& e, std::span<const uint8_t> data, std::span<const uint8_t> index,
+                            const Description& d, const std::vector<int>& table_entries) {
+    const auto bytes = [&](uint64_t off, size_t) { return data.data() + off; };
+    const uint64_t parts = std::min<uint64_t>(uint64_t(threads_), d.units / 128 + 1);
+    if (parts <= 1) {
+      check_units(e, data.size(), index, d, table_entries, bytes, 0, d.units, 0);
+      return;
+    }
+    const uint64_t b = d.vq ? 1 : d.channels;
+    std::vector<uint64_t> begin(size_t(parts) + 1), offset(size_t(parts) + 1);
+    uint64_t running = 0;
+    for (uint64_t k = 0, u = 0; k <= parts; ++k) {
+      const uint64_t until = d.units * k / parts;
+      for (; u < until; ++u) {
+        const uint8_t* r = index.data() + 16 * u;
+        running += 256 + 10 * uint64_t(load_u16le(r + 12)) + uint64_t(load_u32le(r + 8)) * b;
+      }
+      begin[size_t(k)] = until;
+      offset[size_t(k)] = running;
+    }
+    std::vector<IssueBuffer> issues(size_t(parts), IssueBuffer(limits_.max_issues_per_code));
+    std::vector<std::thread> workers;
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(parts));
+    for (uint64_t k = 1; k < parts; ++k)
+      workers.emplace_back([&, k] {
+        try {
+          SinkScope scope(&issues[size_t(k)]);
+          check_units(e, data.size(), index, d, table_entries, bytes, begin[size_t(k)], begin[size_t(k) + 1],
+                      offset[size_t(k)]);
+        } catch (...) {
+          errors[size_t(k)] = std::current_exception();
+        }
+      });
+    try {
+      SinkScope scope(&issues[0]);
+      check_units(e, data.size(), index, d, table_entries, bytes, 0, begin[1], 0);
+    } catch (...) {
+      errors[0] = std::current_exception();
+    }
+    for (std::thread& t : workers) t.join();
+    for (std::exception_ptr& x : errors)
+      if (x) std::rethrow_exception(x);
+    for (IssueBuffer& b : issues) replay(b);
   }
 
   void check_description(const Entry& e, Description& d) {
@@ -743,11 +1198,15 @@ class Checker {
     return s;
   }
 
-  void check_units(const Entry& e, std::span<const uint8_t> data, std::span<const uint8_t> index,
-                   const Description& d, const std::vector<int>& table_entries) {
+  // Units [u_begin, u_end) of data_size bytes of unit data, the earlier units' payloads
+  // adding up to expected_offset; bytes(off, n) gives the data [off, off + n), at
+  // non-decreasing offsets, or nullptr when it ended (then the pass stops).
+  template <class Bytes>
+  void check_units(const Entry& e, uint64_t data_size, std::span<const uint8_t> index, const Description& d,
+                   const std::vector<int>& table_entries, Bytes&& bytes, uint64_t u_begin, uint64_t u_end,
+                   uint64_t expected_offset) {
     const uint64_t b = d.vq ? 1 : d.channels;
-    uint64_t expected_offset = 0;
-    for (uint64_t u = 0; u < d.units; ++u) {
+    for (uint64_t u = u_begin; u < u_end; ++u) {
       const uint8_t* r = index.data() + 16 * u;
       const uint64_t off = load_u64le(r);
       const uint32_t nc = load_u32le(r + 8);
@@ -756,8 +1215,9 @@ class Checker {
       const bool placed = off == expected_offset;
       expected_offset += length;
       // A unit whose record is wrong was reported by the index pass: its bytes are unknown.
-      if (nc > 16384 || ns > 256 || !placed || !range_within(off, length, data.size())) continue;
-      const uint8_t* unit = data.data() + off;
+      if (nc > 16384 || ns > 256 || !placed || !range_within(off, length, data_size)) continue;
+      const uint8_t* unit = bytes(off, size_t(length));
+      if (!unit) return;
       const std::string label = "unit " + to_string(u);
       const auto rel = [&](uint64_t k) { return at(e, off + k); };
 
@@ -799,7 +1259,7 @@ class Checker {
           add(c::kSubblockOffset, rel(256 + 8 * uint64_t(ns) + 2 * slot),
               label + " offset " + to_string(slot) + " is " + to_string(o) + ", the running popcount is " + to_string(running));
         }
-        running += uint32_t(std::popcount(flags));
+        running += popcount64(flags);
       }
       if (flags_ok && running != nc)
         add(c::kStreamLength, rel(256),
@@ -809,6 +1269,9 @@ class Checker {
         const int entries = table_entries[size_t(u / d.group_size)];
         if (entries == 0) continue;
         const uint8_t* stream = unit + 256 + 10 * uint64_t(ns);
+        uint8_t top = 0;  // a vectorised pass first; the scan only where an index is too large
+        for (uint32_t i = 0; i < nc; ++i) top = std::max(top, stream[i]);
+        if (top < entries) continue;
         for (uint32_t i = 0; i < nc; ++i)
           if (stream[i] >= entries) {
             add(c::kColourIndex, rel(256 + 10 * uint64_t(ns) + i),
@@ -933,8 +1396,8 @@ class Checker {
     return ok;
   }
 
-  void check_proxy(const Entry& e) {
-    auto bytes = content(e);
+  void check_proxy(const Entry& e, Pending& pending) {
+    auto bytes = decode(pending);
     if (!bytes) return;
     const auto head = read_mesh_head(e, *bytes, c::kProxyTruncated, c::kProxyEncoding, c::kProxyReserved, 2);
     if (!head) return;
@@ -967,8 +1430,8 @@ class Checker {
     check_indices(e, c::kProxyIndex, raw, v, mesh->triangles);
   }
 
-  void check_mesh(const Entry& e, const Description& d) {
-    auto bytes = content(e);
+  void check_mesh(const Entry& e, const Description& d, Pending& pending) {
+    auto bytes = decode(pending);
     if (!bytes) return;
     const auto head = read_mesh_head(e, *bytes, c::kMeshTruncated, c::kMeshEncoding, c::kMeshReserved, 1);
     if (!head) return;
@@ -1151,6 +1614,8 @@ class Checker {
   std::vector<Entry> entries_;
   uint64_t decoded_ = 0;
   std::vector<std::unique_ptr<uint8_t[]>> decoded_buffers_;
+  std::mutex buffers_mutex_;
+  int threads_ = 1;
 };
 
 }  // namespace

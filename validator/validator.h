@@ -48,6 +48,11 @@ struct Limits {
   uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
   uint64_t max_proxy_triangles = uint64_t(1) << 25;
   size_t max_issues_per_code = 16;  // further occurrences are counted, not listed
+
+  // How checking runs (not limits of the file; the report does not depend on them):
+  int threads = 0;                             // 0: resolve_thread_count() (SLF_THREADS, cores)
+  uint64_t unit_block_bytes = uint64_t(1) << 20;  // zstd unit data is decoded through 4 blocks
+                                                  // of this (at least the largest unit, 68,352)
 };
 
 struct Report {

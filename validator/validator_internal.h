@@ -21,6 +21,28 @@ struct DecodeResult {
 DecodeResult decode_zstd_exact(const uint8_t* src, size_t size, uint8_t* out, uint64_t raw_length,
                                int window_log_max);
 
+// The same decoding, handed out piecewise into a caller's (reused) buffer: the same result as
+// decode_zstd_exact for the same frame, outcome and detail included, however the reads are cut.
+class ZstdExactReader {
+ public:
+  ZstdExactReader(const uint8_t* src, size_t size, uint64_t raw_length, int window_log_max);
+  ~ZstdExactReader();
+  ZstdExactReader(const ZstdExactReader&) = delete;
+  ZstdExactReader& operator=(const ZstdExactReader&) = delete;
+  // Writes up to cap (> 0) bytes of the frame's output to out; 0 once the frame is finished.
+  size_t read(uint8_t* out, size_t cap);
+  bool done() const { return done_; }
+  const DecodeResult& result() const { return result_; }  // once done()
+
+ private:
+  void* ctx_ = nullptr;  // ZSTD_DCtx
+  const uint8_t* src_;
+  size_t size_, in_pos_ = 0;
+  uint64_t raw_length_, produced_ = 0;
+  bool done_ = false;
+  DecodeResult result_;
+};
+
 // FDSC field offsets (spec/slf.md section 5), the validator's own copy of the layout: it
 // reads the bytes without the container parser. A test checks them against the spec's table.
 namespace fdsc {

@@ -33,3 +33,5 @@ endif()
 if(TARGET slf)
   slf_add_gtest(framed_units_test SOURCES framed_units_test.cpp LIBS slf_validator_corpus slf_validator slf)
 endif()
+
+slf_add_gtest(validator_threads_test SOURCES threads_test.cpp LIBS slf_validator_corpus slf_validator ${SLF_ZSTD})

@@ -60,12 +60,12 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
   FieldDescription d;
   d.positional_kind = PositionalKind::kGenerated;
   d.positional_base = PositionalBase::kOctahedron;
-  d.positional_level = 0;
+  d.positional_level = uint8_t(options.positional_level);
   d.directional_level = 5;
   d.group_size = 2;
   d.vq = options.vq;
   d.channels = 3;
-  d.vertex_count = 6;
+  d.vertex_count = (uint64_t(4) << (2 * options.positional_level)) + 2;
   WriterOptions wo;
   wo.mesh_encoding = options.draco_mesh ? MeshEncoding::kDraco : MeshEncoding::kRaw;
   wo.store_generated_mesh = !options.omit_mesh;
@@ -93,7 +93,7 @@ StatusOr<Bytes> make_base_file(const BaseOptions& options) {
     if (options.proxy) SLF_RETURN_IF_ERROR(writer->set_proxy(proxy_mesh(), ProxyOrigin::kVisualHull));
     SLF_RETURN_IF_ERROR(writer->finish());
   }
-  auto bytes = read_file(path.string(), uint64_t(1) << 20);
+  auto bytes = read_file(path.string(), uint64_t(1) << 26);
   std::error_code ec;
   std::filesystem::remove(path, ec);
   return bytes;

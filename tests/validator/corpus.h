@@ -27,6 +27,7 @@ struct BaseOptions {
   bool zstd_proxy = false;  // prxy through zstd
   uint32_t unit_frame_units = 0;  // framed unit data (format 1.1, UFRM) of this many units
   bool omit_mesh = false;   // no PMSH: required feature bit 1, version 1.1
+  int positional_level = 0;  // octahedron level: 4^L * 4 + 2 vertices (level 4: 1,026, 513 units)
 };
 // A small valid file (octahedron level 0, directional level 5: 6 vertices, 3 units, 2 groups),
 // written by FieldWriter into a temporary folder and read back. A few KB.
