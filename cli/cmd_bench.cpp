@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -60,6 +61,7 @@ struct RowSpec {
   ColourFilter filter = ColourFilter::kNearest;
   Projection projection = Projection::kParallel;
   std::string match_row;  // JPEG: the slf row whose file size the quality is chosen to match
+  std::string copy_of;    // slf: time a byte-identical copy of that row's file (the noise check)
 };
 
 struct RowResult {
@@ -67,7 +69,10 @@ struct RowResult {
   uint64_t bytes = 0;
   uint64_t raw_bytes = 0;
   double psnr_mean = 0, psnr_min = 0;
-  double lookup_ms = 0, draw_ms = 0, first_lookup_ms = 0;
+  double lookup_ms = 0, draw_ms = 0, first_lookup_ms = 0;  // medians over the repeats
+  double lookup_min_ms = 0, draw_min_ms = 0, first_lookup_min_ms = 0;
+  std::vector<double> lookup_runs, draw_runs, first_runs;  // one per repeat
+  fs::path file;  // slf rows: the file timed
   double convert_s = 0;  // encoding + writing (ray casting is shared: see the sampling lines)
   double kept_alpha = -1;  // slf: coefficients kept / samples, as the file states it
   int jpeg_quality = 0;
@@ -81,6 +86,7 @@ struct Settings {
   int image_side = 256;
   double elevation_deg = 20;
   int threads = 0;
+  int repeats = 5;  // timed turntables per row, interleaved across the rows
   Progress::Mode progress = Progress::Mode::kAuto;
 };
 
@@ -149,6 +155,7 @@ std::vector<RowSpec> sweep_rows(bool small) {
     r.kind = RowKind::kJpeg;
     r.match_row = "L4 alpha 5%";
   });
+  vary("default (copy)", "noise check", [](RowSpec& r) { r.copy_of = "default"; });
   return rows;
 }
 
@@ -200,9 +207,9 @@ Status render_row(Context& ctx, FieldGeometry geometry, VertexColourSource* sour
   }
   row.psnr_mean = sum / double(psnr.size());
   row.psnr_min = lo;
-  row.lookup_ms = 1e3 * (t.steady.cull + t.steady.lookup);
-  row.draw_ms = 1e3 * t.steady.draw;
-  row.first_lookup_ms = 1e3 * (t.first.cull + t.first.lookup);
+  row.lookup_runs.push_back(1e3 * (t.steady.cull + t.steady.lookup));
+  row.draw_runs.push_back(1e3 * t.steady.draw);
+  row.first_runs.push_back(1e3 * (t.first.cull + t.first.lookup));
   return Status();
 }
 
@@ -242,8 +249,16 @@ StatusOr<RowResult> run_row(Context& ctx, const RowSpec& spec, const std::vector
   row.raw_bytes = field->raw_bytes();
   switch (spec.kind) {
     case RowKind::kSlf: {
-      const fs::path path = ctx.work_dir / (build_key(spec) + ".slf");
-      if (!fs::exists(path)) {
+      const fs::path built = ctx.work_dir / (build_key(spec) + ".slf");
+      const fs::path path = spec.copy_of.empty() ? built : ctx.work_dir / (build_key(spec) + "_copy.slf");
+      if (!spec.copy_of.empty()) {
+        std::error_code ec;
+        if (!fs::exists(built)) return Internal("row '" + spec.name + "' runs before the row it copies");
+        fs::copy_file(built, path, fs::copy_options::overwrite_existing, ec);
+        if (ec) return IoError("'" + path.string() + "': " + ec.message());
+        for (const RowResult& r : done)
+          if (r.spec.name == spec.copy_of) row.convert_s = r.convert_s;
+      } else if (!fs::exists(path)) {
         bench::ReplaySource replay(*field, *ctx.scene);
         SLF_ASSIGN_OR_RETURN(BuildReport br, build_field(replay, build_options(ctx.settings, spec), path.string()));
         row.convert_s = br.seconds;
@@ -252,6 +267,7 @@ StatusOr<RowResult> run_row(Context& ctx, const RowSpec& spec, const std::vector
           if (r.spec.kind == RowKind::kSlf && build_key(r.spec) == build_key(spec)) row.convert_s = r.convert_s;
       }
       row.bytes = fs::file_size(path);
+      row.file = path;
       {
         SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> stated, Field::Open(path.string()));
         row.kept_alpha = stated->description().stated_alpha;
@@ -290,6 +306,80 @@ StatusOr<RowResult> run_row(Context& ctx, const RowSpec& spec, const std::vector
     }
   }
   return row;
+}
+
+// One more timed turntable of a row that ran (its source made again: a fresh open for slf
+// rows, so the first frame is a first frame again); PSNR is not recomputed from it.
+Status retime_row(Context& ctx, RowResult& row) {
+  const double psnr_mean = row.psnr_mean, psnr_min = row.psnr_min;
+  SLF_ASSIGN_OR_RETURN(const bench::SampledField* field, sampled_for(ctx, row.spec.directional_level));
+  switch (row.spec.kind) {
+    case RowKind::kSlf: {
+      OpenFieldOptions oo;
+      oo.threads = ctx.settings.threads;
+      SLF_ASSIGN_OR_RETURN(LoadedField loaded, open_field(row.file.string(), oo));
+      SLF_RETURN_IF_ERROR(render_row(ctx, std::move(loaded.geometry), loaded.source.get(), row));
+      break;
+    }
+    case RowKind::kRaw: {
+      auto source = bench::make_raw_source(*field, ctx.settings.threads);
+      SLF_RETURN_IF_ERROR(render_row(ctx, bench::field_geometry(*field), source.get(), row));
+      break;
+    }
+    case RowKind::kZstd: {
+      SLF_ASSIGN_OR_RETURN(bench::CodedBaseline b, bench::make_zstd_source(*field, 3, ctx.settings.threads));
+      SLF_RETURN_IF_ERROR(render_row(ctx, bench::field_geometry(*field), b.source.get(), row));
+      break;
+    }
+    case RowKind::kJpeg: {
+      SLF_ASSIGN_OR_RETURN(bench::CodedBaseline b,
+                           bench::make_jpeg_source(*field, row.jpeg_quality, ctx.settings.threads));
+      SLF_RETURN_IF_ERROR(render_row(ctx, bench::field_geometry(*field), b.source.get(), row));
+      break;
+    }
+  }
+  row.psnr_mean = psnr_mean;
+  row.psnr_min = psnr_min;
+  return Status();
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double min_of(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
+
+void summarise_times(RowResult& r) {
+  r.lookup_ms = median_of(r.lookup_runs);
+  r.draw_ms = median_of(r.draw_runs);
+  r.first_lookup_ms = median_of(r.first_runs);
+  r.lookup_min_ms = min_of(r.lookup_runs);
+  r.draw_min_ms = min_of(r.draw_runs);
+  r.first_lookup_min_ms = min_of(r.first_runs);
+}
+
+// Two rows timing byte-identical files: their medians must agree within 10 % (lookup and
+// drawing), or the report says the machine was too noisy for its times.
+constexpr double kNoiseTolerance = 0.10;
+json noise_check(const std::vector<RowResult>& rows, int repeats) {
+  const RowResult *a = nullptr, *b = nullptr;
+  for (const RowResult& r : rows)
+    if (!r.spec.copy_of.empty()) {
+      b = &r;
+      for (const RowResult& s : rows)
+        if (s.spec.name == r.spec.copy_of) a = &s;
+    }
+  if (!a || !b) return json();
+  const auto spread = [](double x, double y) { return std::min(x, y) > 0 ? std::abs(x - y) / std::min(x, y) : 0.0; };
+  const double lookup = spread(a->lookup_ms, b->lookup_ms), draw = spread(a->draw_ms, b->draw_ms);
+  return {{"rows", {a->spec.name, b->spec.name}},
+          {"repeats", repeats},
+          {"tolerance", kNoiseTolerance},
+          {"lookup_spread", lookup},
+          {"draw_spread", draw},
+          {"ok", lookup <= kNoiseTolerance && draw <= kNoiseTolerance}};
 }
 
 // ---------------------------------------------------------------- Table 1
@@ -382,6 +472,9 @@ json row_json(const RowResult& r) {
   j["lookup_ms"] = r.lookup_ms;
   j["draw_ms"] = r.draw_ms;
   j["first_frame_lookup_ms"] = r.first_lookup_ms;
+  j["lookup_min_ms"] = r.lookup_min_ms;
+  j["draw_min_ms"] = r.draw_min_ms;
+  j["first_frame_lookup_min_ms"] = r.first_lookup_min_ms;
   j["convert_s"] = r.convert_s;
   if (r.kept_alpha >= 0) j["kept_alpha"] = r.kept_alpha;
   if (r.spec.kind == RowKind::kJpeg) {
@@ -389,6 +482,26 @@ json row_json(const RowResult& r) {
     j["matches"] = r.spec.match_row;
   }
   return j;
+}
+
+std::string min_median(const json& r, const char* min_key, const char* median_key) {
+  const double median = r[median_key].get<double>();
+  return (r.contains(min_key) ? fmt("%.2f", r[min_key].get<double>()) : std::string("-")) + " / " + fmt("%.2f", median);
+}
+
+// The noise check's verdict, a paragraph before the table.
+std::string noise_line(const json& report) {
+  if (!report.contains("noise") || !report["noise"].is_object()) return "";
+  const json& n = report["noise"];
+  const std::string spreads = fmt("%.1f", 100 * n["lookup_spread"].get<double>()) + " % (lookup) and " +
+                              fmt("%.1f", 100 * n["draw_spread"].get<double>()) + " % (drawing)";
+  const std::string rows = "'" + n["rows"][0].get<std::string>() + "' and '" + n["rows"][1].get<std::string>() + "'";
+  if (n["ok"].get<bool>())
+    return "Noise check: " + rows + " time byte-identical files; their medians differ by " + spreads +
+           ", within " + fmt("%.0f", 100 * n["tolerance"].get<double>()) + " %.\n\n";
+  return "**TOO NOISY: the machine was too noisy for these times.** " + rows +
+         " time byte-identical files, yet their medians differ by " + spreads + ", more than " +
+         fmt("%.0f", 100 * n["tolerance"].get<double>()) + " %: read no time below as a difference between rows.\n\n";
 }
 
 std::string markdown(const json& report) {
@@ -403,11 +516,14 @@ std::string markdown(const json& report) {
           "against the scene renderer (mean and worst of " << st["views"].get<int>()
        << " turntable views, elevation " << st["elevation_deg"].get<double>()
        << " deg). Times per frame in the steady state (frames 2..N), " << st["threads"].get<int>()
-       << " lookup thread(s); conversion = encoding and writing (ray casting is shared, below). "
+       << " lookup thread(s), min / median of " << (report.contains("noise") && report["noise"].is_object()
+                                                        ? report["noise"]["repeats"].get<int>() : 1)
+       << " turntables per row, the rows interleaved; conversion = encoding and writing (ray casting is shared, below). "
           "Kept = coefficients kept / samples as the file states it: the encoder never keeps a zero "
           "detail, so past the share of non-zero details (the phantom's spheres are partly black) a "
           "higher alpha changes nothing.\n\n"
-       << "| row | varies | kept | size KiB | ratio | PSNR dB | worst dB | lookup ms | draw ms | first-frame lookup ms | convert s |\n"
+       << noise_line(report)
+       << "| row | varies | kept | size KiB | ratio | PSNR dB | worst dB | lookup ms min / median | draw ms min / median | first-frame lookup ms min / median | convert s |\n"
        << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const json& r : report["rows"]) {
       std::string name = r["name"].get<std::string>();
@@ -416,8 +532,8 @@ std::string markdown(const json& report) {
          << (r.contains("kept_alpha") ? fmt("%.1f%%", 100.0 * r["kept_alpha"].get<double>()) : std::string("-")) << " | "
          << fmt("%.1f", double(r["bytes"].get<uint64_t>()) / 1024.0) << " | " << fmt("%.1f", r["ratio"].get<double>())
          << " | " << fmt("%.2f", r["psnr_db"].get<double>()) << " | " << fmt("%.2f", r["psnr_min_db"].get<double>())
-         << " | " << fmt("%.2f", r["lookup_ms"].get<double>()) << " | " << fmt("%.2f", r["draw_ms"].get<double>())
-         << " | " << fmt("%.2f", r["first_frame_lookup_ms"].get<double>()) << " | "
+         << " | " << min_median(r, "lookup_min_ms", "lookup_ms") << " | " << min_median(r, "draw_min_ms", "draw_ms")
+         << " | " << min_median(r, "first_frame_lookup_min_ms", "first_frame_lookup_ms") << " | "
          << fmt("%.2f", r["convert_s"].get<double>()) << " |\n";
     }
     md << "\nRay casting the phantom (shared by the rows of one directional level):";
@@ -493,6 +609,7 @@ struct Options {
   int views = 0;
   int image_side = 0;
   int threads = 0;
+  int repeats = 0;
   bool quiet = false;
   bool fidelity = false;
   std::vector<std::string> scenes;
@@ -531,6 +648,7 @@ StatusOr<int> run_bench(const Options& o) {
   s.views = o.views > 0 ? o.views : 36;
   s.image_side = o.image_side > 0 ? o.image_side : (o.small ? 128 : 256);
   s.threads = resolve_thread_count(o.threads);
+  s.repeats = o.repeats > 0 ? o.repeats : (o.small ? 2 : 5);
   s.progress = o.quiet ? Progress::Mode::kQuiet : Progress::Mode::kAuto;
   if (s.positional_level > 8) return InvalidArgument("--positional-level: at most 8 for the sweep");
 
@@ -573,9 +691,21 @@ StatusOr<int> run_bench(const Options& o) {
       bar.advance();
     }
     bar.finish();
+    // Repeats 2..N: every row again, the rows interleaved (each pass starts one row later), so
+    // that a slow spell of the machine falls on all rows rather than on one.
+    Progress timing("bench timing repeats", uint64_t(s.repeats - 1) * done.size(), "turntables", s.progress);
+    for (int pass = 1; pass < s.repeats; ++pass)
+      for (size_t k = 0; k < done.size(); ++k) {
+        RowResult& r = done[(k + size_t(pass)) % done.size()];
+        if (Status st = retime_row(ctx, r); !st.ok()) return st.with_context("row '" + r.spec.name + "'");
+        timing.advance();
+      }
+    timing.finish();
+    for (RowResult& r : done) summarise_times(r);
     json rows = json::array();
     for (const RowResult& r : done) rows.push_back(row_json(r));
     report["rows"] = rows;
+    report["noise"] = noise_check(done, s.repeats);
     json sampling = json::array();
     for (const auto& f : ctx.sampled)
       sampling.push_back({{"directional_level", f->sphere.level()}, {"seconds", f->seconds}});
@@ -640,6 +770,10 @@ std::function<int()> setup_bench(CLI::App& sub) {
   sub.add_option("--size", o->image_side, "Square view side in pixels (default 256, --small 128)");
   sub.add_option("--threads", o->threads, "Threads for ray casting, encoding and lookup (0: all cores or SLF_THREADS)")
       ->capture_default_str();
+  sub.add_option("--repeats", o->repeats,
+                 "Timed turntables per row, interleaved across the rows; the report gives min and median "
+                 "(default 5, --small 2); a byte-identical copy of the default row checks the noise")
+      ->check(CLI::Range(1, 100));
   sub.add_flag("-q,--quiet", o->quiet, "No progress output");
   sub.add_flag("--fidelity", o->fidelity,
                "Conversion fidelity instead: scenes ray-cast into lumigraph cubes, converted with each fit and "

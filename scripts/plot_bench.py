@@ -20,6 +20,8 @@ def series(rows):
     """Groups rows into labelled series: the alpha sweep of each level, then single points."""
     groups = {}
     for r in rows:
+        if r["factor"] == "noise check":  # a copy of the default row, for the noise check only
+            continue
         if r["factor"] in ("alpha", "default", "directional level") and r["kind"] == "slf" \
                 and r["vq"] and r["group_size"] == 8 and r["filter"] == "nearest" \
                 and r["projection"] == "parallel":
