@@ -246,7 +246,7 @@ std::vector<Variant>& variants() {
       if (Status s = rewrite(source, v.path, opts); !s.ok()) die(s);
       auto f = Field::Open(v.path);
       if (!f.ok()) die(f.status());
-      for (const auto& c : (*f)->file_info().chunks)
+      for (const auto& c : (*f)->file_header().chunks)
         if (c.type == "UDAT") v.udat_stored = c.stored_length;
       out.push_back(std::move(v));
     }

@@ -49,13 +49,13 @@ Figures figures(const Field& f) {
   const FieldDescription& d = f.description();
   Figures x;
   x.raw_bytes = d.vertex_count * uint64_t(f.sphere_width()) * uint64_t(f.sphere_height()) * uint64_t(d.channels);
-  x.measured_ratio = double(x.raw_bytes) / double(f.file_info().file_size);
+  x.measured_ratio = double(x.raw_bytes) / double(f.file_header().file_size);
   return x;
 }
 
 nlohmann::ordered_json to_json(const Field& f) {
   const FieldDescription& d = f.description();
-  const FileInfo& fi = f.file_info();
+  const FileHeader& fi = f.file_header();
   const Figures x = figures(f);
   nlohmann::ordered_json j;
   j["file"] = fi.path;
@@ -66,7 +66,7 @@ nlohmann::ordered_json to_json(const Field& f) {
                  {"table_offset", fi.table_offset},
                  {"chunk_count", fi.chunks.size()}};
   j["chunks"] = nlohmann::ordered_json::array();
-  for (const ChunkInfo& c : fi.chunks) {
+  for (const ChunkEntry& c : fi.chunks) {
     char crc[16];
     std::snprintf(crc, sizeof crc, "%08x", c.crc);
     j["chunks"].push_back({{"type", c.type},
@@ -131,7 +131,7 @@ nlohmann::ordered_json to_json(const Field& f) {
 
 void write_text(std::ostream& out, const Field& f) {
   const FieldDescription& d = f.description();
-  const FileInfo& fi = f.file_info();
+  const FileHeader& fi = f.file_header();
   const Figures x = figures(f);
   char line[256];
   out << fi.path << ": .slf " << fi.version_major << "." << fi.version_minor << ", " << fi.file_size
@@ -139,7 +139,7 @@ void write_text(std::ostream& out, const Field& f) {
   if (fi.required_features || fi.compatible_features)
     out << "  features: required " << fi.required_features << ", compatible " << fi.compatible_features << "\n";
   out << "chunks:\n";
-  for (const ChunkInfo& c : fi.chunks) {
+  for (const ChunkEntry& c : fi.chunks) {
     std::snprintf(line, sizeof line, "  %-4s %-9s %-4s offset %10llu  stored %10llu  raw %10llu  crc %08x%s\n",
                   c.type.c_str(), c.critical ? "critical" : "ancillary", c.coding.c_str(),
                   (unsigned long long)c.offset, (unsigned long long)c.stored_length,

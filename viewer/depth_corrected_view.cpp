@@ -257,7 +257,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
             s = *through;
             ++n.corrected;
           } else if (hit) {
-            SurfaceRayInfo info;
+            RayThroughInfo info;
             SLF_ASSIGN_OR_RETURN(s, field_.ray_through(p, dm, hit->point, filter, &cursor,
                                                       options.occlusion ? proxy_ : nullptr, &info));
             if (info.fell_back) {

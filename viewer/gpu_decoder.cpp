@@ -35,7 +35,7 @@ void pad4(std::vector<uint8_t>& b) {
 StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend& backend, const Field& field,
                                                                    std::span<const glm::dvec3> field_positions) {
   const FieldDescription& d = field.description();
-  const std::string at = "GPU decoding of '" + field.file_info().path + "': ";
+  const std::string at = "GPU decoding of '" + field.file_header().path + "': ";
   if (d.directional_map != DirectionalMap::kOctahedral)
     return Unsupported(at + "only the octahedral directional map (the equal-area map needs double atan2)");
   if (field_positions.size() != field.vertex_count())

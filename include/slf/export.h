@@ -16,4 +16,11 @@
 #define SLF_API
 #endif
 
+/* SLF_DEPRECATED(msg): a name kept for one release after it was renamed. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SLF_DEPRECATED(msg) __attribute__((deprecated(msg)))
+#else
+#define SLF_DEPRECATED(msg)
+#endif
+
 #endif /* SLF_EXPORT_H_ */

@@ -4,7 +4,7 @@ A thin layer over the slf C API (reader/include/slf.h, spec/slf.md) through ctyp
 
     import numpy as np, slf
     with slf.open("bunny.slf") as field:
-        print(field.description.directional_level, field.file_info.file_size)
+        print(field.description.directional_level, field.file_header.file_size)
         colours = field.lookup(np.arange(field.vertex_count), [0.0, 0.0, -1.0])  # (V, 4) uint8
         image = field.sphere(0)                                                 # (h, w, C) uint8
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from . import _capi
 
-__all__ = ["Error", "ErrorCode", "Field", "FieldDescription", "FileInfo", "ProxyHits", "Issue", "open", "validate"]
+__all__ = ["Error", "ErrorCode", "Field", "FieldDescription", "FileHeader", "FileInfo", "ProxyHits", "Issue", "open", "validate"]
 __version__ = "1.0.0"
 
 
@@ -113,11 +113,14 @@ def _ptr(a, ctype):
 
 
 @dataclasses.dataclass(frozen=True)
-class FileInfo:
-    """The file itself (spec/slf.md section 2)."""
+class FileHeader:
+    """The file itself (spec/slf.md sections 2 and 3; C++ slf::FileHeader)."""
     path: str
     version: Tuple[int, int]
     file_size: int
+
+
+FileInfo = FileHeader  # deprecated: the name before 1.1, kept for one release
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,13 +220,13 @@ class Field:
         self._lock = threading.Lock()
         self._local = threading.local()
         self._cursors = []
-        info = _capi.FieldInfo()
+        info = _capi.FieldDescription()
         info.struct_size = ctypes.sizeof(info)
-        _check(_capi.lib.slf_field_info_get(handle, ctypes.byref(info)))
+        _check(_capi.lib.slf_field_description_get(handle, ctypes.byref(info)))
         if info.struct_size != ctypes.sizeof(info):
-            raise Error(ErrorCode.INTERNAL, f"slf_field_info is {info.struct_size} bytes in the library, "
+            raise Error(ErrorCode.INTERNAL, f"slf_field_description is {info.struct_size} bytes in the library, "
                         f"{ctypes.sizeof(info)} here: the package and libslf.so differ in version")
-        self.file_info = FileInfo(path, (info.version_major, info.version_minor), info.file_size)
+        self.file_header = FileHeader(path, (info.version_major, info.version_minor), info.file_size)
         self.description = FieldDescription(
             vertex_count=info.vertex_count, unit_count=info.unit_count,
             positional_kind=_name(("generated", "explicit"), info.positional_kind),
@@ -264,14 +267,19 @@ class Field:
         except Exception:  # interpreter shutdown: the library may be gone already
             pass
 
+    @property
+    def file_info(self):
+        """Deprecated: the name of :attr:`file_header` before 1.1, kept for one release."""
+        return self.file_header
+
     def __repr__(self):
         d = self.description
-        return (f"<slf.Field {self.file_info.path!r}: {d.vertex_count} vertices, directional level "
+        return (f"<slf.Field {self.file_header.path!r}: {d.vertex_count} vertices, directional level "
                 f"{d.directional_level} ({d.directional_width} x {d.directional_height}), {d.channels} channels>")
 
     def _field(self):
         if not self._handle:
-            raise Error(ErrorCode.INVALID_ARGUMENT, f"{self.file_info.path}: the field is closed")
+            raise Error(ErrorCode.INVALID_ARGUMENT, f"{self.file_header.path}: the field is closed")
         return self._handle
 
     def _cursor(self):

@@ -56,7 +56,7 @@ class OpenOptions(ctypes.Structure):
                 ("max_proxy_triangles", ctypes.c_uint64)]
 
 
-class FieldInfo(ctypes.Structure):
+class FieldDescription(ctypes.Structure):  # slf_field_description
     _fields_ = [("struct_size", ctypes.c_size_t), ("version_major", ctypes.c_uint16),
                 ("version_minor", ctypes.c_uint16), ("file_size", ctypes.c_uint64),
                 ("vertex_count", ctypes.c_uint64), ("unit_count", ctypes.c_uint64),
@@ -90,7 +90,7 @@ _declare(lib, "slf_open", _E, ctypes.c_char_p, _p(OpenOptions), _p(ctypes.c_void
 _declare(lib, "slf_close", None, _F)
 _declare(lib, "slf_last_error_message", ctypes.c_char_p)
 _declare(lib, "slf_error_name", ctypes.c_char_p, _E)
-_declare(lib, "slf_field_info_get", _E, _F, _p(FieldInfo))
+_declare(lib, "slf_field_description_get", _E, _F, _p(FieldDescription))
 _declare(lib, "slf_cursor_create", _E, _F, _p(ctypes.c_void_p))
 _declare(lib, "slf_cursor_destroy", None, _C)
 _declare(lib, "slf_lookup_batch", _E, _F, _C, _dp, ctypes.c_uint64, ctypes.c_uint64, ctypes.c_int, _u8p)

@@ -65,8 +65,10 @@ typedef struct slf_open_options {
 /* Fills the defaults (and struct_size). */
 SLF_API void slf_open_options_init(slf_open_options* options);
 
-typedef struct slf_field_info {
-  size_t struct_size; /* sizeof(slf_field_info); fields past it are not written */
+/* The field description (spec/slf.md section 5; C++ slf::FieldDescription), with the file's
+ * version and size and each directional sphere's width and height. */
+typedef struct slf_field_description {
+  size_t struct_size; /* sizeof(slf_field_description); fields past it are not written */
   uint16_t version_major, version_minor;
   uint64_t file_size;
   uint64_t vertex_count;
@@ -86,7 +88,9 @@ typedef struct slf_field_info {
   double radius;
   double world_transform[16]; /* row-major */
   double stated_alpha, stated_beta, stated_ratio;
-} slf_field_info;
+} slf_field_description;
+/* Deprecated: the name before 1.1, kept for one release. */
+typedef slf_field_description slf_field_info SLF_DEPRECATED("use slf_field_description");
 
 /* Opens `path`. options may be NULL (defaults). On failure *out is NULL and
  * slf_last_error_message() describes the problem. */
@@ -99,7 +103,10 @@ SLF_API const char* slf_last_error_message(void);
 /* A short name for a code, e.g. "format error". */
 SLF_API const char* slf_error_name(slf_error code);
 
-SLF_API slf_error slf_field_info_get(const slf_field* field, slf_field_info* info);
+SLF_API slf_error slf_field_description_get(const slf_field* field, slf_field_description* info);
+/* Deprecated: the name before 1.1 (the same call), kept for one release. */
+SLF_API slf_error slf_field_info_get(const slf_field* field, slf_field_description* info)
+    SLF_DEPRECATED("use slf_field_description_get");
 
 SLF_API slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
 SLF_API void slf_cursor_destroy(slf_cursor* cursor);

@@ -172,13 +172,13 @@ const char* slf_last_error_message(void) { return g_last_error.c_str(); }
 
 const char* slf_error_name(slf_error code) { return slf::error_code_name(slf::ErrorCode(int(code))); }
 
-slf_error slf_field_info_get(const slf_field* field, slf_field_info* info) {
-  if (!field || !info) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_info_get: NULL argument");
+slf_error slf_field_description_get(const slf_field* field, slf_field_description* info) {
+  if (!field || !info) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_description_get: NULL argument");
   if (info->struct_size < sizeof(size_t) || info->struct_size > (1u << 16))
-    return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_info_get: info->struct_size is wrong");
+    return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_field_description_get: info->struct_size is wrong");
   const slf::FieldDescription& d = field->field->description();
-  const slf::FileInfo& fi = field->field->file_info();
-  slf_field_info o;
+  const slf::FileHeader& fi = field->field->file_header();
+  slf_field_description o;
   std::memset(&o, 0, sizeof o);
   o.struct_size = sizeof o;
   o.version_major = fi.version_major;
@@ -208,6 +208,10 @@ slf_error slf_field_info_get(const slf_field* field, slf_field_info* info) {
   std::memcpy(info, &o, std::min(caller_size, sizeof o));
   info->struct_size = std::min(caller_size, sizeof o);
   return SLF_OK;
+}
+
+slf_error slf_field_info_get(const slf_field* field, slf_field_description* info) {
+  return slf_field_description_get(field, info);
 }
 
 slf_error slf_cursor_create(const slf_field* field, slf_cursor** out) {
@@ -367,7 +371,7 @@ slf_error slf_ray_through(const slf_field* field, slf_cursor* cursor, const doub
       if (!m.ok()) return fail(m.status());
       occluder = *m;
     }
-    slf::SurfaceRayInfo ri;
+    slf::RayThroughInfo ri;
     auto r = field->field->ray_through({p[0], p[1], p[2]}, {omega[0], omega[1], omega[2]}, {x[0], x[1], x[2]},
                                        to_filter(filter), cursor_of(field, cursor), occluder, &ri);
     if (!r.ok()) return fail(r.status());
@@ -417,7 +421,7 @@ slf_error slf_ray_through_batch(const slf_field* field, slf_cursor* cursor, uint
   }
   return for_each_item("slf_ray_through_batch", field, cursor, count, filter, {points, omegas, xs, rgba},
                        [&](uint64_t i) {
-                         slf::SurfaceRayInfo ri;
+                         slf::RayThroughInfo ri;
                          auto r = field->field->ray_through(vec3_at(points, i), vec3_at(omegas, i), vec3_at(xs, i),
                                                             to_filter(filter), cursor_of(field, cursor), occluder, &ri);
                          if (r.ok()) std::memcpy(rgba + 4 * i, r->data(), 4);

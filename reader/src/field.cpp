@@ -32,7 +32,7 @@ Status bad_direction(const glm::dvec3& d) { return InvalidArgument(describe_bad_
 
 // A chunk's content, loaded, checked and (if zstd) decoded on first use, exactly once.
 struct LazyChunk {
-  const ChunkEntry* entry = nullptr;
+  const container::ChunkEntry* entry = nullptr;
   std::once_flag once;
   Status status;
   const uint8_t* data = nullptr;
@@ -47,8 +47,8 @@ enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2 };
 struct [[gnu::visibility("hidden")]] Field::Impl {
   std::unique_ptr<RandomAccessFile> file;
   OpenOptions options;
-  FileInfo info;
-  std::vector<ChunkEntry> entries;
+  FileHeader info;
+  std::vector<container::ChunkEntry> entries;
   FieldDescription desc;
   std::optional<DirectionalSphere> sphere;
   std::optional<UnitLayout> layout;
@@ -59,7 +59,7 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
   LazyChunk udat, uidx, ctab, pmsh, prxy;
   // Framed unit data (spec/slf.md section 8.1; frames.units_per_frame == 0: one frame, 1.0):
   // UDAT's content is assembled frame by frame, each verified and decoded on first use.
-  const ChunkEntry* ufrm_entry = nullptr;
+  const container::ChunkEntry* ufrm_entry = nullptr;
   UnitFrames frames;
   std::unique_ptr<uint8_t[]> udat_frames;  // the content, where frames are decoded or read to
   std::unique_ptr<std::once_flag[]> frame_once;
@@ -104,7 +104,7 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
   }
 
   Status load_chunk_now(LazyChunk& c) {
-    const ChunkEntry& e = *c.entry;
+    const container::ChunkEntry& e = *c.entry;
     const std::string name = "chunk '" + type_name(e.type) + "' at offset " + std::to_string(e.offset);
     // Sizes are checked against the limits before a single byte is allocated for them.
     std::vector<uint8_t> stored;
@@ -280,7 +280,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
   // spec/slf.md section 2: the bytes between a chunk's end and the next 8-byte boundary are
   // zero (validator code 2008), so a file has exactly one valid byte sequence. At most 7
   // bytes a chunk; the table parse already bounded every chunk by table_offset.
-  for (const ChunkEntry& e : entries) {
+  for (const container::ChunkEntry& e : entries) {
     const uint64_t end = e.offset + e.stored_length;
     const size_t n = size_t(align_up(end, 8) - end);
     if (n == 0) continue;
@@ -291,9 +291,9 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
         return FormatError(where() + "padding byte at offset " + std::to_string(end + i) + " after chunk '" +
                            type_name(e.type) + "' is " + std::to_string(pad[i]) + ", not 0");
   }
-  const ChunkEntry* fdsc = nullptr;
-  const ChunkEntry* meta = nullptr;
-  for (const ChunkEntry& e : entries) {
+  const container::ChunkEntry* fdsc = nullptr;
+  const container::ChunkEntry* meta = nullptr;
+  for (const container::ChunkEntry& e : entries) {
     info.chunks.push_back({type_name(e.type), is_critical(e.type), is_known_type(e.type),
                            coding_name(e.coding), e.crc, e.offset, e.stored_length, e.raw_length});
     if (e.type == kFieldDesc) fdsc = &e;
@@ -367,7 +367,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
 }
 
 Status Field::Impl::check_index() {
-  const ChunkEntry& e = *uidx.entry;
+  const container::ChunkEntry& e = *uidx.entry;
   auto expected = checked_mul(desc.unit_count, kUnitRecordSize);
   if (!expected || e.raw_length != *expected)
     return FormatError(where() + "'UIDX' raw_length " + std::to_string(e.raw_length) + ", expected 16 * " +
@@ -436,7 +436,7 @@ Status Field::Impl::load_frame_index(const Header& h) {
 // Frame f of framed unit data: its stored bytes checked against its CRC and decoded (or read)
 // into its part of the content. Only unit_ready calls it, once per frame.
 Status Field::Impl::load_frame_now(uint64_t f) {
-  const ChunkEntry& e = *udat.entry;
+  const container::ChunkEntry& e = *udat.entry;
   const uint64_t first = frames.first_unit(f);
   const uint64_t next = first + frames.units_per_frame;
   const uint64_t raw_begin = record(first).data_offset;
@@ -632,7 +632,7 @@ StatusOr<std::unique_ptr<Field>> Field::Open(const std::string& path, const Open
 }
 
 const FieldDescription& Field::description() const { return impl_->desc; }
-const FileInfo& Field::file_info() const { return impl_->info; }
+const FileHeader& Field::file_header() const { return impl_->info; }
 int Field::sphere_width() const { return impl_->sphere->width(); }
 int Field::sphere_height() const { return impl_->sphere->height(); }
 uint64_t Field::vertex_count() const { return impl_->desc.vertex_count; }
@@ -754,7 +754,7 @@ StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter f
 
 StatusOr<Rgba> Field::ray_through(const glm::dvec3& p, const glm::dvec3& omega, const glm::dvec3& x,
                                   Filter filter, LookupCursor* cursor, const MeshIntersector* occluder,
-                                  SurfaceRayInfo* info) const {
+                                  RayThroughInfo* info) const {
   Impl& m = *impl_;
   if (!is_direction(omega)) return bad_direction(omega);
   const glm::dvec3 q = p - m.desc.centre;
@@ -766,7 +766,7 @@ StatusOr<Rgba> Field::ray_through(const glm::dvec3& p, const glm::dvec3& omega, 
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
   const glm::dvec3 w = glm::normalize(omega);
-  SurfaceRayInfo local;
+  RayThroughInfo local;
   std::array<Impl::Probe, 3> probes;
   std::array<const Impl::Probe*, 3> used{};
   std::array<double, 3> weights = hit.weights;

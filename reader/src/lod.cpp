@@ -13,7 +13,7 @@ StatusOr<FieldLevelOfDetail> FieldLevelOfDetail::Create(const Field& field, int 
   const FieldDescription& d = field.description();
   const int most = std::min(kMaxLodCoarsening, d.directional_level);
   if (coarsening < 0 || coarsening > most)
-    return InvalidArgument("level of detail " + std::to_string(coarsening) + ": '" + field.file_info().path +
+    return InvalidArgument("level of detail " + std::to_string(coarsening) + ": '" + field.file_header().path +
                            "' has directional level " + std::to_string(d.directional_level) +
                            ", so 0.." + std::to_string(most) + " coarsening steps");
   SLF_ASSIGN_OR_RETURN(DirectionalSphere sphere,

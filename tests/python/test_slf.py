@@ -31,8 +31,8 @@ def test_description_file_info_and_metadata(field, sample_path):
     assert (d.directional_level, d.directional_width, d.directional_height) == (4, 64, 32)
     assert (d.channels, d.group_size, d.radius, d.centre) == (3, 2, 2.0, (0.0, 0.0, 0.0))
     assert np.array_equal(d.world_transform, np.eye(4))
-    assert field.file_info.version == (1, 0)
-    assert field.file_info.file_size == os.path.getsize(sample_path)
+    assert field.file_header.version == (1, 0)
+    assert field.file_header.file_size == os.path.getsize(sample_path)
     assert field.metadata == {"creator": "slf_make_sample_field"}
     assert "18 vertices" in repr(field)
 

@@ -63,8 +63,8 @@ def test_a_vector_field_reads_as_expected(path):
     for mode in ("mmap", "pread"):
         with slf.open(slf_path, mode=mode) as field:
             d, want = field.description, expected["description"]
-            assert field.file_info.version == (expected["header"]["version_major"], expected["header"]["version_minor"])
-            assert field.file_info.file_size == expected["header"]["file_size"]
+            assert field.file_header.version == (expected["header"]["version_major"], expected["header"]["version_minor"])
+            assert field.file_header.file_size == expected["header"]["file_size"]
             assert (d.positional_level, d.directional_level, d.group_size, d.vq, d.channels) == \
                 (want["positional_level"], want["directional_level"], want["group_size"], bool(want["vq"]),
                  want["channels"])

@@ -18,7 +18,7 @@
 static int read_with(const char* path, int mode) {
   slf_open_options options;
   slf_field* field = NULL;
-  slf_field_info info;
+  slf_field_description info;
   slf_cursor* cursor = NULL;
   const double omega[3] = {0.2, -0.3, -1.0};
   const double p[3] = {0.3, 1.1, -0.4};
@@ -38,7 +38,18 @@ static int read_with(const char* path, int mode) {
   CHECK(slf_open(path, &options, &field) == SLF_OK);
   memset(&info, 0, sizeof info);
   info.struct_size = sizeof info;
-  CHECK(slf_field_info_get(field, &info) == SLF_OK);
+  CHECK(slf_field_description_get(field, &info) == SLF_OK);
+  {
+    /* The names before 1.1 still work (deprecated, for one release). */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+    slf_field_info old;
+    memset(&old, 0, sizeof old);
+    old.struct_size = sizeof old;
+    CHECK(slf_field_info_get(field, &old) == SLF_OK);
+#pragma GCC diagnostic pop
+    CHECK(memcmp(&old, &info, sizeof info) == 0);
+  }
   CHECK(info.version_major == 1 && info.vertex_count > 0 && info.channels >= 3);
   printf("%s: v%u.%u, %llu vertices, %llu units, level %d (%d x %d), alpha %.4f, ratio %.2f\n", path,
          (unsigned)info.version_major, (unsigned)info.version_minor, (unsigned long long)info.vertex_count,

@@ -238,7 +238,7 @@ Status write_vector(const VectorSpec& spec, const fs::path& dir) {
   Json j;
   j["file"] = std::string(spec.name) + ".slf";
   SLF_ASSIGN_OR_RETURN(auto field, Field::Open(slf_path.string()));
-  const FileInfo& info = field->file_info();
+  const FileHeader& info = field->file_header();
   Json chunks = Json::array();
   for (const auto& c : info.chunks) chunks.push_back({{"type", c.type}, {"coding", c.coding}});
   j["header"] = {{"version_major", info.version_major}, {"version_minor", info.version_minor},

@@ -202,7 +202,7 @@ TEST(Reader, OmittedGeneratedMeshReadsAsTheStoredOne) {
       const auto path = temp_path("omit.slf");
       write_field(path.string(), p);
       append_reads_in_both_modes(path.string(), reads, [&](const Field& f) {
-        const FileInfo& info = f.file_info();
+        const FileHeader& info = f.file_header();
         const bool has_pmsh = std::any_of(info.chunks.begin(), info.chunks.end(),
                                           [](const auto& c) { return c.type == "PMSH"; });
         EXPECT_EQ(has_pmsh, variant != 2);
@@ -459,7 +459,7 @@ TEST(Reader, UnknownCriticalChunkFailsUnknownAncillaryIsSkipped) {
   auto without = open_ok(small_file());
   ASSERT_TRUE(with && without);
   EXPECT_EQ(all_reads(*with), all_reads(*without));
-  EXPECT_EQ(with->file_info().chunks.size(), without->file_info().chunks.size() + 1);
+  EXPECT_EQ(with->file_header().chunks.size(), without->file_header().chunks.size() + 1);
 }
 
 // The three ways bit 1 can contradict the rest of the file, each rejected at open.
@@ -1024,7 +1024,7 @@ TEST(ReaderDepthCorrection, EachCornerLooksTowardsTheSurfacePoint) {
     const glm::dvec3 x = c.p + 2.5 * omega;
     std::array<glm::dvec3, 3> dirs;
     for (int k = 0; k < 3; ++k) dirs[size_t(k)] = glm::normalize(x - c.corner[size_t(k)]);
-    SurfaceRayInfo info;
+    RayThroughInfo info;
     auto got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, nullptr, &info);
     ASSERT_TRUE(got.ok()) << got.status().to_string();
     expect_near_rgb(*got, expected_blend(c, dirs), "inside, triangle " + std::to_string(t));
@@ -1072,7 +1072,7 @@ TEST(ReaderDepthCorrection, OccludedCornersDropOutAndAllOccludedFallsBack) {
   const double s = 0.05;
   auto one = MeshIntersector::Build(one_triangle(mid + s * a, mid - s * (a + b), mid - s * (a - b)));
   ASSERT_TRUE(one.ok());
-  SurfaceRayInfo info;
+  RayThroughInfo info;
   auto got = c.field->ray_through(c.p, omega, x, Filter::kNearest, nullptr, &*one, &info);
   ASSERT_TRUE(got.ok()) << got.status().to_string();
   EXPECT_EQ(info.occluded, 1);
@@ -1145,7 +1145,7 @@ TEST(ReaderDepthCorrection, TheFilesProxyIsIntersectedAndUsedThroughTheCApi) {
   info.struct_size = sizeof info;
   ASSERT_EQ(slf_ray_through(field, nullptr, pp, d, xx, SLF_FILTER_NEAREST, 1, rgba, &info), SLF_OK)
       << slf_last_error_message();
-  SurfaceRayInfo want_info;
+  RayThroughInfo want_info;
   const Rgba want = *f->ray_through(p, down, (*hit)->point, Filter::kNearest, nullptr, *mesh, &want_info);
   EXPECT_EQ(std::memcmp(rgba, want.data(), 4), 0);
   EXPECT_EQ(info.vertices, want_info.vertices);

@@ -65,7 +65,7 @@ TEST(TestVectors, ReaderReadsEveryVectorAsExpectedInBothModes) {
       auto opened = Field::Open((kDir / j["file"].get<std::string>()).string(), o);
       ASSERT_TRUE(opened.ok()) << opened.status().to_string();
       const Field& f = **opened;
-      const FileInfo& info = f.file_info();
+      const FileHeader& info = f.file_header();
       EXPECT_EQ(info.version_minor, j["header"]["version_minor"].get<int>());
       EXPECT_EQ(info.required_features, j["header"]["required_features"].get<uint64_t>());
       ASSERT_EQ(info.chunks.size(), j["header"]["chunks"].size());

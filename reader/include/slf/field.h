@@ -44,7 +44,9 @@ enum class Filter : uint8_t {
 
 using Rgba = std::array<uint8_t, 4>;  // alpha is 255 for RGB8 fields
 
-struct ChunkInfo {
+// One entry of the chunk table (spec/slf.md section 4), as the reader shows it: the
+// container's ChunkEntry with its type and coding as text.
+struct ChunkEntry {
   std::string type;
   bool critical = false;
   bool known = false;
@@ -55,7 +57,8 @@ struct ChunkInfo {
   uint64_t raw_length = 0;
 };
 
-struct FileInfo {
+// The file's header (spec/slf.md section 3) and its chunk table.
+struct FileHeader {
   std::string path;
   uint16_t version_major = 0;
   uint16_t version_minor = 0;
@@ -63,8 +66,13 @@ struct FileInfo {
   uint64_t compatible_features = 0;
   uint64_t file_size = 0;
   uint64_t table_offset = 0;
-  std::vector<ChunkInfo> chunks;
+  std::vector<ChunkEntry> chunks;
 };
+
+// The names before 1.1 (FileHeader and ChunkEntry were FileInfo and ChunkInfo), kept for one
+// release.
+using FileInfo [[deprecated("use slf::FileHeader")]] = FileHeader;
+using ChunkInfo [[deprecated("use slf::ChunkEntry")]] = ChunkEntry;
 
 class Field;
 namespace detail {
@@ -72,11 +80,13 @@ struct FieldAccess;  // slf/advanced.h's way in
 }
 
 // What Field::ray_through did with the positional triangle's vertices.
-struct SurfaceRayInfo {
+// (C: slf_ray_through_info.)
+struct RayThroughInfo {
   int vertices = 0;   // vertices with non-zero barycentric weight (1..3)
   int occluded = 0;   // of those, dropped because the occluder blocks their segment to x
   bool fell_back = false;  // every one occluded: the plain ray(p, omega) was returned
 };
+using SurfaceRayInfo [[deprecated("use slf::RayThroughInfo")]] = RayThroughInfo;  // its name before 1.1
 
 // Occlusion tests of Field::ray_through ignore hits this close to either end of a segment,
 // as a fraction of the occluder's MeshIntersector::scale(): x itself lies on the proxy,
@@ -111,7 +121,8 @@ class SLF_API Field {
   Field& operator=(const Field&) = delete;
 
   const FieldDescription& description() const;
-  const FileInfo& file_info() const;
+  const FileHeader& file_header() const;
+  [[deprecated("use file_header()")]] const FileHeader& file_info() const { return file_header(); }
   uint64_t vertex_count() const;
   uint64_t unit_count() const;
   uint64_t group_count() const;
@@ -147,7 +158,7 @@ class SLF_API Field {
   // but must be finite; a vertex that coincides with x uses omega.
   StatusOr<Rgba> ray_through(const glm::dvec3& p, const glm::dvec3& omega, const glm::dvec3& x,
                              Filter filter = Filter::kNearest, LookupCursor* cursor = nullptr,
-                             const MeshIntersector* occluder = nullptr, SurfaceRayInfo* info = nullptr) const;
+                             const MeshIntersector* occluder = nullptr, RayThroughInfo* info = nullptr) const;
   // The file's depth proxy in a MeshIntersector, built on the first call (its memory does
   // not count against the limits: it is a few times the proxy's, which does); nullptr when
   // the file has none.
