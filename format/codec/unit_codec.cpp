@@ -454,7 +454,10 @@ UnitView make_view(const EncodedUnit& unit, const std::vector<uint8_t>& offsets_
   return v;
 }
 
-Status check_unit(const UnitView& u) {
+namespace {
+
+// check_unit's checks of the header fields and pointers (everything but the unit's bytes).
+Status check_unit_head(const UnitView& u) {
   if (u.channels != 3 && u.channels != 4)
     return FormatError("unit: channels must be 3 or 4, got " + std::to_string(u.channels));
   if (!u.tags) return InvalidArgument("unit: no tag table");
@@ -474,15 +477,30 @@ Status check_unit(const UnitView& u) {
   } else if (u.table_entries != 0) {
     return InvalidArgument("unit: table_entries set without a colour table");
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+namespace {
+
+// check_unit's rules over scan positions [0, end): their tags, flag blocks, offsets and stream
+// entries. end = 256 is check_unit; a shorter prefix drops the totals' equalities (the rest of
+// the unit may add non-null subblocks and coefficients) but keeps their bounds.
+Status check_unit_prefix(const UnitView& u, int end) {
+  SLF_RETURN_IF_ERROR(check_unit_head(u));
+  const bool whole = end == kSubblockCount;
+  const std::string least = whole ? "" : "at least ";
   const bool all = u.nonnull_subblocks == kSubblockCount;
   int seen = 0;
-  for (int sb = 0; sb < kSubblockCount; ++sb) {
+  for (int sb = 0; sb < end; ++sb) {
     const int tag = u.tags[sb];
     if (all) {
       if (tag != ((sb + 1) & 0xFF))
         return FormatError("unit: tag table byte " + std::to_string(sb) + " (" + at_subblock(sb) +
                            ") is " + std::to_string(tag) + ", expected " +
                            std::to_string((sb + 1) & 0xFF) + " (all 256 subblocks non-null)");
+      ++seen;
       continue;
     }
     if (tag == 0) continue;
@@ -492,11 +510,11 @@ Status check_unit(const UnitView& u) {
                          " (tags count non-null subblocks in scan order)");
     ++seen;
   }
-  if (!all && seen != u.nonnull_subblocks)
-    return FormatError("unit: tag table has " + std::to_string(seen) +
+  if (whole ? seen != u.nonnull_subblocks : seen > u.nonnull_subblocks)
+    return FormatError("unit: tag table has " + least + std::to_string(seen) +
                        " non-null subblocks, header says " + std::to_string(u.nonnull_subblocks));
   uint32_t running = 0;
-  for (int slot = 0; slot < u.nonnull_subblocks; ++slot) {
+  for (int slot = 0; slot < seen; ++slot) {
     const uint64_t flags = load_u64le(u.flags + 8 * slot);
     if (flags == 0)
       return FormatError("unit: flag block " + std::to_string(slot) + " (byte offset " +
@@ -509,15 +527,15 @@ Status check_unit(const UnitView& u) {
                          " (the coefficients flagged before it)");
     running += uint32_t(std::popcount(flags));
   }
-  if (running != u.coefficient_count)
-    return FormatError("unit: flag blocks mark " + std::to_string(running) +
+  if (whole ? running != u.coefficient_count : running > u.coefficient_count)
+    return FormatError("unit: flag blocks mark " + least + std::to_string(running) +
                        " coefficients, header says " + std::to_string(u.coefficient_count));
-  const uint64_t need = uint64_t(u.coefficient_count) * (u.table ? 1 : uint64_t(u.channels));
+  const uint64_t need = uint64_t(running) * (u.table ? 1 : uint64_t(u.channels));
   if (u.stream_bytes != UnitView::kUnknownStreamBytes && need > u.stream_bytes)
-    return Truncated("unit: stream needs " + std::to_string(need) + " bytes, " +
+    return Truncated("unit: stream needs " + least + std::to_string(need) + " bytes, " +
                      std::to_string(u.stream_bytes) + " available");
   if (u.table) {
-    for (uint32_t i = 0; i < u.coefficient_count; ++i)
+    for (uint32_t i = 0; i < running; ++i)
       if (u.stream[i] >= u.table_entries)
         return FormatError("unit: stream byte " + std::to_string(i) + " is colour index " +
                            std::to_string(u.stream[i]) + ", the table has " +
@@ -525,6 +543,13 @@ Status check_unit(const UnitView& u) {
   }
   return Status::Ok();
 }
+
+}  // namespace
+
+Status check_unit(const UnitView& u) { return check_unit_prefix(u, kSubblockCount); }
+
+// What decode_block_average at coarsening 3 reads: subblocks 0, 1, 16, 17, below position 18.
+Status check_unit_averages(const UnitView& u) { return check_unit_prefix(u, kAverageSubblockEnd); }
 
 void decode_pixel(const UnitView& unit, int row, int col, uint8_t* out, RankMethod rank) {
   dispatch<PixelOp>(unit, rank, row & (kUnitSize - 1), col & (kUnitSize - 1), out, 1);

@@ -97,6 +97,17 @@ UnitView make_view(const EncodedUnit& unit, const std::vector<uint8_t>& offsets_
 // decode functions below assume a view that passed it and then never read out of bounds.
 Status check_unit(const UnitView& unit);
 
+// The LL3 averages lie in subblocks 0, 1, 16 and 17 (spec/codec.md section 1): scan positions
+// below this one.
+constexpr int kAverageSubblockEnd = kSubblocksPerRow + 2;  // 18
+
+// check_unit's rules for scan positions 0 .. 17 alone (their tags, flag blocks, offsets and
+// stream entries; the header fields as check_unit): what decode_block_average at coarsening 3
+// (the LL3 average) reads. A unit that passes check_unit passes it; one that passes it may
+// still fail check_unit, so it licenses LL3 reads only (spec/codec.md section 4). A reader
+// showing a coarse frame runs it instead of the whole check, which reads all of the unit.
+Status check_unit_averages(const UnitView& unit);
+
 enum class RankMethod : uint8_t { kPopcount, kTable16 };
 
 // Reconstructed colour of pixel (row, col) of the unit (10 coefficients, 3 levels), each

@@ -39,7 +39,8 @@ struct LazyChunk {
   std::vector<uint8_t> owned;
 };
 
-enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2 };
+// kAveragesGood: check_unit_averages passed (LL3 reads only); kGood: check_unit passed.
+enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2, kAveragesGood = 3 };
 
 }  // namespace
 
@@ -190,6 +191,26 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
                          std::to_string(record(u).data_offset) + ": " + s.message());
     }
     unit_state[u].store(kGood, std::memory_order_release);
+    return Status::Ok();
+  }
+
+  // As unit_ready for reads of the LL3 averages alone: the unit's frame is loaded and
+  // check_unit_averages run (a fraction of check_unit's reads) unless the unit is checked.
+  Status averages_ready(uint64_t u) {
+    const uint8_t state = unit_state[u].load(std::memory_order_acquire);
+    if (state == kGood || state == kAveragesGood) return Status::Ok();
+    SLF_RETURN_IF_ERROR(load_bulk());
+    if (frames.units_per_frame) {
+      const uint64_t f = u / frames.units_per_frame;
+      std::call_once(frame_once[f], [&] { frame_status[f] = load_frame_now(f); });
+      SLF_RETURN_IF_ERROR(frame_status[f]);
+    }
+    if (Status s = check_unit_averages(view_unchecked(u)); !s.ok())
+      return FormatError(where() + "unit " + std::to_string(u) + " at UDAT byte " +
+                         std::to_string(record(u).data_offset) + ": " + s.message());
+    // Never over kGood (a thread that checked the whole unit meanwhile).
+    uint8_t expected = kUnchecked;
+    unit_state[u].compare_exchange_strong(expected, kAveragesGood, std::memory_order_acq_rel);
     return Status::Ok();
   }
 
@@ -849,6 +870,29 @@ StatusOr<UnitView> unit_view(const Field& field, uint64_t unit) {
     return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(m.desc.unit_count));
   SLF_RETURN_IF_ERROR(m.unit_ready(unit));
   return m.view_unchecked(unit);
+}
+
+Status block_average(const Field& field, uint64_t unit, int row, int col, int coarsening, uint8_t* px) {
+  auto& m = detail::FieldAccess::impl(field);
+  if (unit >= m.desc.unit_count)
+    return OutOfRange("unit " + std::to_string(unit) + " >= " + std::to_string(m.desc.unit_count));
+  if (coarsening < 0 || coarsening > kHaarLevels)
+    return InvalidArgument("block_average: coarsening " + std::to_string(coarsening) + " outside 0..3");
+  if (coarsening == kHaarLevels) SLF_RETURN_IF_ERROR(m.averages_ready(unit));
+  else SLF_RETURN_IF_ERROR(m.unit_ready(unit));
+  decode_block_average(m.view_unchecked(unit), row, col, coarsening, px);
+  return Status::Ok();
+}
+
+StatusOr<uint64_t> complete_coarse_checks(const Field& field) {
+  auto& m = detail::FieldAccess::impl(field);
+  uint64_t done = 0;
+  for (uint64_t u = 0; u < m.desc.unit_count; ++u)
+    if (m.unit_state[u].load(std::memory_order_acquire) == kAveragesGood) {
+      SLF_RETURN_IF_ERROR(m.unit_ready(u));
+      ++done;
+    }
+  return done;
 }
 
 StatusOr<UnitImage> decode_unit(const Field& field, uint64_t unit) {

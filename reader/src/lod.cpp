@@ -28,9 +28,7 @@ Status FieldLevelOfDetail::decode(uint64_t vertex, Cell cell, uint8_t* px) const
   // block is aligned in the unit too, and the codec's level-m average is exactly its mean.
   const int m = coarsening_;
   const UnitLayout::Location loc = layout_.locate(int64_t(vertex), cell.row << m, cell.col << m);
-  SLF_ASSIGN_OR_RETURN(UnitView view, advanced::unit_view(*field_, uint64_t(loc.unit)));
-  decode_block_average(view, loc.row, loc.col, m, px);
-  return Status::Ok();
+  return advanced::block_average(*field_, uint64_t(loc.unit), loc.row, loc.col, m, px);
 }
 
 Status FieldLevelOfDetail::lookup_one(uint64_t vertex, Filter filter, const Cell& nearest,

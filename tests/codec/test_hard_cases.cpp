@@ -337,5 +337,73 @@ TEST(Incremental, ReusesThePathAndCountsHits) {
   EXPECT_GT(stats.hit_rate(), 0.3);
 }
 
+
+// check_unit_averages: check_unit's rules for subblocks 0..17 alone (the LL3 reads).
+TEST(CheckUnitAverages, SubsetOfTheWholeCheck) {
+  for (bool vq : {false, true}) {
+    Fixture f = valid(vq);
+    EXPECT_TRUE(check_unit_averages(f.views[0].view).ok());
+  }
+  {
+    // A broken tag past subblock 17: the whole check refuses, LL3 reads stay licensed.
+    Fixture f = valid(false);
+    Viewed& w = f.views[0];
+    int last = kSubblockCount - 1;
+    while (w.unit.tags[size_t(last)] == 0) --last;
+    ASSERT_GE(last, kAverageSubblockEnd);
+    w.unit.tags[size_t(last)] = uint8_t(w.unit.tags[size_t(last)] + 1);
+    EXPECT_FALSE(check_unit(w.view).ok());
+    EXPECT_TRUE(check_unit_averages(w.view).ok());
+  }
+  {
+    // Inside the LL3 subblocks both refuse, with the same message.
+    Fixture f = valid(false);
+    Viewed& w = f.views[0];
+    std::swap(w.unit.tags[0], w.unit.tags[1]);
+    EXPECT_EQ(check_unit_averages(w.view).code(), ErrorCode::kFormatError);
+    EXPECT_EQ(check_unit_averages(w.view).message(), check_unit(w.view).message());
+  }
+  {
+    Fixture f = valid(false);
+    f.views[0].offsets_le[2] ^= 1;  // offset of slot 1 (subblock 1)
+    EXPECT_FALSE(check_unit_averages(f.views[0].view).ok());
+  }
+  {
+    Fixture f = valid(false);
+    f.views[0].view.stream_bytes = 10;  // the LL3 averages alone need 256 entries
+    EXPECT_EQ(check_unit_averages(f.views[0].view).code(), ErrorCode::kTruncated);
+  }
+  {
+    Fixture f = valid(true);
+    f.views[0].view.table_entries = 1;  // some LL3 average's index >= 1
+    EXPECT_FALSE(check_unit_averages(f.views[0].view).ok());
+  }
+}
+
+TEST(CheckUnitAverages, RandomCorruptionIsCaughtOrReadsSafely) {
+  // Every mutation the whole check accepts passes the LL3 check; whatever the LL3 check accepts
+  // decodes its 256 averages in bounds (ASan/UBSan), equal to the whole unit's where both pass.
+  const EncodedGroup base[2] = {encode_one(noise_unit(3, 21), false, 0.1),
+                                encode_one(noise_unit(3, 21), true, 0.1)};
+  uint64_t s = 7;
+  for (int trial = 0; trial < 300; ++trial) {
+    auto views = view_all(base[trial % 2], 3);
+    Viewed& w = views[0];
+    const int what = int(lcg(s) % 4);
+    const uint8_t bit = uint8_t(1u << (lcg(s) % 8));
+    if (what == 0) w.unit.tags[lcg(s) % 32] ^= bit;
+    else if (what == 1) w.unit.flags[lcg(s) % std::min<size_t>(160, w.unit.flags.size())] ^= bit;
+    else if (what == 2) w.offsets_le[lcg(s) % std::min<size_t>(40, w.offsets_le.size())] ^= bit;
+    else w.unit.stream[lcg(s) % std::min<size_t>(400, w.unit.stream.size())] ^= bit;
+    const bool whole = check_unit(w.view).ok(), averages = check_unit_averages(w.view).ok();
+    EXPECT_TRUE(!whole || averages) << "trial " << trial;
+    if (!averages) continue;
+    for (int b = 0; b < kSubblockCount; ++b) {
+      uint8_t px[4];
+      decode_block_average(w.view, 8 * (b / 16), 8 * (b % 16), 3, px);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace slf

@@ -67,7 +67,15 @@ void decode_hostile_unit(const uint8_t* data, size_t size) {
   }
   v.stream = rest;
   v.stream_bytes = left;
-  if (!check_unit(v).ok()) return;
+  // The LL3-only check licenses every LL3 read (ASan: in bounds), and is implied by the whole one.
+  const bool averages = check_unit_averages(v).ok();
+  std::vector<uint8_t> ll3(size_t(kSubblockCount) * size_t(channels));
+  if (averages)
+    for (int b = 0; b < kSubblockCount; ++b)
+      decode_block_average(v, 8 * (b / 16), 8 * (b % 16), 3, &ll3[size_t(b) * size_t(channels)]);
+  const bool whole = check_unit(v).ok();
+  SLF_FUZZ_CHECK(!whole || averages);
+  if (!whole) return;
   decode_every_way(v, rest, left);
 }
 

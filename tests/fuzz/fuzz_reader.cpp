@@ -24,6 +24,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto field = slf::Field::Open(path, options);
   if (!field.ok()) return 0;
   const slf::Field& f = **field;
+  // Coarse (LL3) reads first, while units are unchecked: the averages-only check's path.
+  for (uint64_t u : {uint64_t(0), f.unit_count() / 2, f.unit_count() ? f.unit_count() - 1 : 0}) {
+    uint8_t px[4];
+    (void)slf::advanced::block_average(f, u, 0, 0, 3, px);
+    (void)slf::advanced::block_average(f, u, 127, 127, 3, px);
+    (void)slf::advanced::block_average(f, u, 64, 8, 2, px);
+  }
   slf::LookupCursor cursor(f);
   const glm::dvec3 dirs[] = {{0, 0, 1}, {1, -1, 0.5}, {-1, 0, 0}, {0.3, 0.2, -0.9}};
   const uint64_t vertices = f.vertex_count();

@@ -15,6 +15,7 @@
 
 #include "slf.h"
 #include "slf/field.h"
+#include "slf/lod.h"
 
 namespace {
 
@@ -40,6 +41,7 @@ std::vector<glm::dvec3> directions() {
 
 struct Expected {
   std::vector<slf::Rgba> nearest, interpolated;  // [vertex * directions + d]
+  std::vector<slf::Rgba> coarse;                 // level of detail 3 (LL3 averages), nearest
 };
 
 Expected single_threaded(const slf::Field& field, const std::vector<glm::dvec3>& dirs) {
@@ -55,7 +57,40 @@ Expected single_threaded(const slf::Field& field, const std::vector<glm::dvec3>&
       e.nearest.push_back(*n);
       e.interpolated.push_back(*i);
     }
+  auto lod = slf::FieldLevelOfDetail::Create(field, slf::kMaxLodCoarsening);
+  if (!lod.ok()) return e;
+  for (uint64_t v = 0; v < field.vertex_count(); ++v)
+    for (const glm::dvec3& d : dirs) {
+      auto c = lod->lookup(v, d, slf::Filter::kNearest);
+      if (!c.ok()) {
+        fail("single-threaded LL3 lookup: " + c.status().to_string());
+        return e;
+      }
+      e.coarse.push_back(*c);
+    }
   return e;
+}
+
+// The viewer's coarse frame beside full detail (spec/viewer.md section 12): on a fresh field,
+// LL3 reads (the units' averages-only check) and full lookups (the whole check) of the same
+// units race; half the threads start coarse, half full, then swap.
+void mixed_worker(const slf::Field& field, const slf::FieldLevelOfDetail& lod, const std::vector<glm::dvec3>& dirs,
+                  const Expected& e, int t) {
+  slf::LookupCursor cursor(field);
+  const uint64_t n = field.vertex_count(), nd = dirs.size();
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool coarse = (t + pass) % 2 == 0;
+    for (uint64_t k = 0; k < n; ++k) {
+      const uint64_t v = (k + uint64_t(t) * 3) % n;
+      for (uint64_t d = 0; d < nd; ++d) {
+        auto got = coarse ? lod.lookup(v, dirs[d]) : field.lookup(v, dirs[d], slf::Filter::kNearest, &cursor);
+        const slf::Rgba& want = (coarse ? e.coarse : e.nearest)[v * nd + d];
+        if (!got.ok() || *got != want)
+          fail(std::string(coarse ? "LL3" : "full") + " thread " + std::to_string(t) + ": vertex " + std::to_string(v) +
+               " direction " + std::to_string(d) + (got.ok() ? " differs" : ": " + got.status().to_string()));
+      }
+    }
+  }
 }
 
 // Thread t walks the vertices from its own offset, so the threads' cursors sit on different
@@ -163,6 +198,16 @@ int main(int argc, char** argv) {
     }
     run_threads([&](int t) { cpp_worker(**field, dirs, e, t); });
   }
+  if (!e.coarse.empty()) {
+    auto field = slf::Field::Open(argv[1]);
+    auto lod = field.ok() ? slf::FieldLevelOfDetail::Create(**field, slf::kMaxLodCoarsening)
+                          : slf::StatusOr<slf::FieldLevelOfDetail>(field.status());
+    if (!lod.ok()) {
+      std::fprintf(stderr, "%s\n", lod.status().to_string().c_str());
+      return 1;
+    }
+    run_threads([&](int t) { mixed_worker(**field, *lod, dirs, e, t); });
+  }
   slf_field* field = nullptr;
   if (slf_open(argv[1], nullptr, &field) != SLF_OK) {
     std::fprintf(stderr, "slf_open: %s\n", slf_last_error_message());
@@ -171,8 +216,8 @@ int main(int argc, char** argv) {
   run_threads([&](int t) { c_worker(field, dirs, e, n, t); });
   slf_close(field);
   const int failures = g_failures.load();
-  std::printf("concurrency stress: %d threads x %d rounds x %llu vertices x %zu directions, C++ (mmap, pread) and "
-              "C: %s\n",
+  std::printf("concurrency stress: %d threads x %d rounds x %llu vertices x %zu directions, C++ (mmap, pread), "
+              "LL3 beside full lookups, and C: %s\n",
               kThreads, kRounds, (unsigned long long)n, dirs.size(), failures ? "FAILED" : "ok");
   return failures ? 1 : 0;
 }

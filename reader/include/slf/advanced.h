@@ -18,6 +18,16 @@ const DirectionalSphere& directional_sphere(const Field& field);
 // A checked view into the file's bytes; valid while the Field lives.
 StatusOr<UnitView> unit_view(const Field& field, uint64_t unit);
 StatusOr<UnitImage> decode_unit(const Field& field, uint64_t unit);
+// The codec's level-m block average (decode_block_average, m = coarsening in 0..3) of the
+// 2^m x 2^m block holding pixel (row, col) of `unit` (row, col modulo 128), channels bytes into
+// px. At m = 3 (the LL3 average alone) a unit not checked yet is checked only as far as that
+// read needs (check_unit_averages: its first 18 subblocks), so a coarse frame costs a fraction
+// of the whole check; other levels need the whole unit checked (as unit_view).
+Status block_average(const Field& field, uint64_t unit, int row, int col, int coarsening, uint8_t* px);
+// Completes the whole check of every unit that only LL3 reads have checked so far (e.g. the
+// units a coarse frame touched), so that full-detail reads of them check nothing more. For a
+// background thread: thread-safe beside lookups. Returns how many units it completed.
+StatusOr<uint64_t> complete_coarse_checks(const Field& field);
 // Group j's units and table as the encoder produced them (for joining files without
 // re-encoding: FieldWriter::add_group accepts it).
 StatusOr<EncodedGroup> encoded_group(const Field& field, uint64_t group);
