@@ -11,19 +11,32 @@
 // G GPU decoding on/off, S screenshot, R reset, Q or Esc quit. A status line under the picture
 // (and the window title) gives the frame time split into lookup and drawing. --script FILE
 // replays the same events from a command file (the test hook).
+//
+// Coarse frame first (spec/viewer.md section 12): while the field is not all loaded, each new
+// view is drawn at once from the LL3 averages (level of detail 3, whose reads check only the
+// LL3 part of each unit); a background thread then completes the checks of the units that
+// frame touched, and the window swaps to the full frame of the level asked for. Between views
+// the thread loads and checks the rest of the field, after which every view is drawn at full
+// detail straight away. The status line says which frame it shows.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "format/mesh/mesh.h"
 #include "scene/camera.h"
+#include "slf/advanced.h"
 #include "viewer/gpu_decoder.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/loaded_field.h"
@@ -59,11 +72,17 @@ struct Args {
   std::string script;
   std::string screenshot_prefix = "slf-viewer-shot";
   int threads = 0;
+  bool coarse_first = true;
 };
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
 
 class Viewer {
  public:
   Status open(const Args& a) {
+    opened_ = std::chrono::steady_clock::now();
     args_ = a;
     int w = 0, h = 0;
     char x = 0;
@@ -88,6 +107,7 @@ class Viewer {
       SLF_ASSIGN_OR_RETURN(ShadedMesh shaded, shade_mesh(mesh, glm::dmat4(1.0), MeshShading{}));
       meshes_.push_back(std::move(shaded));
     }
+    const double field_ms = ms_since(opened_);
     SLF_ASSIGN_OR_RETURN(backend_, make_osmesa_backend());
     filter_ = a.filter == "nearest" ? ColourFilter::kNearest : ColourFilter::kInterpolated;
     camera_.width = w;
@@ -95,8 +115,110 @@ class Viewer {
     reset_camera(a.parallel);
     if (a.lod) SLF_RETURN_IF_ERROR(set_lod(a.lod));
     if (a.gpu) SLF_RETURN_IF_ERROR(set_gpu(true));
+    // Coarse first: only for a file, and only where the level asked for is finer.
+    progressive_ = a.coarse_first && reader_ && lod_ < reader_->max_level_of_detail();
     rebuild_view();
-    return open_window();
+    SLF_RETURN_IF_ERROR(open_window());
+    const double window_ms = ms_since(opened_);
+    SLF_RETURN_IF_ERROR(render());
+    std::printf("first frame (%s, LOD %d) shown %.1f ms after opening (field and meshes read %.1f ms, "
+                "window %.1f ms, frame: lookup %.1f ms + drawing %.1f ms)\n",
+                coarse_ ? "coarse" : "full", reader_ ? reader_->level_of_detail() : 0, ms_since(opened_), field_ms,
+                window_ms - field_ms, 1e3 * last_.cpu_seconds(), 1e3 * last_.draw_seconds);
+    std::fflush(stdout);
+    if (progressive_) start_warming();
+    return Status::Ok();
+  }
+
+  // The background thread. First, on each request (a coarse frame just shown), it completes
+  // the whole check of the units that frame touched (advanced::complete_coarse_checks: only their
+  // LL3 parts were checked), which is all the full frame of the same view needs: the LL3 cell
+  // and the full-detail cell of a direction lie in the same unit. Between requests it loads
+  // and checks the rest of the field, unit by unit in index order, so that once it is through,
+  // every view is drawn at full detail straight away. Lookups go on beside it (the reader is
+  // thread-safe); it never touches the renderer.
+  void start_warming() {
+    const Field* field = &reader_->field();
+    warm_ = std::thread([this, field] {
+      const uint64_t n = field->unit_count();
+      uint64_t handled = 0, next = 0;
+      for (;;) {
+        uint64_t gen = 0;
+        {
+          std::unique_lock lock(warm_mutex_);
+          warm_wake_.wait(lock, [&] { return warm_stop_ || requested_ > handled || next < n; });
+          if (warm_stop_) return;
+          gen = requested_;
+        }
+        if (gen > handled) {
+          auto done = advanced::complete_coarse_checks(*field);
+          std::lock_guard lock(warm_mutex_);
+          if (!done.ok() && warm_status_.ok()) warm_status_ = done.status();
+          completed_ = handled = gen;
+          warm_done_.notify_all();
+          continue;
+        }
+        for (const uint64_t end = std::min(n, next + 64); next < end; ++next)
+          if (auto v = advanced::unit_view(*field, next); !v.ok()) {
+            std::lock_guard lock(warm_mutex_);
+            if (warm_status_.ok()) warm_status_ = v.status();
+            next = n;
+            break;
+          }
+        warmed_.store(next, std::memory_order_relaxed);
+        if (next == n) all_warm_.store(true, std::memory_order_release);
+      }
+    });
+  }
+
+  // A frame of the current view: coarse first (and a request to the background thread) while
+  // the field is not all loaded, else at the level asked for.
+  Status render() {
+    const bool coarse = progressive_ && !gpu_ && !all_warm_.load(std::memory_order_acquire);
+    SLF_RETURN_IF_ERROR(reader_ ? reader_->set_level_of_detail(coarse ? reader_->max_level_of_detail() : lod_)
+                                : Status::Ok());
+    coarse_ = coarse;
+    SLF_RETURN_IF_ERROR(render_and_show());
+    if (coarse && warm_.joinable()) {
+      {
+        std::lock_guard lock(warm_mutex_);
+        view_request_ = ++requested_;
+      }
+      warm_wake_.notify_one();
+    } else if (coarse) {
+      view_request_ = requested_ = 1;  // the first frame: the thread starts with this request
+    }
+    return Status::Ok();
+  }
+
+  // Swaps the coarse frame for the full one once the background thread has done what the
+  // view needs (wait: until then).
+  Status poll_full(bool wait) {
+    if (!coarse_) return Status::Ok();
+    Status failed;
+    {
+      std::unique_lock lock(warm_mutex_);
+      if (wait) warm_done_.wait(lock, [&] { return completed_ >= view_request_; });
+      else if (completed_ < view_request_) return Status::Ok();
+      failed = warm_status_;
+    }
+    coarse_ = false;
+    if (!failed.ok()) {
+      // Full detail cannot be had: stay at the coarse level from now on and say why.
+      progressive_ = false;
+      lod_ = reader_->level_of_detail();
+      message_ = "full detail failed: " + failed.message();
+      std::printf("full detail failed %.1f ms after opening: %s\n", ms_since(opened_), failed.to_string().c_str());
+      std::fflush(stdout);
+      dirty_ = true;
+      return Status::Ok();
+    }
+    SLF_RETURN_IF_ERROR(reader_->set_level_of_detail(lod_));
+    SLF_RETURN_IF_ERROR(render_and_show());
+    std::printf("full frame (LOD %d) shown %.1f ms after opening (frame: lookup %.1f ms + drawing %.1f ms)\n", lod_,
+                ms_since(opened_), 1e3 * last_.cpu_seconds(), 1e3 * last_.draw_seconds);
+    std::fflush(stdout);
+    return Status::Ok();
   }
 
   // The same default camera as `slf view` (Camera::fit_sphere), then the given angles.
@@ -109,18 +231,20 @@ class Viewer {
     if (args_.distance > 0) camera_.distance = args_.distance;
   }
 
+  // The level asked for (render() sets the reader's: the coarse one first while loading).
   Status set_lod(int lod) {
     if (!reader_) return InvalidArgument("level of detail needs a FILE.slf");
     lod = std::clamp(lod, 0, reader_->max_level_of_detail());
     if (decoder_) SLF_RETURN_IF_ERROR(decoder_->set_level_of_detail(lod));
-    return reader_->set_level_of_detail(lod);
+    lod_ = lod;
+    return Status::Ok();
   }
 
   Status set_gpu(bool on) {
     if (on && !reader_) return InvalidArgument("GPU decoding needs a FILE.slf");
     if (on && !decoder_) {
       SLF_ASSIGN_OR_RETURN(decoder_, GpuFieldDecoder::Create(*backend_, reader_->field(), renderer_->field_positions()));
-      SLF_RETURN_IF_ERROR(decoder_->set_level_of_detail(reader_->level_of_detail()));
+      SLF_RETURN_IF_ERROR(decoder_->set_level_of_detail(lod_));
     }
     gpu_ = on;
     renderer_->set_gpu_decoder(on ? decoder_.get() : nullptr);
@@ -169,7 +293,9 @@ class Viewer {
     glfwSetScrollCallback(window_, [](GLFWwindow* w, double, double dy) {
       static_cast<Viewer*>(glfwGetWindowUserPointer(w))->zoom(dy);
     });
-    glfwSetWindowRefreshCallback(window_, [](GLFWwindow* w) { static_cast<Viewer*>(glfwGetWindowUserPointer(w))->dirty_ = true; });
+    // Exposed: the frame shown is put back (not re-rendered: the window never changes what it
+    // shows on its own).
+    glfwSetWindowRefreshCallback(window_, [](GLFWwindow* w) { static_cast<Viewer*>(glfwGetWindowUserPointer(w))->repaint_ = true; });
     return Status::Ok();
   }
 
@@ -200,8 +326,8 @@ class Viewer {
         break;
       }
       case GLFW_KEY_M: meshes_on_ = !meshes_on_; rebuild_view(); break;
-      case GLFW_KEY_L: s = set_lod(reader_ ? reader_->level_of_detail() + 1 : 1); break;
-      case GLFW_KEY_K: s = set_lod(reader_ ? reader_->level_of_detail() - 1 : 0); break;
+      case GLFW_KEY_L: s = set_lod(lod_ + 1); break;
+      case GLFW_KEY_K: s = set_lod(lod_ - 1); break;
       case GLFW_KEY_G: s = set_gpu(!gpu_); break;
       case GLFW_KEY_S: s = screenshot(""); break;
       case GLFW_KEY_R: reset_camera(args_.parallel); break;
@@ -220,6 +346,7 @@ class Viewer {
     SLF_ASSIGN_OR_RETURN(RgbaImage image, view_->image());
     last_ = t;
     frame_ = std::move(image);
+    shown_coarse_ = coarse_;
     char line[256];
     std::snprintf(line, sizeof line, "lookup %.1f ms + drawing %.1f ms = %.1f ms | %s %s | LOD %d%s%s | az %.1f el %.1f",
                   1e3 * t.cpu_seconds(), 1e3 * t.draw_seconds, 1e3 * t.total_seconds(),
@@ -227,7 +354,7 @@ class Viewer {
                   filter_ == ColourFilter::kInterpolated ? "interpolated" : "nearest", reader_ ? reader_->level_of_detail() : 0,
                   gpu_ ? " | GPU decode" : "", meshes_.empty() ? "" : (meshes_on_ ? " | meshes" : " | meshes off"),
                   camera_.azimuth_deg, camera_.elevation_deg);
-    status_ = message_.empty() ? line : std::string(line) + " | " + message_;
+    frame_line_ = message_.empty() ? line : std::string(line) + " | " + message_;
     message_.clear();
     show();
     dirty_ = false;
@@ -236,6 +363,14 @@ class Viewer {
 
   // The frame (straight RGB over the viewer's opaque background) into a 32-bit XImage.
   void show() {
+    // Which frame this is: a file's coarse frame (and how far full detail has come) or its full one.
+    status_ = frame_line_;
+    const uint64_t loaded = reader_ ? 100 * warmed_.load(std::memory_order_relaxed) /
+                                          std::max<uint64_t>(1, reader_->field().unit_count()) : 100;
+    const std::string field_loaded = progressive_ && loaded < 100 ? " (field " + std::to_string(loaded) + " % loaded)" : "";
+    if (shown_coarse_) status_ += " | coarse frame, full detail loading" + field_loaded;
+    else if (reader_) status_ += " | full frame" + field_loaded;
+    repaint_ = false;
     const int w = frame_.width, h = frame_.height;
     pixels_.resize(size_t(w) * h * 4);
     for (size_t p = 0; p < size_t(w) * h; ++p) {
@@ -276,18 +411,21 @@ class Viewer {
       }
     XDestroyImage(ximage);
     SLF_RETURN_IF_ERROR(write_rgba_image(path, shot, {.field_srgb = field_->srgb}));
-    std::printf("screenshot %s: azimuth %.6g elevation %.6g distance %.6g ortho-height %.6g %s %s lod %d%s\n",
+    std::printf("screenshot %s: azimuth %.6g elevation %.6g distance %.6g ortho-height %.6g %s %s lod %d%s%s\n",
                 path.c_str(), camera_.azimuth_deg, camera_.elevation_deg, camera_.distance, camera_.ortho_height,
                 camera_.projection == Projection::kParallel ? "parallel" : "perspective",
                 filter_ == ColourFilter::kInterpolated ? "interpolated" : "nearest", reader_ ? reader_->level_of_detail() : 0,
-                gpu_ ? " gpu" : "");
+                gpu_ ? " gpu" : "", shown_coarse_ ? " coarse" : (reader_ ? " full" : ""));
     std::printf("status: %s\n", status_.c_str());
     std::fflush(stdout);
     return Status::Ok();
   }
 
   // Command file: one event per line, '#' comments. drag DX DY | scroll N | key LETTER |
-  // frame | screenshot PATH | quit. Each event goes through the same handler as the real input.
+  // frame | wait | screenshot PATH | quit. Each event goes through the same handler as the real
+  // input; between events the window swaps to the full frame once it is ready, as in the event
+  // loop, so the first command sees the first frame shown (coarse for a file). wait: until the
+  // full frame is shown.
   Status run_script(const std::string& path) {
     std::ifstream in(path);
     if (!in) return IoError("--script '" + path + "': cannot open");
@@ -314,11 +452,13 @@ class Viewer {
         key(GLFW_KEY_A + (std::toupper(static_cast<unsigned char>(k[0])) - 'A'));
         if (!message_.empty()) return InvalidArgument(at + message_);
       } else if (verb == "frame") {
-        SLF_RETURN_IF_ERROR(render_and_show());
+        SLF_RETURN_IF_ERROR(render());
+      } else if (verb == "wait") {
+        SLF_RETURN_IF_ERROR(poll_full(true));
       } else if (verb == "screenshot") {
         std::string out;
         if (!(words >> out)) return InvalidArgument(at + "screenshot PATH");
-        if (dirty_) SLF_RETURN_IF_ERROR(render_and_show());
+        if (dirty_) SLF_RETURN_IF_ERROR(render());
         SLF_RETURN_IF_ERROR(screenshot(out));
       } else if (verb == "quit") {
         return Status::Ok();
@@ -326,19 +466,28 @@ class Viewer {
         return InvalidArgument(at + "unknown command '" + verb + "'");
       }
       glfwPollEvents();
+      SLF_RETURN_IF_ERROR(poll_full(false));
     }
     return Status::Ok();
   }
 
   Status loop() {
     while (!glfwWindowShouldClose(window_)) {
-      if (dirty_) SLF_RETURN_IF_ERROR(render_and_show());
-      glfwWaitEventsTimeout(0.1);
+      SLF_RETURN_IF_ERROR(poll_full(false));
+      if (dirty_) SLF_RETURN_IF_ERROR(render());
+      else if (repaint_ || coarse_) show();  // coarse: the loading figure moves on
+      glfwWaitEventsTimeout(coarse_ ? 0.02 : 0.1);
     }
     return Status::Ok();
   }
 
   ~Viewer() {
+    {
+      std::lock_guard lock(warm_mutex_);
+      warm_stop_ = true;
+    }
+    warm_wake_.notify_one();
+    if (warm_.joinable()) warm_.join();
     decoder_.reset();
     if (font_) XFreeFont(display_, font_);
     if (gc_) XFreeGC(display_, gc_);
@@ -360,7 +509,23 @@ class Viewer {
   ColourFilter filter_ = ColourFilter::kNearest;
   FrameTiming last_;
   RgbaImage frame_;
-  std::string status_, message_;
+  std::string status_, frame_line_, message_;
+  int lod_ = 0;                 // the level of detail asked for
+  bool progressive_ = false;    // coarse frames first while the field loads
+  bool coarse_ = false;         // the current view is shown coarse, its full frame pending
+  bool shown_coarse_ = false;   // the frame on screen was rendered coarse
+  std::chrono::steady_clock::time_point opened_;
+  // The background thread (start_warming) and what it shares, under warm_mutex_: requests
+  // (one per coarse frame, numbered), the last one done, the first error, the stop flag.
+  std::thread warm_;
+  std::mutex warm_mutex_;
+  std::condition_variable warm_wake_, warm_done_;
+  uint64_t requested_ = 0, completed_ = 0;
+  uint64_t view_request_ = 0;  // the request of the coarse frame on screen (main thread only)
+  bool warm_stop_ = false;
+  Status warm_status_;
+  std::atomic<uint64_t> warmed_{0};   // units loaded in index order
+  std::atomic<bool> all_warm_{false};
   std::vector<uint8_t> pixels_;
   GLFWwindow* window_ = nullptr;
   Display* display_ = nullptr;
@@ -369,7 +534,7 @@ class Viewer {
   int depth_ = 0;
   GC gc_ = nullptr;
   XFontStruct* font_ = nullptr;
-  bool dirty_ = true, dragging_ = false;
+  bool dirty_ = true, repaint_ = false, dragging_ = false;
   double last_x_ = 0, last_y_ = 0;
   int shots_ = 0;
 };
@@ -380,7 +545,9 @@ class Viewer {
 int main(int argc, char** argv) {
   CLI::App app{"slf-viewer: turn a spherical light field in a window (spec/viewer.md section 12). Drag: orbit; "
                "wheel: zoom; N nearest/interpolated, P parallel/perspective, M meshes, L/K level of detail up/down, "
-               "G GPU decoding, S screenshot, R reset, Q quit"};
+               "G GPU decoding, S screenshot, R reset, Q quit. While a file loads, each new view is shown coarse at once "
+               "(the LL3 averages, level of detail 3) and swapped for the full frame when a background thread has "
+               "loaded its detail; the status line says which is shown"};
   slf::Args a;
   app.add_option("FILE", a.input, "The .slf field");
   app.add_flag("--demo", a.demo, "The synthetic field of `slf view --demo` instead of a file");
@@ -394,12 +561,16 @@ int main(int argc, char** argv) {
   app.add_option("--mesh", a.meshes, "Polygon mesh drawn with the field, in world coordinates (M toggles)");
   app.add_option("--lod", a.lod, "Start level of detail (0..3)")->check(CLI::Range(0, 3));
   app.add_flag("--gpu-decode", a.gpu, "Start with GPU decoding (G toggles)");
+  bool no_coarse_first = false;
+  app.add_flag("--no-coarse-first", no_coarse_first,
+               "Wait for full detail before the first frame instead of showing a coarse frame (LOD 3) at once");
   app.add_option("--script", a.script,
                  "Replay a command file instead of waiting for input, then exit: drag DX DY, scroll N, "
-                 "key LETTER, frame, screenshot PATH, quit");
+                 "key LETTER, frame, wait (for the full frame), screenshot PATH, quit");
   app.add_option("--screenshot-prefix", a.screenshot_prefix, "File name start for the S key's PNGs")->capture_default_str();
   app.add_option("--threads", a.threads, "Lookup threads (0: all cores)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  a.coarse_first = !no_coarse_first;
   if (!glfwInit()) {
     std::fprintf(stderr, "slf-viewer: glfwInit failed (no display? run under xvfb-run for a headless one)\n");
     return 2;
