@@ -15,13 +15,16 @@
 // frames 1..kFrames-1 (1 degree apart, as `slf view --turntable 360`) the steady state.
 // Repeats are interleaved (variant after variant, then again) and reported as min and median;
 // times are process CPU time (all lookup threads), which a loaded machine disturbs far less
-// than wall time. The counter `first_over_steady` is the issue's target (<= 3). A fifth row
+// than wall time. The counter `first_over_steady` is the issue's target (<= 3). Each coded row
+// then replays frames 1..kFrames-1 interpolated (`interp_over_nearest`, target <= 2) and
+// nearest without the incremental cursors (`scratch_over_incremental`: what they save). A fifth row
 // times a second, identical copy of the first: `identical_rows_noise` is how far the two differ
 // (first frame or steady state, whichever more), and every label says TOO NOISY past 10 %.
 //
 // The source: SLF_BENCH_COLD_FIELD=path.slf (e.g. a level 7 / 5 conversion), else a field
 // built here from the analytic inner sphere at octahedron level 6, directional level 5 (the
-// reduced form: seconds).
+// reduced form: seconds). SLF_BENCH_COLD_KEEP=1 keeps the rewritten files in the temporary
+// directory (slf_bench_cold_<row>.slf).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -169,6 +172,9 @@ struct Variant {
   std::string path;
   uint64_t udat_stored = 0;
   std::vector<double> open_s, first_s, steady_s;  // one per repeat; steady: median of its frames
+  // Coded rows, after the nearest turntable, the same frames 1..kFrames-1 again: interpolated
+  // (incremental cursors), and nearest decoded from scratch (no cursors). Medians per repeat.
+  std::vector<double> interpolated_s, scratch_s;
 };
 
 double median(std::vector<double> v) {
@@ -215,6 +221,22 @@ void measure(Variant& v) {
   v.open_s.push_back(t1 - t0);
   v.first_s.push_back(frames[0]);
   v.steady_s.push_back(median(std::vector<double>(frames.begin() + 1, frames.end())));
+  if (raw) return;
+  auto* reader = dynamic_cast<ReaderColourSource*>(loaded->source.get());
+  auto steady = [&](ColourFilter filter) {
+    std::vector<double> t;
+    for (int k = 0; k < kFrames; ++k) {
+      const double a = cpu_seconds();
+      auto stats = renderer->prepare(turntable_camera(k), filter);
+      if (!stats.ok()) die(stats.status());
+      if (k > 0) t.push_back(cpu_seconds() - a);  // frame 0 follows a jump back of 23 degrees
+    }
+    return median(t);
+  };
+  v.interpolated_s.push_back(steady(ColourFilter::kInterpolated));
+  reader->set_incremental(false);
+  v.scratch_s.push_back(steady(ColourFilter::kNearest));
+  reader->set_incremental(true);
 }
 
 std::vector<Variant>& variants() {
@@ -269,8 +291,10 @@ std::vector<Variant>& variants() {
     // machine fall on all of them alike.
     for (int r = 0; r < kRepeats; ++r)
       for (Variant& v : out) measure(v);
-    for (Variant& v : out)
-      if (!v.path.empty()) std::filesystem::remove(v.path);
+    // SLF_BENCH_COLD_KEEP=1 keeps the rewritten files (e.g. to time slf-viewer on them).
+    if (!std::getenv("SLF_BENCH_COLD_KEEP"))
+      for (Variant& v : out)
+        if (!v.path.empty()) std::filesystem::remove(v.path);
     if (!std::getenv("SLF_BENCH_COLD_FIELD")) std::filesystem::remove(source);
     return out;
   }();
@@ -297,6 +321,14 @@ void BM_ColdStart(benchmark::State& state) {
   // Against the raw array (row 5), cold (first frame) and steady state apart.
   state.counters["first_x_raw"] = median(v.first_s) / median(all[5].first_s);
   state.counters["steady_x_raw"] = median(v.steady_s) / median(all[5].steady_s);
+  // Issue 15 item 3: interpolated against nearest, and decoding from scratch against the
+  // incremental cursors, both steady state, same field and frames (coded rows only).
+  if (!v.interpolated_s.empty()) {
+    state.counters["interp_ms_med"] = 1e3 * median(v.interpolated_s);
+    state.counters["interp_over_nearest"] = median(v.interpolated_s) / median(v.steady_s);
+    state.counters["scratch_ms_med"] = 1e3 * median(v.scratch_s);
+    state.counters["scratch_over_incremental"] = median(v.scratch_s) / median(v.steady_s);
+  }
   state.SetLabel(v.name + (noise > 0.10 ? " (TOO NOISY: identical files differ by more than 10 %)" : ""));
 }
 

@@ -67,7 +67,7 @@ Status ReaderColourSource::run(std::span<const uint32_t> vertices, std::span<uin
     const uint64_t lo = uint64_t(w) * block_, hi = lo + block_;
     const size_t begin = size_t(std::lower_bound(vertices.begin(), vertices.end(), lo) - vertices.begin());
     const size_t end = size_t(std::lower_bound(vertices.begin(), vertices.end(), hi) - vertices.begin());
-    if (begin < end) status[size_t(w)] = batch(begin, end, *cursors_[size_t(w)]);
+    if (begin < end) status[size_t(w)] = batch(begin, end, incremental_ ? cursors_[size_t(w)].get() : nullptr);
   }, workers_);
   for (const Status& s : status) SLF_RETURN_IF_ERROR(s);
   if (premultiplied_)
@@ -79,7 +79,7 @@ Status ReaderColourSource::colours_for_direction(const glm::dvec3& direction,
                                                  std::span<const uint32_t> vertices,
                                                  ColourFilter filter, std::span<uint8_t> rgba_out) {
   const Filter f = reader_filter(filter);
-  return run(vertices, rgba_out, [&](size_t begin, size_t end, LookupCursor& cursor) -> Status {
+  return run(vertices, rgba_out, [&](size_t begin, size_t end, LookupCursor* cursor) -> Status {
     // Runs of consecutive vertices go through lookup_vertices, which locates the direction once.
     std::vector<Rgba> out;
     size_t i = begin;
@@ -87,7 +87,7 @@ Status ReaderColourSource::colours_for_direction(const glm::dvec3& direction,
       size_t j = i + 1;
       while (j < end && vertices[j] == vertices[j - 1] + 1) ++j;
       out.resize(j - i);
-      SLF_RETURN_IF_ERROR(lod_->lookup_vertices(direction, vertices[i], out, f, &cursor));
+      SLF_RETURN_IF_ERROR(lod_->lookup_vertices(direction, vertices[i], out, f, cursor));
       std::memcpy(&rgba_out[i * 4], out.data(), out.size() * 4);
       i = j;
     }
@@ -102,10 +102,10 @@ Status ReaderColourSource::colours_for_directions(std::span<const glm::dvec3> di
     return InvalidArgument(std::to_string(directions.size()) + " directions for " +
                            std::to_string(vertices.size()) + " vertices");
   const Filter f = reader_filter(filter);
-  return run(vertices, rgba_out, [&](size_t begin, size_t end, LookupCursor& cursor) -> Status {
+  return run(vertices, rgba_out, [&](size_t begin, size_t end, LookupCursor* cursor) -> Status {
     std::vector<uint64_t> ids(vertices.begin() + begin, vertices.begin() + end);
     std::vector<Rgba> out(end - begin);
-    SLF_RETURN_IF_ERROR(lod_->lookup_pairs(ids, directions.subspan(begin, end - begin), out, f, &cursor));
+    SLF_RETURN_IF_ERROR(lod_->lookup_pairs(ids, directions.subspan(begin, end - begin), out, f, cursor));
     std::memcpy(&rgba_out[begin * 4], out.data(), out.size() * 4);
     return Status::Ok();
   });

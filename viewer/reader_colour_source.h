@@ -35,6 +35,9 @@ class ReaderColourSource final : public VertexColourSource {
   Status set_level_of_detail(int coarsening);
   int level_of_detail() const { return lod_->coarsening(); }
   int max_level_of_detail() const;
+  // Off: every lookup decodes its sample from scratch (no cursor; the paper's incremental
+  // decoding switched off), e.g. to measure what the cursors save. On by default.
+  void set_incremental(bool on) { incremental_ = on; }
   // Summed over every worker's cursor since the source was made.
   DecodeStats decode_stats() const;
 
@@ -48,6 +51,7 @@ class ReaderColourSource final : public VertexColourSource {
   uint64_t block_ = 1;  // vertices per worker
   std::vector<std::unique_ptr<LookupCursor>> cursors_;
   bool premultiplied_ = false;
+  bool incremental_ = true;
 };
 
 struct OpenFieldOptions {
