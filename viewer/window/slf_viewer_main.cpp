@@ -370,6 +370,7 @@ class Viewer {
     const std::string field_loaded = progressive_ && loaded < 100 ? " (field " + std::to_string(loaded) + " % loaded)" : "";
     if (shown_coarse_) status_ += " | coarse frame, full detail loading" + field_loaded;
     else if (reader_) status_ += " | full frame" + field_loaded;
+    loading_shown_ = !field_loaded.empty();
     repaint_ = false;
     const int w = frame_.width, h = frame_.height;
     pixels_.resize(size_t(w) * h * 4);
@@ -475,7 +476,7 @@ class Viewer {
     while (!glfwWindowShouldClose(window_)) {
       SLF_RETURN_IF_ERROR(poll_full(false));
       if (dirty_) SLF_RETURN_IF_ERROR(render());
-      else if (repaint_ || coarse_) show();  // coarse: the loading figure moves on
+      else if (repaint_ || coarse_ || loading_shown_) show();  // the loading figure moves on
       glfwWaitEventsTimeout(coarse_ ? 0.02 : 0.1);
     }
     return Status::Ok();
@@ -514,6 +515,7 @@ class Viewer {
   bool progressive_ = false;    // coarse frames first while the field loads
   bool coarse_ = false;         // the current view is shown coarse, its full frame pending
   bool shown_coarse_ = false;   // the frame on screen was rendered coarse
+  bool loading_shown_ = false;  // the status line on screen gives the field's loading figure
   std::chrono::steady_clock::time_point opened_;
   // The background thread (start_warming) and what it shares, under warm_mutex_: requests
   // (one per coarse frame, numbered), the last one done, the first error, the stop flag.
