@@ -240,9 +240,10 @@ std::string markdown(const json& report) {
   md << "\n## Depth-corrected rendering\n\nThe same fields rendered per pixel on the CPU (interpolated lookup, same "
         "views and threads; `slf view --depth-correct`): *plain* blends the three vertex samples along the pixel's own "
         "direction (Field::ray, the paper's method); where the pixel's ray meets the file's proxy at x (the scene's "
-        "surface for exact rays, the photo-consistent hull for depth conversions), *corrected* blends the 4 stored "
-        "rays that pass nearest x among the cells around the pixel's direction (ULR ray selection, occluded rays "
-        "skipped; the default), *vertex dirs* looks up at each vertex the direction towards x (Field::ray_through, "
+        "surface for exact rays, the carved visual hull for depth conversions), *corrected* blends the 4 stored "
+        "rays that meet the surface nearest x among the cells within 2 cell angles of the pixel's direction (ULR "
+        "ray selection, occluded rays skipped; pixels that miss the proxy blend stored rays that miss it too; the "
+        "default), *vertex dirs* looks up at each vertex the direction towards x (Field::ray_through, "
         "the Lumigraph's correction). *share*: pixels in the sphere whose ray met the proxy.\n\n"
         "| scene | cameras | field | levels | plain PSNR | corrected | gain | vertex dirs | worst plain / corrected | "
         "frame ms plain / corrected | ratio | share |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -461,6 +462,8 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
                                                  fitted_radius, threads);
       exact_options.proxy = surface;
       exact_options.proxy_origin = ProxyOrigin::kSceneSurface;
+      exact_options.metadata.push_back(
+          {kProxySurfaceKey, scene->is_surface() ? kProxySurfaceExact : "first-hit iso-surface"});
       SLF_ASSIGN_OR_RETURN(Measured exact,
                            build_and_score(*scene, exact_options, exact_field, backend.get(), views, threads));
       SLF_ASSIGN_OR_RETURN(double exact_held, held_out_psnr(exact_field.string(), reference, held, threads));
@@ -488,6 +491,8 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
             BuildOptions bo = field_options(o, pl, dl, alpha, fitted_centre, fitted_radius, threads);
             bo.proxy = exact_rays ? surface : *depth_proxy;
             bo.proxy_origin = exact_rays ? ProxyOrigin::kSceneSurface : depth_proxy_origin;
+            if (exact_rays)
+              bo.metadata.push_back({kProxySurfaceKey, scene->is_surface() ? kProxySurfaceExact : "first-hit iso-surface"});
             const fs::path level_field = work / "level.slf";
             SLF_ASSIGN_OR_RETURN(Measured m, build_and_score(src, bo, level_field, backend.get(), views, threads));
             std::fprintf(stderr, "fidelity: levels %d/%d %s: %.2f dB, %.1f MB, %.1f s\n", pl, dl,

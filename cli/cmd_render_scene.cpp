@@ -221,6 +221,7 @@ int run(const RenderSceneOptions& o) {
       if (proxy_triangles > 0) {
         bo.proxy = std::move(surface).value();
         bo.proxy_origin = ProxyOrigin::kSceneSurface;
+        bo.metadata.push_back({kProxySurfaceKey, scene->is_surface() ? kProxySurfaceExact : "first-hit iso-surface"});
       }
     }
     // The scene's samples are premultiplied; a 4-channel field holds straight alpha.

@@ -430,10 +430,11 @@ std::function<int()> setup_view(CLI::App& sub) {
                "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "
                "meets the depth proxy at x and blends the stored rays that pass nearest x (see --correct-by), "
                "so detail away from the sphere stays sharp. Uses the file's proxy (prxy chunk) or --proxy; "
-               "pixels that miss it get the plain lookup. Not with --mesh");
+               "pixels that miss it blend stored rays that miss it too (rays) or get the plain lookup "
+               "(vertices). Not with --mesh");
   sub.add_option("--correct-by", o->correct_by,
-                 "With --depth-correct: rays = the 4 stored rays nearest x among the cells around the pixel's "
-                 "direction (ULR ray selection); vertices = each vertex of the pixel's triangle looks along its "
+                 "With --depth-correct: rays = the 4 stored rays that meet the surface nearest x among the cells "
+                 "within 2 cell angles of the pixel's direction (ULR ray selection); vertices = each vertex of the pixel's triangle looks along its "
                  "own line through x (the Lumigraph's correction)")
       ->check(CLI::IsMember({"rays", "vertices"}))
       ->capture_default_str();

@@ -165,6 +165,8 @@ bool Scene::bounds(glm::dvec3& lo, glm::dvec3& hi) const {
 const EffectSet& Scene::effects() const { return data_->effects; }
 const std::string& Scene::name() const { return data_->name; }
 
+bool Scene::is_surface() const { return data_->kind.rfind("surface", 0) == 0; }
+
 std::string Scene::describe() const {
   std::ostringstream s;
   glm::dvec3 lo, hi;

@@ -78,6 +78,8 @@ class Scene : public RadianceSource {
   const EffectSet& effects() const;
   RenderPlan plan() const { return RenderPlan::from(effects()); }
   const std::string& name() const;
+  // Whether the scene is a triangle mesh: opaque, its surface() exactly what its rays see.
+  bool is_surface() const;
   // One line: kind, size, effects ("volume (analytic, 11 ellipsoids); lambert, ...").
   std::string describe() const;
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
@@ -28,11 +29,14 @@ uint8_t code(double v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); }
 struct RaySelection {
   const std::vector<glm::dvec3>& unit_vertices;
   const std::vector<std::vector<uint32_t>>& neighbours;
-  double cell_angle = 0;  // of the directional sphere, radians (its mean)
+  double cell_angle = 0;     // of the directional sphere, radians (its mean)
+  double angle_penalty = 0;  // see kAnglePenalty
 };
 
 // The vertex nearest the unit direction u, by a greedy walk over the positional mesh from
-// `start` (the sphere's triangulation has no local maxima of the dot product but the true one).
+// `start` (the sphere's triangulation has no local maxima of the dot product but the true
+// one). Of vertices exactly as near, the lowest index: the result does not depend on where
+// the walk starts (each worker starts where its last walk ended).
 uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t start) {
   uint32_t at = start;
   double best = glm::dot(sel.unit_vertices[at], u);
@@ -40,7 +44,7 @@ uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t s
     uint32_t next = at;
     for (uint32_t nb : sel.neighbours[at]) {
       const double dn = glm::dot(sel.unit_vertices[nb], u);
-      if (dn > best) {
+      if (dn > best || (dn == best && nb < next)) {
         best = dn;
         next = nb;
       }
@@ -50,83 +54,143 @@ uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t s
   }
 }
 
-// A ray's penalty: its miss distance at x plus kAnglePenalty times how far it strays from the
-// pixel's ray at the sphere (angle from the pixel's direction times the distance from its
-// entry point to x). Small, as an opaque Lambertian surface looks the same from near
-// directions; not zero, so that a wrong proxy (x far from the surface) cannot pull in rays
-// that see other parts of the object, and for view dependence.
-// 0.3: of 0.1, 0.3 and 1.0 the best on the inner sphere's wrong-proxy tests at no cost on
-// the textured mesh (tests/viewer/depth_correct_test.cpp).
-constexpr double kAnglePenalty = 0.3;
+}  // namespace
 
-StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelection& sel, const glm::dvec3& omega,
-                                           const glm::dvec3& x, LookupCursor* cursor,
-                                           const MeshIntersector* occluder, uint32_t& walk, int64_t& dropped) {
-  const FieldDescription& d = field.description();
-  const DirectionalSphere& sphere = slf::advanced::directional_sphere(field);
-  // Candidate cells: the stencils of omega and of six directions one cell angle around it.
-  std::array<Cell, 28> cells;
-  int cell_count = 0;
-  const glm::dvec3 helper = std::fabs(omega.x) < 0.6 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-  const glm::dvec3 t1 = glm::normalize(glm::cross(omega, helper)), t2 = glm::cross(omega, t1);
-  for (int k = 0; k <= 6; ++k) {
-    glm::dvec3 dir = omega;
-    if (k > 0) {
-      const double phi = (k - 1) * (kPi / 3.0);
-      dir = glm::normalize(omega + sel.cell_angle * (std::cos(phi) * t1 + std::sin(phi) * t2));
-    }
-    const CellStencil st = sphere.stencil(dir);
-    for (int i = 0; i < st.count; ++i) {
-      const Cell c = st.cells[size_t(i)];
-      bool seen = false;
-      for (int j = 0; j < cell_count && !seen; ++j) seen = cells[size_t(j)].row == c.row && cells[size_t(j)].col == c.col;
-      if (!seen) cells[size_t(cell_count++)] = c;
-    }
-  }
+// Per worker: the candidate cells around the last directional cells met (a pure function
+// of the cell, so the cache changes no pixel), the candidates of the pixel at hand and
+// where the last nearest-vertex walk ended.
+struct DepthCorrectedRenderer::Scratch {
+  struct Neighbourhood {
+    std::vector<Cell> cells;
+    std::vector<glm::dvec3> centres;
+  };
+  std::unordered_map<int64_t, Neighbourhood> around;  // by row * width + col of the pixel's cell
   struct Candidate {
     double penalty;
     uint32_t vertex;
     Cell cell;
   };
-  std::array<Candidate, 28 * 16> candidates;
-  int count = 0;
+  std::vector<Candidate> candidates;
+  uint32_t walk = 0;
+};
+
+namespace {
+
+using Scratch = DepthCorrectedRenderer::Scratch;
+
+// The cells whose sample directions lie within kSelectionRadius cell angles of cell c0's:
+// found by locating a grid of directions finer than the cells over the disc around c0's
+// centre, sorted by (row, col).
+const Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, double cell_angle,
+                                            double radius_cells, Scratch& scratch) {
+  const int64_t key = (int64_t(c0.row) * sphere.width() + c0.col) * 2 + (radius_cells == kSelectionRadius ? 0 : 1);
+  if (auto it = scratch.around.find(key); it != scratch.around.end()) return it->second;
+  if (scratch.around.size() >= 4096) scratch.around.clear();  // bounded memory; recomputed alike
+  Scratch::Neighbourhood& n = scratch.around[key];
+  const glm::dvec3 u0 = sphere.centre(c0);
+  const glm::dvec3 helper = std::fabs(u0.x) < 0.6 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+  const glm::dvec3 t1 = glm::normalize(glm::cross(u0, helper)), t2 = glm::cross(u0, t1);
+  const double radius = radius_cells * cell_angle, reach = radius + cell_angle;
+  const double h = 0.35 * cell_angle;
+  const int m = int(std::ceil(reach / h));
+  for (int i = -m; i <= m; ++i)
+    for (int j = -m; j <= m; ++j) {
+      if (double(i * i + j * j) * h * h > reach * reach) continue;
+      const Cell c = sphere.locate_unchecked(u0 + (i * h) * t1 + (j * h) * t2);
+      if (std::find(n.cells.begin(), n.cells.end(), c) == n.cells.end()) n.cells.push_back(c);
+    }
+  std::sort(n.cells.begin(), n.cells.end(),
+            [](const Cell& a, const Cell& b) { return a.row != b.row ? a.row < b.row : a.col < b.col; });
+  std::vector<Cell> kept;
+  std::vector<glm::dvec3> centres;
+  for (const Cell& c : n.cells) {
+    const glm::dvec3 u = sphere.centre(c);
+    if (glm::dot(u, u0) >= std::cos(radius)) {
+      kept.push_back(c);
+      centres.push_back(u);
+    }
+  }
+  // In the order of a greedy tour from the cell nearest c0's centre, each next the nearest
+  // left (ties by the sorted order): the nearest-vertex walks then take a step or two each.
+  std::vector<bool> used(kept.size(), false);
+  n.cells.clear();
+  glm::dvec3 at = u0;
+  for (size_t k = 0; k < kept.size(); ++k) {
+    size_t best = kept.size();
+    double best_dot = -2;
+    for (size_t i = 0; i < kept.size(); ++i)
+      if (!used[i] && glm::dot(centres[i], at) > best_dot) {
+        best_dot = glm::dot(centres[i], at);
+        best = i;
+      }
+    used[best] = true;
+    n.cells.push_back(kept[best]);
+    n.centres.push_back(centres[best]);
+    at = centres[best];
+  }
+  return n;
+}
+
+// A candidate ray's penalty: how far from x it meets the surface (the plane through x
+// normal to the proxy's triangle there; without a normal, or at grazing incidence, its
+// distance from x across the ray, scaled as if at the grazing limit) plus angle_penalty
+// times how far it strays from the pixel's ray at the sphere (angle from the pixel's
+// direction times the distance from its entry point to x).
+constexpr double kGrazingCosine = 0.05;
+
+StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelection& sel, const glm::dvec3& omega,
+                                           const glm::dvec3& x, const glm::dvec3& normal, LookupCursor* cursor,
+                                           const MeshIntersector* occluder, Scratch& scratch, int64_t& dropped) {
+  const FieldDescription& d = field.description();
+  const DirectionalSphere& sphere = slf::advanced::directional_sphere(field);
+  const Scratch::Neighbourhood& around = neighbourhood(sphere, sphere.locate_unchecked(omega), sel.cell_angle,
+                                                       glm::dot(normal, normal) > 0.5 ? kSelectionRadius : kMissSelectionRadius, scratch);
+  auto& candidates = scratch.candidates;
+  candidates.clear();
   const glm::dvec3 rel_x = x - d.centre;
-  for (int i = 0; i < cell_count; ++i) {
-    const glm::dvec3 c = sphere.centre(cells[size_t(i)]);
+  const bool has_normal = glm::dot(normal, normal) > 0.5;
+  const double rel_x2 = glm::dot(rel_x, rel_x) - d.radius * d.radius;
+  for (size_t i = 0; i < around.cells.size(); ++i) {
+    const glm::dvec3& c = around.centres[i];
     const double b = glm::dot(rel_x, c);
-    const double disc = b * b - (glm::dot(rel_x, rel_x) - d.radius * d.radius);
+    const double disc = b * b - rel_x2;
     if (!(disc > 0)) continue;
     const double s = b + std::sqrt(disc);
     const glm::dvec3 q = rel_x - s * c;  // entry point, centre-relative
-    walk = nearest_vertex(sel, q / d.radius, walk);
-    const double angle_cost = kAnglePenalty * std::fabs(s) * std::acos(std::clamp(glm::dot(c, omega), -1.0, 1.0));
-    auto consider = [&](uint32_t v) {
-      if (count >= int(candidates.size())) return;
-      const glm::dvec3 rel = rel_x - d.radius * sel.unit_vertices[v];
-      const glm::dvec3 miss = rel - glm::dot(rel, c) * c;
-      candidates[size_t(count++)] = {glm::length(miss) + angle_cost, v, cells[size_t(i)]};
-    };
-    consider(walk);
-    for (uint32_t nb : sel.neighbours[walk]) consider(nb);
+    scratch.walk = nearest_vertex(sel, q / d.radius, scratch.walk);
+    const double angle_cost =
+        sel.angle_penalty > 0 ? sel.angle_penalty * std::fabs(s) * std::acos(std::clamp(glm::dot(c, omega), -1.0, 1.0))
+                              : 0.0;
+    const glm::dvec3 rel = rel_x - d.radius * sel.unit_vertices[scratch.walk];
+    const double cn = has_normal ? glm::dot(c, normal) : 0.0;
+    double dist;
+    if (std::fabs(cn) > kGrazingCosine) {
+      dist = glm::length(rel - (glm::dot(rel, normal) / cn) * c);
+    } else {
+      dist = glm::length(rel - glm::dot(rel, c) * c) / (has_normal ? kGrazingCosine : 1.0);
+    }
+    candidates.push_back({dist + angle_cost, scratch.walk, around.cells[i]});
   }
   // A total order, so the result does not depend on the sort. Only the best few are needed
   // unless many are occluded: order the first kSortedFirst, and the rest only if the walk
   // below gets there.
-  auto before = [](const Candidate& a, const Candidate& b) {
+  auto before = [](const Scratch::Candidate& a, const Scratch::Candidate& b) {
     if (a.penalty != b.penalty) return a.penalty < b.penalty;
     if (a.vertex != b.vertex) return a.vertex < b.vertex;
     return a.cell.row != b.cell.row ? a.cell.row < b.cell.row : a.cell.col < b.cell.col;
   };
+  const int count = int(candidates.size());
   constexpr int kSortedFirst = 2 * (kSelectedRays + 1);
   const int sorted = std::min(count, kSortedFirst);
   std::partial_sort(candidates.begin(), candidates.begin() + sorted, candidates.begin() + count, before);
-  // The kSelectedRays best unoccluded rays, and the next one's penalty as the ULR threshold.
+  // The kSelectedRays best unoccluded rays; the next candidate's penalty (occluded or not:
+  // it only sets where the weights reach zero) is the ULR threshold.
   const double tolerance = occluder ? kOcclusionTolerance * occluder->scale() : 0.0;
-  std::array<const Candidate*, kSelectedRays + 1> chosen{};
-  int kept = 0;
-  for (int i = 0; i < count && kept <= kSelectedRays; ++i) {
-    if (i == sorted) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
-    const Candidate& cand = candidates[size_t(i)];
+  std::array<const Scratch::Candidate*, kSelectedRays> chosen{};
+  int kept = 0, next = 0;
+  for (; next < count && kept < kSelectedRays; ++next) {
+    if (next == sorted) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
+    const Scratch::Candidate& cand = candidates[size_t(next)];
     if (occluder) {
       const glm::dvec3 p = d.centre + d.radius * sel.unit_vertices[cand.vertex];
       const glm::dvec3 seg = x - p;
@@ -139,13 +203,13 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
     chosen[size_t(kept++)] = &cand;
   }
   if (kept == 0) return std::optional<Rgba>();
-  const int used = std::min(kept, kSelectedRays);
-  const double threshold = kept > kSelectedRays ? chosen[kSelectedRays]->penalty : chosen[used - 1]->penalty * 1.5;
+  if (next == sorted && next < count) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
+  const double threshold = next < count ? candidates[size_t(next)].penalty : chosen[size_t(kept - 1)]->penalty * 1.5;
   const double eps = 1e-9 * d.radius;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
   double acc[4] = {0, 0, 0, 0}, total = 0, colour_weight = 0;
-  for (int i = 0; i < used; ++i) {
-    const Candidate& cand = *chosen[size_t(i)];
+  for (int i = 0; i < kept; ++i) {
+    const Scratch::Candidate& cand = *chosen[size_t(i)];
     double w = (1.0 - cand.penalty / std::max(threshold, eps)) / std::max(cand.penalty, eps);
     if (!(w > 0)) w = (i == 0) ? 1.0 : 0.0;  // equal penalties: the first alone
     if (w == 0) continue;
@@ -173,8 +237,13 @@ struct RowStats {
 DepthCorrectedRenderer::DepthCorrectedRenderer(const Field& field, const MeshIntersector* proxy, int threads)
     : field_(field), proxy_(proxy) {
   workers_ = std::max(1, resolve_thread_count(threads));
-  for (int w = 0; w < workers_; ++w) cursors_.push_back(std::make_unique<LookupCursor>(field_));
+  for (int w = 0; w < workers_; ++w) {
+    cursors_.push_back(std::make_unique<LookupCursor>(field_));
+    scratch_.push_back(std::make_unique<Scratch>());
+  }
 }
+
+DepthCorrectedRenderer::~DepthCorrectedRenderer() = default;
 
 StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const DepthCorrectOptions& options,
                                                    DepthCorrectStats* stats) {
@@ -205,10 +274,21 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
         }
       }
-    walk_start_.assign(size_t(workers_), 0);
+    // The file's own proxy, when it is the scene's surface (exact rays), is trusted.
+    SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field_.proxy_intersector());
+    exact_proxy_ = false;
+    if (own == proxy_) {
+      SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field_.proxy());
+      exact_proxy_ = stored && stored->origin == ProxyOrigin::kSceneSurface &&
+                     field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact);
+    }
   }
   const RaySelection selection{unit_vertices_, neighbours_,
-                               std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count()))};
+                               std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count())),
+                               options.angle_penalty ? *options.angle_penalty
+                                                     : (exact_proxy_ ? 0.0 : kAnglePenalty)};
+  const bool select = options.mode == DepthCorrectMode::kNearestRays && proxy_;
+  const bool select_misses = select && options.occlusion && options.select_misses.value_or(exact_proxy_);
   const bool opaque = d.channels == 3;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
   const float bg_a = options.background[3];
@@ -224,6 +304,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
   std::vector<RowStats> counts(static_cast<size_t>(workers_));
   parallel_for(0, workers_, [&](int64_t w) {
     LookupCursor& cursor = *cursors_[size_t(w)];
+    Scratch& scratch = *scratch_[size_t(w)];
     RowStats& n = counts[size_t(w)];
     status[size_t(w)] = [&]() -> Status {
       for (int y = int(w); y < camera.height; y += workers_) {
@@ -248,14 +329,21 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           if (proxy_) hit = proxy_->first_hit(om, dm, 0.0, std::numeric_limits<double>::infinity());
           Rgba s{};
           std::optional<Rgba> through;
-          if (hit && options.mode == DepthCorrectMode::kNearestRays) {
-            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, &cursor,
-                                                       options.occlusion ? proxy_ : nullptr, walk_start_[size_t(w)],
+          if (hit && select) {
+            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, proxy_->normal(hit->triangle),
+                                                       &cursor, options.occlusion ? proxy_ : nullptr, scratch,
+                                                       n.occluded_vertices));
+          } else if (select_misses) {
+            // A ray that misses the proxy sees what lies beyond it: the stored rays that
+            // pass nearest its exit from the sphere and miss the proxy too (no colour of
+            // the object bleeds past its outline, as the vertex blend's does).
+            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, om + (-b + std::sqrt(disc)) * dm,
+                                                       glm::dvec3(0.0), &cursor, proxy_, scratch,
                                                        n.occluded_vertices));
           }
           if (through) {
             s = *through;
-            ++n.corrected;
+            ++(hit ? n.corrected : n.missed);
           } else if (hit) {
             RayThroughInfo info;
             SLF_ASSIGN_OR_RETURN(s, field_.ray_through(p, dm, hit->point, filter, &cursor,

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,15 +28,29 @@ enum class DepthCorrectMode : uint8_t {
   // direction towards x (Field::ray_through). What remains is the directional cell times the
   // distance from the vertex to x.
   kVertexDirections,
-  // Unstructured Lumigraph ray selection: of the stored rays whose direction is a cell near
-  // the pixel's (its stencil and the stencils one cell angle around it) and whose vertex is
-  // nearest the line of that direction through x (and that vertex's neighbours), the
-  // kSelectedRays that pass closest to x (plus a small penalty for the angle from the pixel's
-  // direction), blended with ULR weights; occluded ones skipped. What remains is the miss
-  // distance of the best few of many rays, well below the vertex spacing.
+  // Unstructured Lumigraph ray selection: for every directional cell whose sample direction
+  // lies within kSelectionRadius cell angles of the pixel's, the stored ray of that direction
+  // through the vertex nearest its line through x; of those, the kSelectedRays that meet
+  // the surface nearest x (in the plane through x normal to the proxy there), plus
+  // angle_penalty times how far they stray from the pixel's ray, blended with ULR weights;
+  // occluded ones skipped. Rays that miss the proxy blend the stored rays that pass nearest
+  // their exit from the sphere and miss it too. What remains is the miss of the best few of
+  // about a dozen rays, well below the vertex spacing.
   kNearestRays,
 };
-inline constexpr int kSelectedRays = 4;  // rays kNearestRays blends
+inline constexpr int kSelectedRays = 4;           // rays kNearestRays blends
+// Candidate cells, in mean cell angles about the pixel's cell: for rays that meet the proxy,
+// and for those that miss it (there the rays need only miss the proxy too). Of 1.5, 2, 2.5
+// and 3 (and 0.7, 1, 1.5 for misses) the widest within 3x the plain frame time on the
+// textured mesh (spec/viewer.md section 8).
+inline constexpr double kSelectionRadius = 2.0;
+inline constexpr double kMissSelectionRadius = 1.0;
+// The angle penalty for a proxy that is not known to be exact (any but a file's own exact
+// scene surface): a wrong proxy (x far from the surface) must not pull in rays that see
+// other parts of the object, nor a volume's rays through x material other than the pixel's.
+// 0.3: of 0.1 and 0.3 the one that keeps the wall-behind test within 6 dB of plain; on the
+// converted textured mesh the two are within 0.05 dB.
+inline constexpr double kAnglePenalty = 0.3;
 
 struct DepthCorrectOptions {
   ColourFilter filter = ColourFilter::kNearest;
@@ -43,12 +58,20 @@ struct DepthCorrectOptions {
   std::array<float, 4> background{0.f, 0.f, 0.f, 1.f};  // straight RGBA in [0, 1], as ViewOptions
   // Vertices whose segment to x the proxy blocks drop out (Field::ray_through's occluder).
   bool occlusion = true;
+  // kNearestRays' angle penalty; unset: 0 for the file's own proxy when it is an exact
+  // scene surface (prxy origin "scene surface" and metadata proxy_surface = exact, as
+  // render-scene --slf writes for mesh scenes), else kAnglePenalty.
+  std::optional<double> angle_penalty;
+  // kNearestRays for pixels that miss the proxy: blend stored rays that miss it too. Unset:
+  // only for an exact scene surface (elsewhere, e.g. a volume's translucent skin outside its
+  // iso-surface or a hull that may cut the object, the plain lookup).
+  std::optional<bool> select_misses;
 };
 
 struct DepthCorrectStats {
   int64_t sphere_pixels = 0;     // rays that enter the positional sphere
   int64_t corrected_pixels = 0;  // of those, met the proxy and kept at least one vertex
-  int64_t missed_pixels = 0;     // missed the proxy: the plain lookup
+  int64_t missed_pixels = 0;     // missed the proxy: rays that miss it too (select_misses), else plain
   int64_t occluded_pixels = 0;   // every vertex occluded: the plain lookup
   int64_t occluded_vertices = 0; // vertices (kNearestRays: candidate rays) dropped as occluded
   double seconds = 0;            // the whole frame, wall clock
@@ -61,6 +84,7 @@ class DepthCorrectedRenderer {
   // image is compared with. threads: resolve_thread_count; one LookupCursor per worker,
   // kept from frame to frame.
   DepthCorrectedRenderer(const Field& field, const MeshIntersector* proxy, int threads = 0);
+  ~DepthCorrectedRenderer();
 
   // The frame as the GL viewer's frame buffer holds it: premultiplied RGBA8 codes in the
   // field's colour space, row 0 at the top, the field composited over the background
@@ -75,10 +99,16 @@ class DepthCorrectedRenderer {
   int workers_ = 1;
   std::vector<std::unique_ptr<LookupCursor>> cursors_;
   // kNearestRays: the unit vertices and their neighbours, built on the first such frame;
-  // per worker, the vertex the last nearest-vertex walk ended at (where the next one starts).
+  // whether the proxy is the file's own scene surface; per worker, scratch space.
   std::vector<glm::dvec3> unit_vertices_;
   std::vector<std::vector<uint32_t>> neighbours_;
-  std::vector<uint32_t> walk_start_;
+  bool exact_proxy_ = false;
+
+ public:
+  struct Scratch;
+
+ private:
+  std::vector<std::unique_ptr<Scratch>> scratch_;
 };
 
 // One frame with fresh cursors (what the fidelity benchmark calls). proxy null: plain.

@@ -93,6 +93,13 @@ enum class ProxyOrigin : uint8_t {
 };
 inline constexpr uint8_t kMaxProxyOrigin = uint8_t(ProxyOrigin::kSceneSurface);
 
+// Metadata key that says how far a scene-surface proxy can be trusted (spec/slf.md section
+// 11): kProxySurfaceExact for an opaque mesh scene's own triangles (render-scene --slf);
+// anything else, e.g. a volume's first-hit iso-surface, whose colour also comes from what
+// lies around it, is a proxy like any other for depth-corrected rendering.
+inline constexpr const char* kProxySurfaceKey = "proxy_surface";
+inline constexpr const char* kProxySurfaceExact = "exact";
+
 inline const char* proxy_origin_name(ProxyOrigin origin) {
   switch (origin) {
     case ProxyOrigin::kUnspecified: return "unspecified";

@@ -189,4 +189,11 @@ bool MeshIntersector::occluded(const glm::dvec3& origin, const glm::dvec3& direc
   return traverse<true>(origin, direction, t_min, t_max, nullptr);
 }
 
+glm::dvec3 MeshIntersector::normal(uint32_t t) const {
+  const auto& tri = triangles_[t];
+  const glm::dvec3 n = glm::cross(vertices_[tri[1]] - vertices_[tri[0]], vertices_[tri[2]] - vertices_[tri[0]]);
+  const double len = glm::length(n);
+  return len > 0 ? n / len : glm::dvec3(0.0);
+}
+
 }  // namespace slf

@@ -57,6 +57,7 @@ struct InnerField {
     BuildOptions o = exact_build(4, 4);
     o.proxy = sphere_mesh(glm::dvec3(0.0), 0.6);
     o.proxy_origin = ProxyOrigin::kSceneSurface;
+    o.metadata.push_back({kProxySurfaceKey, kProxySurfaceExact});  // an opaque surface, as render-scene marks meshes
     InnerSphereSource source;
     auto built = build_field(source, o, path);
     EXPECT_TRUE(built.ok()) << built.status().to_string();
@@ -111,6 +112,44 @@ TEST(DepthCorrect, SharperThanPlainOnTheInnerSphere) {
       EXPECT_GT(stats.missed_pixels, 0);  // the corners of the image miss the object
     }
   }
+}
+
+// Pixels whose ray misses the proxy (around the object's outline) blend stored rays that
+// miss it too: the plain lookup's vertex rays there meet the object and smear its colour
+// past the outline.
+TEST(DepthCorrect, MissedPixelsKeepTheOutline) {
+  const Field& field = *inner().field;
+  const MeshIntersector* proxy = *field.proxy_intersector();
+  const Camera cam = small_camera(Projection::kPerspective);
+  const RgbaImage truth = viewer_test::ground_truth(cam);
+  const RgbaImage plain = render_dc(field, nullptr, cam);
+  const RgbaImage corrected = render_dc(field, proxy, cam);
+  // Off (the default for proxies not marked exact): those pixels are the plain lookup's.
+  DepthCorrectOptions off;
+  off.filter = ColourFilter::kInterpolated;
+  off.select_misses = false;
+  const auto unselected = render_depth_corrected(field, proxy, cam, off, 2);
+  ASSERT_TRUE(unselected.ok());
+  double se_plain = 0, se_corrected = 0, se_unselected = 0;
+  int missed = 0;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      glm::dvec3 o, d;
+      cam.ray(x + 0.5, y + 0.5, o, d);
+      if (proxy->first_hit(o, d, 0.0, 1e30)) continue;
+      ++missed;
+      for (int c = 0; c < 3; ++c) {
+        const size_t i = (size_t(y) * cam.width + x) * 4 + c;
+        se_plain += std::pow(double(plain.rgba[i]) - truth.rgba[i], 2);
+        se_corrected += std::pow(double(corrected.rgba[i]) - truth.rgba[i], 2);
+        se_unselected += std::pow(double(unselected->rgba[i]) - truth.rgba[i], 2);
+      }
+    }
+  std::printf("pixels missing the proxy (%d): squared error plain %.0f, depth-corrected %.0f\n", missed, se_plain,
+              se_corrected);
+  ASSERT_GT(missed, 0);
+  EXPECT_LT(se_corrected, 0.7 * se_plain);
+  EXPECT_EQ(se_unselected, se_plain);
 }
 
 TEST(DepthCorrect, PerPixelPlainAgreesWithTheGlViewer) {
@@ -258,6 +297,7 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
   o.rgba = false;
   o.proxy = *surface;
   o.proxy_origin = ProxyOrigin::kSceneSurface;
+  o.metadata.push_back({kProxySurfaceKey, kProxySurfaceExact});
   ASSERT_TRUE(build_field(**scene, o, path).ok());
   auto field = Field::Open(path);
   ASSERT_TRUE(field.ok());

@@ -38,6 +38,9 @@ class SLF_API MeshIntersector {
   bool occluded(const glm::dvec3& origin, const glm::dvec3& direction, double t_min, double t_max) const;
 
   size_t triangle_count() const { return triangles_.size(); }
+  // Triangle t's unit geometric normal (either orientation: winding is not trusted); zero
+  // for a degenerate triangle. t must be below triangle_count().
+  glm::dvec3 normal(uint32_t t) const;
   const glm::dvec3& lo() const { return lo_; }
   const glm::dvec3& hi() const { return hi_; }
   // The bounding box's diagonal: the scale occlusion tolerances are taken relative to.
