@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <condition_variable>
 #include <functional>
 #include <limits>
@@ -23,6 +22,7 @@
 #include <optional>
 #include <string_view>
 
+#include "format/core/bits.h"
 #include "format/core/bytes.h"
 #include "format/core/checked.h"
 #include "format/core/crc32c.h"
@@ -73,14 +73,6 @@ std::string type_string(const uint8_t* t) {
     }
   }
   return s;
-}
-
-// Without -mpopcnt, std::popcount is a libgcc call: this is inlined.
-inline uint32_t popcount64(uint64_t x) {
-  x = x - ((x >> 1) & 0x5555555555555555ull);
-  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
-  x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0Full;
-  return uint32_t((x * 0x0101010101010101ull) >> 56);
 }
 
 bool is_letter(uint8_t ch) { return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z'); }

@@ -7,6 +7,7 @@
 
 #include "format/codec/haar.h"
 #include "format/codec/vq.h"
+#include "format/core/bits.h"
 #include "format/core/bytes.h"
 #include "format/core/parallel.h"
 
@@ -237,7 +238,7 @@ template <RankMethod R>
 inline uint32_t rank_below(uint64_t flags, int bit) {
   const uint64_t below = flags & ((uint64_t(1) << bit) - 1);
   if constexpr (R == RankMethod::kPopcount) {
-    return uint32_t(std::popcount(below));
+    return popcount64(below);
   } else {
     // The paper's table: one access per 16-bit word up to the word holding `bit`, the
     // last one already masked ("padded with zeros from (i', j')").
@@ -525,7 +526,7 @@ Status check_unit_prefix(const UnitView& u, int end) {
                          std::to_string(2 * slot) + ") is " + std::to_string(off) +
                          ", expected " + std::to_string(running) +
                          " (the coefficients flagged before it)");
-    running += uint32_t(std::popcount(flags));
+    running += popcount64(flags);
   }
   if (whole ? running != u.coefficient_count : running > u.coefficient_count)
     return FormatError("unit: flag blocks mark " + least + std::to_string(running) +
