@@ -71,6 +71,7 @@ add_subdirectory(converters)  # slabs, lumigraphs, camera grids -> fields; expor
 add_subdirectory(scene)       # ray-cast scenes: ground truth and synthetic sources
 add_subdirectory(validator)   # independent byte-level checker of spec/slf.md
 add_subdirectory(viewer)      # object-space OpenGL renderer (OSMesa)
+add_subdirectory(bench/report) # what `slf bench` measures with (its JPEG baseline: libjpeg)
 add_subdirectory(cli)         # the `slf` tool
 add_subdirectory(python)      # the Python package's install rules (python/README.md)
 

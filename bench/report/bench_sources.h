@@ -1,4 +1,5 @@
-// What `slf bench` measures fields and baselines with (spec/bench.md):
+// What `slf bench` measures fields and baselines with (spec/bench.md), the library
+// slf_bench_sources (bench/report/):
 //  - SampledField: every (vertex, direction) sample of a source exactly as the converter takes
 //    it, ray cast once per geometry and replayed to the converter for every encoder setting;
 //  - the baselines' colour sources: the raw field in memory, the raw field cut into units and
@@ -95,8 +96,5 @@ StatusOr<CodedBaseline> make_zstd_source(const SampledField& field, int zstd_lev
 StatusOr<CodedBaseline> make_jpeg_source(const SampledField& field, int quality, int threads);
 // The quality whose total size is nearest `target_bytes` (bisection; sizes grow with quality).
 StatusOr<int> jpeg_quality_for_size(const SampledField& field, uint64_t target_bytes, int threads);
-
-// Whether libjpeg could be loaded (it is opened at run time, libjpeg.so.62).
-Status jpeg_available();
 
 }  // namespace slf::bench

@@ -1,8 +1,6 @@
-// `slf bench` helpers (no command registered here): the sampled field, its replay to the
-// converter, and the baselines' colour sources (bench/report/bench_sources.h).
+// What `slf bench` measures with (bench_sources.h): the sampled field, its replay to the
+// converter, and the baselines' colour sources.
 #include "bench/report/bench_sources.h"
-
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <chrono>
@@ -170,63 +168,7 @@ class ZstdColourSource final : public UnitColourSource {
   size_t unit_bytes_;
 };
 
-// ---------------------------------------------------------------- libjpeg, opened at run time
-// (so the tool needs no link-time dependency on it; spec/bench.md).
-struct JpegApi {
-  decltype(&jpeg_std_error) std_error = nullptr;
-  decltype(&jpeg_CreateCompress) create_compress = nullptr;
-  decltype(&jpeg_set_defaults) set_defaults = nullptr;
-  decltype(&jpeg_set_quality) set_quality = nullptr;
-  decltype(&jpeg_mem_dest) mem_dest = nullptr;
-  decltype(&jpeg_start_compress) start_compress = nullptr;
-  decltype(&jpeg_write_scanlines) write_scanlines = nullptr;
-  decltype(&jpeg_finish_compress) finish_compress = nullptr;
-  decltype(&jpeg_destroy_compress) destroy_compress = nullptr;
-  decltype(&jpeg_CreateDecompress) create_decompress = nullptr;
-  decltype(&jpeg_mem_src) mem_src = nullptr;
-  decltype(&jpeg_read_header) read_header = nullptr;
-  decltype(&jpeg_start_decompress) start_decompress = nullptr;
-  decltype(&jpeg_read_scanlines) read_scanlines = nullptr;
-  decltype(&jpeg_finish_decompress) finish_decompress = nullptr;
-  decltype(&jpeg_destroy_decompress) destroy_decompress = nullptr;
-  std::string error;
-};
-
-const JpegApi& jpeg_api() {
-  static const JpegApi api = [] {
-    JpegApi a;
-    void* lib = dlopen("libjpeg.so.62", RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-      a.error = std::string("cannot load libjpeg.so.62 (package libjpeg62-turbo): ") + dlerror();
-      return a;
-    }
-    bool ok = true;
-    auto get = [&](auto& fn, const char* name) {
-      fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(dlsym(lib, name));
-      if (!fn) ok = false;
-    };
-    get(a.std_error, "jpeg_std_error");
-    get(a.create_compress, "jpeg_CreateCompress");
-    get(a.set_defaults, "jpeg_set_defaults");
-    get(a.set_quality, "jpeg_set_quality");
-    get(a.mem_dest, "jpeg_mem_dest");
-    get(a.start_compress, "jpeg_start_compress");
-    get(a.write_scanlines, "jpeg_write_scanlines");
-    get(a.finish_compress, "jpeg_finish_compress");
-    get(a.destroy_compress, "jpeg_destroy_compress");
-    get(a.create_decompress, "jpeg_CreateDecompress");
-    get(a.mem_src, "jpeg_mem_src");
-    get(a.read_header, "jpeg_read_header");
-    get(a.start_decompress, "jpeg_start_decompress");
-    get(a.read_scanlines, "jpeg_read_scanlines");
-    get(a.finish_decompress, "jpeg_finish_decompress");
-    get(a.destroy_decompress, "jpeg_destroy_decompress");
-    if (!ok) a.error = "libjpeg.so.62 lacks an expected function";
-    return a;
-  }();
-  return api;
-}
-
+// ---------------------------------------------------------------- libjpeg
 // libjpeg reports errors through error_exit, which must not return: jump back out.
 struct JpegError {
   jpeg_error_mgr mgr;
@@ -237,63 +179,63 @@ struct JpegError {
 }
 
 // Only plain data lives between setjmp and longjmp here (no destructors are skipped).
-bool jpeg_encode(const JpegApi& api, const uint8_t* rgb, int width, int height, int quality,
+bool jpeg_encode(const uint8_t* rgb, int width, int height, int quality,
                  std::vector<uint8_t>& out) {
   jpeg_compress_struct c;
   JpegError err;
-  c.err = api.std_error(&err.mgr);
+  c.err = jpeg_std_error(&err.mgr);
   err.mgr.error_exit = jpeg_error_exit;
   unsigned char* buffer = nullptr;
   unsigned long size = 0;
   if (setjmp(err.jump)) {
-    api.destroy_compress(&c);
+    jpeg_destroy_compress(&c);
     std::free(buffer);
     return false;
   }
-  api.create_compress(&c, JPEG_LIB_VERSION, sizeof(c));
-  api.mem_dest(&c, &buffer, &size);
+  jpeg_CreateCompress(&c, JPEG_LIB_VERSION, sizeof(c));
+  jpeg_mem_dest(&c, &buffer, &size);
   c.image_width = JDIMENSION(width);
   c.image_height = JDIMENSION(height);
   c.input_components = 3;
   c.in_color_space = JCS_RGB;
-  api.set_defaults(&c);
-  api.set_quality(&c, quality, TRUE);
-  api.start_compress(&c, TRUE);
+  jpeg_set_defaults(&c);
+  jpeg_set_quality(&c, quality, TRUE);
+  jpeg_start_compress(&c, TRUE);
   while (c.next_scanline < c.image_height) {
     JSAMPROW row = const_cast<JSAMPROW>(rgb + size_t(c.next_scanline) * size_t(width) * 3);
-    api.write_scanlines(&c, &row, 1);
+    jpeg_write_scanlines(&c, &row, 1);
   }
-  api.finish_compress(&c);
-  api.destroy_compress(&c);
+  jpeg_finish_compress(&c);
+  jpeg_destroy_compress(&c);
   out.assign(buffer, buffer + size);
   std::free(buffer);
   return true;
 }
 
-bool jpeg_decode(const JpegApi& api, const std::vector<uint8_t>& coded, int width, int height, uint8_t* rgb) {
+bool jpeg_decode(const std::vector<uint8_t>& coded, int width, int height, uint8_t* rgb) {
   jpeg_decompress_struct d;
   JpegError err;
-  d.err = api.std_error(&err.mgr);
+  d.err = jpeg_std_error(&err.mgr);
   err.mgr.error_exit = jpeg_error_exit;
   if (setjmp(err.jump)) {
-    api.destroy_decompress(&d);
+    jpeg_destroy_decompress(&d);
     return false;
   }
-  api.create_decompress(&d, JPEG_LIB_VERSION, sizeof(d));
-  api.mem_src(&d, coded.data(), (unsigned long)coded.size());
-  api.read_header(&d, TRUE);
+  jpeg_CreateDecompress(&d, JPEG_LIB_VERSION, sizeof(d));
+  jpeg_mem_src(&d, coded.data(), (unsigned long)coded.size());
+  jpeg_read_header(&d, TRUE);
   d.out_color_space = JCS_RGB;
-  api.start_decompress(&d);
+  jpeg_start_decompress(&d);
   if (int(d.output_width) != width || int(d.output_height) != height || d.output_components != 3) {
-    api.destroy_decompress(&d);
+    jpeg_destroy_decompress(&d);
     return false;
   }
   while (d.output_scanline < d.output_height) {
     JSAMPROW row = rgb + size_t(d.output_scanline) * size_t(width) * 3;
-    api.read_scanlines(&d, &row, 1);
+    jpeg_read_scanlines(&d, &row, 1);
   }
-  api.finish_decompress(&d);
-  api.destroy_decompress(&d);
+  jpeg_finish_decompress(&d);
+  jpeg_destroy_decompress(&d);
   return true;
 }
 
@@ -323,7 +265,7 @@ class JpegColourSource final : public UnitColourSource {
   StatusOr<const uint8_t*> unit_rgb(int64_t unit, std::vector<uint8_t>& scratch) const override {
     const size_t image_bytes = size_t(tiling_.width) * size_t(tiling_.height) * 3;
     scratch.resize(2 * image_bytes);
-    if (!jpeg_decode(jpeg_api(), units_[size_t(unit)], tiling_.width, tiling_.height, scratch.data()))
+    if (!jpeg_decode(units_[size_t(unit)], tiling_.width, tiling_.height, scratch.data()))
       return Status(ErrorCode::kInternal, "jpeg baseline: unit " + std::to_string(unit) + " did not decode");
     untile(scratch.data(), tiling_, sw_, sh_, scratch.data() + image_bytes);
     return scratch.data() + image_bytes;
@@ -336,7 +278,6 @@ class JpegColourSource final : public UnitColourSource {
 };
 
 StatusOr<std::vector<std::vector<uint8_t>>> jpeg_units(const SampledField& field, int quality, int threads) {
-  SLF_RETURN_IF_ERROR(jpeg_available());
   const UnitTiling t = unit_tiling(field.sphere);
   const int64_t n = unit_count(field, t.spheres_per_unit);
   std::vector<std::vector<uint8_t>> units(static_cast<size_t>(n));
@@ -345,7 +286,7 @@ StatusOr<std::vector<std::vector<uint8_t>>> jpeg_units(const SampledField& field
     const std::vector<uint8_t> raw = unit_raw(field, u, t.spheres_per_unit);
     std::vector<uint8_t> image(size_t(t.width) * size_t(t.height) * 3, 0);
     tile(raw.data(), t, field.sphere.width(), field.sphere.height(), image.data());
-    if (!jpeg_encode(jpeg_api(), image.data(), t.width, t.height, quality, units[size_t(u)])) failed[size_t(u)] = 1;
+    if (!jpeg_encode(image.data(), t.width, t.height, quality, units[size_t(u)])) failed[size_t(u)] = 1;
   }, threads);
   if (std::find(failed.begin(), failed.end(), 1) != failed.end())
     return Status(ErrorCode::kInternal, "jpeg baseline: libjpeg failed to encode a unit");
@@ -519,12 +460,6 @@ StatusOr<int> jpeg_quality_for_size(const SampledField& field, uint64_t target_b
   SLF_ASSIGN_OR_RETURN(uint64_t s_hi, size_at(hi));
   const auto dist = [&](uint64_t s) { return s > target_bytes ? s - target_bytes : target_bytes - s; };
   return dist(s_hi) < dist(s_lo) ? hi : lo;
-}
-
-Status jpeg_available() {
-  const JpegApi& api = jpeg_api();
-  if (!api.error.empty()) return Unsupported(api.error);
-  return Status();
 }
 
 }  // namespace slf::bench
