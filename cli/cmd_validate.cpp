@@ -40,8 +40,8 @@ std::function<int()> setup_validate(CLI::App& sub) {
     std::vector<validator::Report> reports;
     bool io_failure = false, invalid = false;
     validator::Limits limits;
-    limits.max_decoded_bytes = opt->max_decoded_mib << 20;
-    limits.max_chunk_bytes = std::min(limits.max_chunk_bytes, limits.max_decoded_bytes / 2);
+    limits.max_memory_bytes = opt->max_decoded_mib << 20;
+    limits.max_chunk_bytes = std::min(limits.max_chunk_bytes, limits.max_memory_bytes / 2);
     limits.threads = opt->threads;
     for (const std::string& path : opt->files) {
       StatusOr<validator::Report> report = validator::validate_file(path, limits);

@@ -128,7 +128,7 @@ class SlfSink final : public GroupSink {
     SLF_ASSIGN_OR_RETURN(s->writer_, FieldWriter::Create(path, plan.desc, plan.writer));
     for (const auto& [k, v] : plan.metadata) SLF_RETURN_IF_ERROR(s->writer_->set_metadata(k, v));
     if (!plan.proxy_chunk.empty()) {
-      SLF_ASSIGN_OR_RETURN(ProxyMesh proxy, container::decode_proxy_chunk(plan.proxy_chunk, MeshChunkLimits{}));
+      SLF_ASSIGN_OR_RETURN(ProxyMesh proxy, container::decode_proxy_chunk(plan.proxy_chunk, Limits{}));
       SLF_RETURN_IF_ERROR(s->writer_->set_proxy(std::move(proxy.mesh), proxy.origin));
     }
     return s;
@@ -346,7 +346,7 @@ StatusOr<BuildReport> merge_shards(const std::vector<std::string>& paths, const 
   plan.metadata = h.metadata;
   plan.proxy_chunk = shards[0].take_proxy_chunk();
   if (!plan.proxy_chunk.empty()) {
-    Status proxy = container::decode_proxy_chunk(plan.proxy_chunk, MeshChunkLimits{}).status();
+    Status proxy = container::decode_proxy_chunk(plan.proxy_chunk, Limits{}).status();
     if (!proxy.ok()) return FormatError("'" + shards[0].path() + "': proxy record: " + proxy.message());
   }
 

@@ -587,10 +587,10 @@ class Checker {
       return p;
     }
     if (e.raw == 0) return p;
-    if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
+    if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_memory_bytes - std::min(decoded_, limits_.max_memory_bytes)) {
       add(c::kChunkLimit, e.entry_offset + 32,
           "chunk '" + e.name() + "': raw_length " + to_string(e.raw) + " exceeds the limits (" +
-              to_string(limits_.max_chunk_bytes) + " per chunk, " + to_string(limits_.max_decoded_bytes) +
+              to_string(limits_.max_chunk_bytes) + " per chunk, " + to_string(limits_.max_memory_bytes) +
               " in all): contents not checked");
       return p;
     }
@@ -769,7 +769,7 @@ class Checker {
     }
     starts[size_t(frames)] = e.stored;
     if (e.coding == 1) {
-      if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_decoded_bytes - std::min(decoded_, limits_.max_decoded_bytes)) {
+      if (e.raw > limits_.max_chunk_bytes || e.raw > limits_.max_memory_bytes - std::min(decoded_, limits_.max_memory_bytes)) {
         add(c::kChunkLimit, e.entry_offset + 32, "chunk 'UDAT': raw_length " + to_string(e.raw) + " exceeds the limits: contents not checked");
         return std::nullopt;
       }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "format/core/limits.h"
 #include "format/core/status.h"
 
 namespace slf::validator {
@@ -37,16 +38,14 @@ struct IssueKind {
 std::span<const IssueKind> issue_catalogue();
 const IssueKind* find_issue_kind(int code);
 
-// What a hostile file may make the validator spend (spec/validator.md, "Limits").
-struct Limits {
-  uint64_t max_chunk_bytes = uint64_t(2) << 30;    // raw_length of one zstd chunk it decodes
-  uint64_t max_decoded_bytes = uint64_t(4) << 30;  // all decoded chunk bytes held at once
-  uint64_t max_vertices = uint64_t(1) << 26;
-  uint64_t max_units = uint64_t(1) << 26;
-  uint64_t max_triangles = uint64_t(1) << 27;
-  uint64_t max_metadata_entries = 4096;
-  uint64_t max_proxy_vertices = uint64_t(1) << 24;  // of the depth proxy (prxy)
-  uint64_t max_proxy_triangles = uint64_t(1) << 25;
+// What a hostile file may make the validator spend (spec/validator.md, "Limits"): the
+// reader's limits (format/core/limits.h), so that one slf::Limits value bounds both
+// (validator::Limits{reader_limits}). The validator reads them as: max_chunk_bytes, the
+// raw_length of one zstd chunk it decodes; max_memory_bytes, all decoded chunk bytes it holds
+// at once (it maps the file, so uncompressed chunks cost nothing); the counts as the reader
+// does. max_chunks it does not apply: it checks any table the format allows (65536 entries,
+// each in 40 bytes of the file it maps), since a table beyond the reader's max_chunks is valid.
+struct Limits : slf::Limits {
   size_t max_issues_per_code = 16;  // further occurrences are counted, not listed
 
   // How checking runs (not limits of the file; the report does not depend on them):

@@ -302,15 +302,15 @@ std::vector<uint8_t> serialise_metadata(const std::map<std::string, std::string>
 }
 
 StatusOr<std::vector<std::pair<std::string, std::string>>> parse_metadata(
-    std::span<const uint8_t> b, const MetadataLimits& limits) {
+    std::span<const uint8_t> b, const Limits& limits) {
   ByteReader r(b.data(), b.size());
   const uint32_t count = r.u32();
   const uint32_t reserved = r.u32();
   if (!r.ok()) return FormatError("'meta': shorter than its 8-byte head");
   if (reserved) return FormatError("'meta' byte 4: reserved field is not 0");
-  if (count > limits.max_entries)
+  if (count > limits.max_metadata_entries)
     return LimitExceeded("'meta': " + std::to_string(count) + " entries exceed the limit of " +
-                         std::to_string(limits.max_entries));
+                         std::to_string(limits.max_metadata_entries));
   // Each record needs at least 9 bytes (lengths and a non-empty key): reject impossible counts
   // before reserving.
   if (uint64_t(count) * 9 > r.remaining())

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "format/container/field_description.h"
+#include "format/core/limits.h"
 #include "format/core/status.h"
 
 namespace slf::container {
@@ -106,14 +107,12 @@ inline uint64_t unit_payload_length(uint32_t coefficient_count, uint16_t nonnull
 }
 inline uint64_t colour_table_stride(int channels) { return 4 + 256 * uint64_t(channels); }
 
-// Metadata chunk (section 10). Keys and values are checked by validate_metadata_entry.
+// Metadata chunk (section 10). Keys and values are checked by validate_metadata_entry; the
+// count against limits.max_metadata_entries.
 Status validate_metadata_entry(std::string_view key, std::string_view value);
 std::vector<uint8_t> serialise_metadata(const std::map<std::string, std::string>& entries);
-struct MetadataLimits {
-  uint64_t max_entries = 4096;
-};
 StatusOr<std::vector<std::pair<std::string, std::string>>> parse_metadata(
-    std::span<const uint8_t> bytes, const MetadataLimits& limits);
+    std::span<const uint8_t> bytes, const Limits& limits);
 
 bool is_valid_utf8(std::string_view s);
 

@@ -28,7 +28,7 @@ struct Rules {
   const char* vertex_rule = "";  // what a bad vertex breaks, for messages
 };
 
-Rules pmsh_rules(const MeshChunkLimits& l) {
+Rules pmsh_rules(const Limits& l) {
   Rules r;
   r.chunk = "'PMSH'";
   r.what = "positional mesh";
@@ -42,7 +42,7 @@ Rules pmsh_rules(const MeshChunkLimits& l) {
 
 // spec/slf.md section 11: vertices are model-frame points bounded like FDSC's centre, so that
 // differences and squared distances of proxy points stay finite.
-Rules prxy_rules(const MeshChunkLimits& l) {
+Rules prxy_rules(const Limits& l) {
   Rules r;
   r.chunk = "'prxy'";
   r.what = "depth proxy";
@@ -242,7 +242,7 @@ StatusOr<std::vector<uint8_t>> encode_mesh_chunk(const TriangleMesh& mesh, MeshE
 }
 
 StatusOr<TriangleMesh> decode_mesh_chunk(std::span<const uint8_t> b, uint64_t expected_vertices,
-                                         const MeshChunkLimits& limits, MeshEncoding* encoding_out) {
+                                         const Limits& limits, MeshEncoding* encoding_out) {
   const Rules rules = pmsh_rules(limits);
   SLF_ASSIGN_OR_RETURN(Head h, parse_head(b, rules, expected_vertices));
   if (encoding_out) *encoding_out = h.encoding;
@@ -258,12 +258,12 @@ StatusOr<std::vector<uint8_t>> encode_proxy_chunk(const TriangleMesh& mesh, Prox
   return encode(mesh, encoding, uint8_t(origin), prxy_rules({}));
 }
 
-StatusOr<MeshChunkCounts> parse_proxy_head(std::span<const uint8_t> b, const MeshChunkLimits& limits) {
+StatusOr<MeshChunkCounts> parse_proxy_head(std::span<const uint8_t> b, const Limits& limits) {
   SLF_ASSIGN_OR_RETURN(Head h, parse_head(b, prxy_rules(limits), std::nullopt));
   return MeshChunkCounts{h.vertices, h.triangles};
 }
 
-StatusOr<ProxyMesh> decode_proxy_chunk(std::span<const uint8_t> b, const MeshChunkLimits& limits) {
+StatusOr<ProxyMesh> decode_proxy_chunk(std::span<const uint8_t> b, const Limits& limits) {
   const Rules rules = prxy_rules(limits);
   SLF_ASSIGN_OR_RETURN(Head h, parse_head(b, rules, std::nullopt));
   ProxyMesh out;

@@ -1,6 +1,8 @@
 // What a hostile file may make the reader spend (slf::OpenOptions::limits; the C API's
-// slf_open_options carries the same fields). Installed; kept below format/ so that every
-// layer can share one definition.
+// slf_open_options carries the same fields). The one set of limits on reading a .slf file:
+// the validator (validator::Limits extends it) and the container's chunk parsers take it too,
+// through format/core/limits.h, which also says which other limits are different inputs.
+// Installed, so it lives here rather than under format/ (nothing there is installed).
 #pragma once
 
 #include <cstdint>

@@ -51,6 +51,8 @@ typedef struct slf_open_options {
   int mode;           /* slf_open_mode */
   int verify_checksums; /* non-zero: check chunk CRCs (default 1) */
   int eager;          /* non-zero: load and check everything during slf_open (default 0) */
+  /* The limits: the fields of slf::Limits (include/slf/limits.h), which gives their meaning
+   * and defaults; slf_open_options_init fills them in. */
   uint64_t max_memory_bytes;
   uint64_t max_chunk_bytes;
   uint64_t max_vertices;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <new>
 #include <string>
+#include <type_traits>
 
 #include "format/container/field_description.h"  // model_to_world
 #include "slf/field.h"
@@ -37,6 +38,25 @@ slf::Filter to_filter(int f) { return f == SLF_FILTER_INTERPOLATED ? slf::Filter
 bool valid_filter(int f) { return f == SLF_FILTER_NEAREST || f == SLF_FILTER_INTERPOLATED; }
 
 slf::LookupCursor* cursor_of(const slf_field* field, slf_cursor* c) { return c && c->owner == field ? &c->cursor : nullptr; }
+
+// Which slf_open_options field carries which slf::Limits field, in one list that both
+// directions walk (slf_open_options_init writes the defaults out, slf_open reads the caller's
+// values in), so that each limit is named once. f(c_field, cpp_field).
+template <typename COptions, typename CppLimits, typename F>
+void for_each_limit(COptions& c, CppLimits& cpp, F&& f) {
+  f(c.max_memory_bytes, cpp.max_memory_bytes);
+  f(c.max_chunk_bytes, cpp.max_chunk_bytes);
+  f(c.max_vertices, cpp.max_vertices);
+  f(c.max_units, cpp.max_units);
+  f(c.max_triangles, cpp.max_triangles);
+  f(c.max_chunks, cpp.max_chunks);
+  f(c.max_metadata_entries, cpp.max_metadata_entries);
+  f(c.max_proxy_vertices, cpp.max_proxy_vertices);
+  f(c.max_proxy_triangles, cpp.max_proxy_triangles);
+}
+// Eight 64-bit limits and one 32-bit one (padded): a field added to slf::Limits fails here
+// until slf_open_options (at its end, for the struct_size rule) and the list above carry it.
+static_assert(sizeof(slf::Limits) == 9 * sizeof(uint64_t), "slf::Limits changed: update for_each_limit");
 
 bool valid_frame(int f) { return f >= SLF_FRAME_NORMALISED && f <= SLF_FRAME_WORLD; }
 
@@ -116,20 +136,12 @@ extern "C" {
 void slf_open_options_init(slf_open_options* o) {
   if (!o) return;
   std::memset(o, 0, sizeof *o);
-  const slf::Limits l;
   o->struct_size = sizeof *o;
   o->mode = SLF_OPEN_MMAP;
   o->verify_checksums = 1;
   o->eager = 0;
-  o->max_memory_bytes = l.max_memory_bytes;
-  o->max_chunk_bytes = l.max_chunk_bytes;
-  o->max_vertices = l.max_vertices;
-  o->max_units = l.max_units;
-  o->max_triangles = l.max_triangles;
-  o->max_chunks = l.max_chunks;
-  o->max_metadata_entries = uint32_t(l.max_metadata_entries);
-  o->max_proxy_vertices = l.max_proxy_vertices;
-  o->max_proxy_triangles = l.max_proxy_triangles;
+  const slf::Limits defaults;
+  for_each_limit(*o, defaults, [](auto& c, const auto& cpp) { c = std::remove_reference_t<decltype(c)>(cpp); });
 }
 
 slf_error slf_open(const char* path, const slf_open_options* options, slf_field** out) {
@@ -150,15 +162,7 @@ slf_error slf_open(const char* path, const slf_open_options* options, slf_field*
     opts.mode = o.mode == SLF_OPEN_PREAD ? slf::OpenMode::kPread : slf::OpenMode::kMmap;
     opts.verify_checksums = o.verify_checksums != 0;
     opts.eager = o.eager != 0;
-    opts.limits.max_memory_bytes = o.max_memory_bytes;
-    opts.limits.max_chunk_bytes = o.max_chunk_bytes;
-    opts.limits.max_vertices = o.max_vertices;
-    opts.limits.max_units = o.max_units;
-    opts.limits.max_triangles = o.max_triangles;
-    opts.limits.max_chunks = o.max_chunks;
-    opts.limits.max_metadata_entries = o.max_metadata_entries;
-    opts.limits.max_proxy_vertices = o.max_proxy_vertices;
-    opts.limits.max_proxy_triangles = o.max_proxy_triangles;
+    for_each_limit(o, opts.limits, [](const auto& c, auto& cpp) { cpp = c; });
     auto f = slf::Field::Open(path, opts);
     if (!f.ok()) return fail(f.status());
     *out = new slf_field{std::move(*f)};

@@ -367,9 +367,7 @@ Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
     LazyChunk mc;
     mc.entry = meta;
     SLF_RETURN_IF_ERROR(load_chunk(mc));
-    MetadataLimits ml;
-    ml.max_entries = opts.limits.max_metadata_entries;
-    auto m = parse_metadata({mc.data, size_t(meta->raw_length)}, ml);
+    auto m = parse_metadata({mc.data, size_t(meta->raw_length)}, opts.limits);
     if (!m.ok()) return m.status().with_context(quoted_path());
     metadata = std::move(*m);
     release(mc);
@@ -541,10 +539,7 @@ Status Field::Impl::load_mesh() {
       if (pmsh.entry->raw_length < kMeshHeaderSize)
         return FormatError(where() + "'PMSH' is shorter than its 24-byte head");
       SLF_RETURN_IF_ERROR(load_chunk(pmsh));
-      MeshChunkLimits ml;
-      ml.max_vertices = options.limits.max_vertices;
-      ml.max_triangles = options.limits.max_triangles;
-      auto m = decode_mesh_chunk({pmsh.data, size_t(pmsh.entry->raw_length)}, desc.vertex_count, ml);
+      auto m = decode_mesh_chunk({pmsh.data, size_t(pmsh.entry->raw_length)}, desc.vertex_count, options.limits);
       if (!m.ok()) return m.status().with_context(quoted_path());
       SLF_RETURN_IF_ERROR(check_mesh_shape(*m));
       mesh = std::move(*m);
@@ -616,10 +611,7 @@ Status Field::Impl::load_proxy() {
 
 Status Field::Impl::decode_proxy() {
   const std::span<const uint8_t> bytes(prxy.data, size_t(prxy.entry->raw_length));
-  MeshChunkLimits ml;
-  ml.max_proxy_vertices = options.limits.max_proxy_vertices;
-  ml.max_proxy_triangles = options.limits.max_proxy_triangles;
-  auto counts = parse_proxy_head(bytes, ml);
+  auto counts = parse_proxy_head(bytes, options.limits);
   if (!counts.ok()) return counts.status().with_context(quoted_path());
   // The decoded mesh stays for the field's life, unlike the chunk's bytes: it is reserved
   // before decoding, from counts the limits have bounded (but not so far that 24 V + 12 T
@@ -631,7 +623,7 @@ Status Field::Impl::decode_proxy() {
     return LimitExceeded(where() + "'prxy': " + std::to_string(counts->vertices) + " vertices and " +
                          std::to_string(counts->triangles) + " triangles need more than 2^64 bytes");
   SLF_RETURN_IF_ERROR(reserve_memory(*decoded, "the depth proxy (decoded)"));
-  auto p = decode_proxy_chunk(bytes, ml);
+  auto p = decode_proxy_chunk(bytes, options.limits);
   if (!p.ok()) {
     memory.fetch_sub(*decoded);
     return p.status().with_context(quoted_path());

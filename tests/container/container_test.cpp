@@ -101,8 +101,8 @@ TEST(Metadata, RoundTripAndRules) {
   dup[16 + 8 + 2] = 'a';
   EXPECT_EQ(parse_metadata(dup, {}).status().code(), ErrorCode::kFormatError);
 
-  MetadataLimits few;
-  few.max_entries = 2;
+  Limits few;
+  few.max_metadata_entries = 2;
   EXPECT_EQ(parse_metadata(bytes, few).status().code(), ErrorCode::kLimitExceeded);
   auto huge = bytes;
   huge[0] = 0xFF;
@@ -141,7 +141,7 @@ TEST(MeshChunk, RawAndDracoDecodeIdentically) {
   EXPECT_EQ(a->triangles, b->triangles);
   for (size_t i = 0; i < a->vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(a->vertices[i][k], double(float(sphere->vertices[i][k])));
-  MeshChunkLimits tight;
+  Limits tight;
   tight.max_vertices = 10;
   EXPECT_EQ(decode_mesh_chunk(*raw, sphere->vertices.size(), tight).status().code(), ErrorCode::kLimitExceeded);
   EXPECT_EQ(decode_mesh_chunk(*raw, sphere->vertices.size() + 1, {}).status().code(), ErrorCode::kFormatError);
@@ -217,7 +217,7 @@ TEST(ProxyChunk, DecoderRefusesDamagedHeadsAndPayloads) {
   const TriangleMesh proxy = testing::test_proxy({0, 0, 0}, 1.0);
   const std::vector<uint8_t> good = *encode_proxy_chunk(proxy, ProxyOrigin::kVisualHull, MeshEncoding::kRaw);
   const uint64_t v = proxy.vertices.size();
-  const auto code_of = [](const std::vector<uint8_t>& b, const MeshChunkLimits& l = {}) {
+  const auto code_of = [](const std::vector<uint8_t>& b, const Limits& l = {}) {
     return decode_proxy_chunk(b, l).status().code();
   };
   const auto patched = [&](size_t at, uint8_t value) {
@@ -245,7 +245,7 @@ TEST(ProxyChunk, DecoderRefusesDamagedHeadsAndPayloads) {
   auto index = good;
   store_u32le(&index[24 + 12 * v + 4], uint32_t(v));
   EXPECT_EQ(code_of(index), ErrorCode::kFormatError);
-  MeshChunkLimits few;
+  Limits few;
   few.max_proxy_vertices = v - 1;
   EXPECT_EQ(code_of(good, few), ErrorCode::kLimitExceeded);
   EXPECT_EQ(parse_proxy_head(good, few).status().code(), ErrorCode::kLimitExceeded);
@@ -253,7 +253,7 @@ TEST(ProxyChunk, DecoderRefusesDamagedHeadsAndPayloads) {
   few.max_proxy_triangles = proxy.triangles.size() - 1;
   EXPECT_EQ(code_of(good, few), ErrorCode::kLimitExceeded);
   // Limits the caller lifted entirely: 12 (V + T) overflows and is refused, not wrapped.
-  MeshChunkLimits none;
+  Limits none;
   none.max_proxy_vertices = none.max_proxy_triangles = ~uint64_t(0);
   auto huge = good;
   store_u64le(&huge[8], ~uint64_t(0) / 6);

@@ -17,13 +17,10 @@ void expect_readable(const uint8_t* data, size_t size, const slf::validator::Lim
   const std::string& path = slf::fuzz::scratch_path(".slf");
   if (!slf::fuzz::write_scratch(path, data, size)) return;
   slf::OpenOptions options;
-  options.limits.max_memory_bytes = 4 * limits.max_decoded_bytes;
-  options.limits.max_chunk_bytes = limits.max_chunk_bytes;
-  options.limits.max_vertices = limits.max_vertices;
-  options.limits.max_units = limits.max_units;
-  options.limits.max_triangles = limits.max_triangles;
-  options.limits.max_proxy_vertices = limits.max_proxy_vertices;
-  options.limits.max_proxy_triangles = limits.max_proxy_triangles;
+  options.limits = static_cast<const slf::Limits&>(limits);
+  // The reader counts more against it than the validator does (unit and frame flags, stored
+  // bytes it reads, cursors).
+  options.limits.max_memory_bytes = 4 * limits.max_memory_bytes;
   auto field = slf::Field::Open(path, options);
   if (!field.ok()) std::fprintf(stderr, "reader: %s\n", field.status().to_string().c_str());
   SLF_FUZZ_CHECK(field.ok());
@@ -43,7 +40,7 @@ void expect_readable(const uint8_t* data, size_t size, const slf::validator::Lim
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   slf::validator::Limits limits;
   limits.max_chunk_bytes = 64 << 20;
-  limits.max_decoded_bytes = 128 << 20;
+  limits.max_memory_bytes = 128 << 20;
   limits.max_vertices = 1 << 16;
   limits.max_units = 1 << 16;
   limits.max_triangles = 1 << 17;

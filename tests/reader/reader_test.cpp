@@ -1172,6 +1172,47 @@ TEST(ReaderDepthCorrection, TheFilesProxyIsIntersectedAndUsedThroughTheCApi) {
 }
 
 // The batched C calls give what the single calls give, item by item, and name the item at fault.
+// Each limit reaches the reader through slf_open_options (c_api.cpp converts them in one
+// place): the C defaults are slf::Limits', and a limit of 0 refuses the file in C with the
+// message the C++ call gives.
+TEST(ReaderCApi, EveryLimitPassesThroughTheOpenOptions) {
+  const std::string path = proxy_file();
+  auto probe = open_ok(path);
+  ASSERT_TRUE(probe);
+  ASSERT_FALSE(probe->metadata().empty());
+  ASSERT_TRUE(probe->proxy().ok() && *probe->proxy());
+  struct Limit {
+    const char* name;
+    void (*zero)(slf_open_options&, Limits&);
+  };
+#define SLF_LIMIT(f)                                                      \
+  Limit{#f, [](slf_open_options& c, Limits& l) {                          \
+          EXPECT_EQ(uint64_t(c.f), uint64_t(l.f)) << "default of " << #f; \
+          c.f = 0;                                                        \
+          l.f = 0;                                                        \
+        }}
+  const Limit limits[] = {SLF_LIMIT(max_memory_bytes), SLF_LIMIT(max_chunk_bytes),   SLF_LIMIT(max_vertices),
+                          SLF_LIMIT(max_units),        SLF_LIMIT(max_triangles),     SLF_LIMIT(max_chunks),
+                          SLF_LIMIT(max_metadata_entries), SLF_LIMIT(max_proxy_vertices),
+                          SLF_LIMIT(max_proxy_triangles)};
+#undef SLF_LIMIT
+  EXPECT_EQ(std::size(limits) * sizeof(uint64_t), sizeof(Limits)) << "a limit is missing here";
+  for (const Limit& limit : limits) {
+    slf_open_options c;
+    slf_open_options_init(&c);
+    c.eager = 1;
+    OpenOptions cpp;
+    cpp.eager = true;
+    limit.zero(c, cpp.limits);
+    const Status want = Field::Open(path, cpp).status();
+    EXPECT_EQ(want.code(), ErrorCode::kLimitExceeded) << limit.name << ": " << want.to_string();
+    slf_field* field = nullptr;
+    EXPECT_EQ(slf_open(path.c_str(), &c, &field), SLF_ERROR_LIMIT_EXCEEDED) << limit.name;
+    EXPECT_EQ(slf_last_error_message(), want.to_string()) << limit.name;
+    slf_close(field);
+  }
+}
+
 TEST(ReaderCApi, BatchedCallsEqualTheSingleCalls) {
   const std::string path = proxy_file();
   auto f = open_ok(path);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "format/core/bytes.h"
 #include "format/core/file_io.h"
@@ -175,6 +176,29 @@ TEST(ValidatorReport, RepeatedIssuesAreCappedAndCounted) {
   const Report r = validator::validate_bytes(corpus::build(f), limits);
   EXPECT_EQ(std::count_if(r.issues.begin(), r.issues.end(), [](const auto& i) { return i.code == 4002; }), 1);
   EXPECT_EQ(r.suppressed, idx.size() / 16 - 1);
+}
+
+// One slf::Limits value bounds the reader and the validator alike (format/core/limits.h):
+// validator::Limits is the reader's struct plus how checking runs.
+TEST(ValidatorLimits, TheReadersLimitsBindTheValidator) {
+  static_assert(std::is_base_of_v<slf::Limits, validator::Limits>);
+  corpus::BaseOptions zstd;
+  zstd.zstd_units = true;
+  auto file = corpus::make_base_file(zstd);
+  ASSERT_TRUE(file.ok()) << file.status().to_string();
+  ASSERT_TRUE(validator::validate_bytes(*file).valid());
+  slf::Limits reader;
+  reader.max_vertices = 5;  // the file has 6
+  EXPECT_TRUE(validator::validate_bytes(*file, validator::Limits{reader}).has_code(validator::code::kFieldLimit));
+  reader = {};
+  reader.max_triangles = 7;  // and 8
+  EXPECT_TRUE(validator::validate_bytes(*file, validator::Limits{reader}).has_code(validator::code::kMeshLimit));
+  // max_memory_bytes bounds the decoded chunk bytes the validator holds (UDAT here).
+  reader = {};
+  reader.max_memory_bytes = 64;
+  EXPECT_TRUE(validator::validate_bytes(*file, validator::Limits{reader}).has_code(validator::code::kChunkLimit));
+  validator::Limits checking{reader};
+  EXPECT_EQ(checking.max_issues_per_code, validator::Limits{}.max_issues_per_code);
 }
 
 TEST(ValidatorFile, MissingFileIsAnIoError) {
