@@ -222,7 +222,9 @@ slf_error slf_cursor_create(const slf_field* field, slf_cursor** out) {
   if (!field || !out) return fail(SLF_ERROR_INVALID_ARGUMENT, "slf_cursor_create: NULL argument");
   *out = nullptr;
   return guarded([&] {
-    *out = new slf_cursor{field, slf::LookupCursor(*field->field)};
+    slf::LookupCursor cursor(*field->field);
+    if (!cursor.status().ok()) return fail(cursor.status().with_context("slf_cursor_create"));
+    *out = new slf_cursor{field, std::move(cursor)};
     return SLF_OK;
   });
 }

@@ -66,7 +66,10 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
   std::unique_ptr<std::once_flag[]> frame_once;
   std::vector<Status> frame_status;
   bool mesh_omitted = false;  // required feature bit 1: the mesh is regenerated, not read
-  std::atomic<uint64_t> memory{0};
+  // Bytes held against max_memory_bytes. Shared with the cursors, whose bytes count too and
+  // which give them back when they go, even after the field.
+  std::shared_ptr<std::atomic<uint64_t>> memory_count = std::make_shared<std::atomic<uint64_t>>(0);
+  std::atomic<uint64_t>& memory = *memory_count;
   std::unique_ptr<std::atomic<uint8_t>[]> unit_state;
   std::once_flag bulk_once;
   Status bulk_status;
@@ -89,12 +92,19 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
     const Limits& l = options.limits;
     if (n > l.max_chunk_bytes)
       return LimitExceeded(where() + what + " needs " + std::to_string(n) +
-                           " bytes, over the chunk limit of " + std::to_string(l.max_chunk_bytes));
+                           " bytes, over the chunk limit of " + std::to_string(l.max_chunk_bytes) +
+                           " (max_chunk_bytes)");
+    return reserve_total(n, what);
+  }
+  // Against max_memory_bytes only: what is not one chunk's content (a cursor).
+  Status reserve_total(uint64_t n, const std::string& what) {
+    const Limits& l = options.limits;
     const uint64_t before = memory.fetch_add(n);
     if (before + n > l.max_memory_bytes || before + n < before) {
       memory.fetch_sub(n);
       return LimitExceeded(where() + what + " needs " + std::to_string(n) +
-                           " more bytes, over the memory limit of " + std::to_string(l.max_memory_bytes));
+                           " more bytes, over the memory limit of " + std::to_string(l.max_memory_bytes) +
+                           " (max_memory_bytes; " + std::to_string(before) + " in use)");
     }
     return Status::Ok();
   }
@@ -242,6 +252,12 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
       p.nearest = sphere->locate_unchecked(omega);
     return p;
   }
+  // Ok for no cursor, or one of this field's that has its paths.
+  Status usable(const LookupCursor* cursor) const {
+    if (!cursor) return Status::Ok();
+    if (cursor->owner_ != this) return InvalidArgument("cursor belongs to another field");
+    return cursor->status();
+  }
   Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe, Rgba& out);
   // The samples of hit's vertices k with weight[k] > 0, vertex k at probes[k], blended with
   // those weights (straight alpha: colour weighted by alpha too). The weights need not sum
@@ -255,16 +271,35 @@ Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Field::~Field() = default;
 
 struct LookupCursor::Paths {
-  std::vector<PathCursor> at;  // one per vertex
+  std::vector<PathCursor> at;  // one per vertex; empty when `status` says why not
+  Status status;
+  std::shared_ptr<std::atomic<uint64_t>> memory_count;  // the field's, which `bytes` are part of
+  uint64_t bytes = 0;
+  ~Paths() {
+    if (memory_count) memory_count->fetch_sub(bytes);
+  }
 };
 
+// The paths are reserved against max_memory_bytes before they are allocated (vertex_count x
+// sizeof(PathCursor), 120 bytes): at the default max_vertices one cursor would be 7.5 GiB.
 LookupCursor::LookupCursor(const Field& field)
     : owner_(field.impl_.get()), paths_(std::make_unique<Paths>()) {
-  paths_->at.resize(size_t(field.vertex_count()));
+  Field::Impl& m = *field.impl_;
+  const uint64_t vertices = field.vertex_count();
+  const std::string what = "a LookupCursor (" + std::to_string(vertices) + " vertices x " +
+                           std::to_string(sizeof(PathCursor)) + " bytes)";
+  const std::optional<uint64_t> bytes = checked_mul(vertices, sizeof(PathCursor));
+  paths_->status = bytes ? m.reserve_total(*bytes, what) : LimitExceeded(m.where() + what + " needs more than 2^64 bytes");
+  if (!paths_->status.ok()) return;
+  paths_->memory_count = m.memory_count;
+  paths_->bytes = *bytes;
+  paths_->at.resize(size_t(vertices));
 }
 LookupCursor::~LookupCursor() = default;
 LookupCursor::LookupCursor(LookupCursor&&) noexcept = default;
 LookupCursor& LookupCursor::operator=(LookupCursor&&) noexcept = default;
+
+const Status& LookupCursor::status() const { return paths_->status; }
 
 void LookupCursor::reset() {
   for (PathCursor& p : paths_->at) p.reset();
@@ -690,7 +725,7 @@ StatusOr<Rgba> Field::sample(uint64_t vertex, Cell cell, LookupCursor* cursor) c
   if (vertex >= m.desc.vertex_count) return OutOfRange("vertex " + std::to_string(vertex) + " >= " + std::to_string(m.desc.vertex_count));
   if (cell.row < 0 || cell.row >= m.sphere->height() || cell.col < 0 || cell.col >= m.sphere->width())
     return OutOfRange("cell (" + std::to_string(cell.row) + ", " + std::to_string(cell.col) + ") outside the directional sphere");
-  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.usable(cursor));
   Rgba out{};
   SLF_RETURN_IF_ERROR(m.lookup_one(vertex, Filter::kNearest, cursor, Impl::Probe{{}, cell}, out));
   return out;
@@ -703,7 +738,7 @@ Status Field::lookup_vertices(const glm::dvec3& omega, uint64_t first, std::span
   if (first > m.desc.vertex_count || out.size() > m.desc.vertex_count - first)
     return OutOfRange("vertices " + std::to_string(first) + ".." + std::to_string(first + out.size()) +
                       " outside 0.." + std::to_string(m.desc.vertex_count));
-  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.usable(cursor));
   const Impl::Probe probe = m.probe(omega, filter);
   for (size_t i = 0; i < out.size(); ++i)
     SLF_RETURN_IF_ERROR(m.lookup_one(first + i, filter, cursor, probe, out[i]));
@@ -715,7 +750,7 @@ Status Field::lookup_pairs(std::span<const uint64_t> vertices, std::span<const g
   Impl& m = *impl_;
   if (vertices.size() != omegas.size() || vertices.size() != out.size())
     return InvalidArgument("lookup_pairs: vertices, directions and output differ in length");
-  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.usable(cursor));
   for (size_t i = 0; i < vertices.size(); ++i) {
     if (vertices[i] >= m.desc.vertex_count)
       return OutOfRange("vertex " + std::to_string(vertices[i]) + " >= " + std::to_string(m.desc.vertex_count));
@@ -756,7 +791,7 @@ StatusOr<Rgba> Field::ray(const glm::dvec3& p, const glm::dvec3& omega, Filter f
   const glm::dvec3 q = p - m.desc.centre;
   if (!is_direction(q))
     return InvalidArgument("ray: the point is the sphere's centre or not finite");
-  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.usable(cursor));
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
   const Impl::Probe probe = m.probe(omega, filter);
@@ -775,7 +810,7 @@ StatusOr<Rgba> Field::ray_through(const glm::dvec3& p, const glm::dvec3& omega, 
     return InvalidArgument("ray_through: the point is the sphere's centre or not finite");
   if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z))
     return InvalidArgument("ray_through: the surface point is not finite");
-  if (cursor && cursor->owner_ != impl_.get()) return InvalidArgument("cursor belongs to another field");
+  SLF_RETURN_IF_ERROR(m.usable(cursor));
   SLF_RETURN_IF_ERROR(m.build_locator());
   const detail::TriangleHit hit = m.locator->locate(q);
   const glm::dvec3 w = glm::normalize(omega);

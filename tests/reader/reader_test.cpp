@@ -13,6 +13,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "format/codec/unit_codec.h"  // PathCursor, for a cursor's size
 #include "format/container/chunks.h"
 #include "format/core/bytes.h"
 #include "format/core/crc32c.h"
@@ -609,6 +610,79 @@ TEST(Reader, DeclaredSizesOfTwoToTheFortyAllocateNothing) {
   OpenOptions few;
   few.limits.max_vertices = 5;
   EXPECT_EQ(Field::Open(plain, few).status().code(), ErrorCode::kLimitExceeded);
+}
+
+// A cursor's paths (vertex_count x sizeof(PathCursor)) count against max_memory_bytes from
+// construction to destruction; one that does not fit fails cleanly, in C++ and in C.
+TEST(ReaderLimits, CursorsCountAgainstTheMemoryLimit) {
+  const std::string path = small_file();
+  auto f = open_ok(path);
+  ASSERT_TRUE(f);
+  const uint64_t cursor_bytes = f->vertex_count() * sizeof(PathCursor);
+  const uint64_t at_open = f->memory_in_use();
+  const glm::dvec3 down(0, 0, -1);
+  {
+    LookupCursor a(*f);
+    EXPECT_TRUE(a.status().ok()) << a.status().to_string();
+    EXPECT_EQ(f->memory_in_use(), at_open + cursor_bytes);
+    LookupCursor b(*f);
+    EXPECT_EQ(f->memory_in_use(), at_open + 2 * cursor_bytes);
+    LookupCursor moved(std::move(a));
+    EXPECT_EQ(f->memory_in_use(), at_open + 2 * cursor_bytes) << "a move neither adds nor frees";
+    b = std::move(moved);  // b's own paths go
+    EXPECT_EQ(f->memory_in_use(), at_open + cursor_bytes);
+    EXPECT_TRUE(f->lookup(0, down, Filter::kNearest, &b).ok());
+  }
+  EXPECT_EQ(f->memory_in_use(), at_open) << "destroyed cursors give their bytes back";
+  // The first lookup's UDAT, CTAB and flags are in use too; then room for one cursor only.
+  ASSERT_TRUE(f->lookup(0, down).ok());
+  OpenOptions tight;
+  tight.limits.max_memory_bytes = f->memory_in_use() + cursor_bytes;
+  auto g = open_ok(path, tight);
+  ASSERT_TRUE(g);
+  ASSERT_TRUE(g->lookup(0, down).ok());
+  const Rgba want = *g->lookup(0, down);
+  LookupCursor fits(*g);
+  ASSERT_TRUE(fits.status().ok()) << fits.status().to_string();
+  EXPECT_EQ(*g->lookup(0, down, Filter::kNearest, &fits), want);
+  LookupCursor over(*g);
+  EXPECT_EQ(over.status().code(), ErrorCode::kLimitExceeded);
+  const std::string message = over.status().to_string();
+  EXPECT_NE(message.find("LookupCursor"), std::string::npos) << message;
+  EXPECT_NE(message.find("max_memory_bytes"), std::string::npos) << message;
+  EXPECT_NE(message.find(std::to_string(cursor_bytes) + " more bytes"), std::string::npos) << message;
+  EXPECT_NE(message.find(std::to_string(tight.limits.max_memory_bytes)), std::string::npos) << message;
+  // Every lookup given the cursor that did not fit says so; without it they still work.
+  EXPECT_EQ(g->lookup(0, down, Filter::kNearest, &over).status().code(), ErrorCode::kLimitExceeded);
+  EXPECT_EQ(g->ray(g->description().centre + glm::dvec3(0, 0, 2 * g->description().radius), down,
+                   Filter::kInterpolated, &over).status().code(),
+            ErrorCode::kLimitExceeded);
+  std::vector<Rgba> row(size_t(g->vertex_count()));
+  EXPECT_EQ(g->lookup_vertices(down, 0, row, Filter::kNearest, &over).code(), ErrorCode::kLimitExceeded);
+  EXPECT_EQ(g->sample(0, Cell{0, 0}, &over).status().code(), ErrorCode::kLimitExceeded);
+  over.reset();  // harmless without paths
+  EXPECT_EQ(*g->lookup(0, down), want);
+  // A cursor may outlive its field; its bytes go back to a count nothing reads any more.
+  LookupCursor last(*f);
+  f.reset();
+
+  // C: slf_cursor_create refuses, leaving *out NULL.
+  slf_open_options options;
+  slf_open_options_init(&options);
+  options.max_memory_bytes = at_open + cursor_bytes - 1;
+  slf_field* field = nullptr;
+  ASSERT_EQ(slf_open(path.c_str(), &options, &field), SLF_OK) << slf_last_error_message();
+  slf_cursor* cursor = reinterpret_cast<slf_cursor*>(&options);
+  EXPECT_EQ(slf_cursor_create(field, &cursor), SLF_ERROR_LIMIT_EXCEEDED);
+  EXPECT_EQ(cursor, nullptr);
+  EXPECT_NE(std::string(slf_last_error_message()).find("max_memory_bytes"), std::string::npos)
+      << slf_last_error_message();
+  slf_close(field);
+  options.max_memory_bytes = at_open + cursor_bytes;
+  ASSERT_EQ(slf_open(path.c_str(), &options, &field), SLF_OK) << slf_last_error_message();
+  ASSERT_EQ(slf_cursor_create(field, &cursor), SLF_OK) << slf_last_error_message();
+  slf_cursor_destroy(cursor);
+  slf_close(field);
 }
 
 TEST(Reader, LyingZstdFrameIsRejected) {

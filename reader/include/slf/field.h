@@ -96,12 +96,17 @@ inline constexpr double kOcclusionTolerance = 1e-3;
 
 // Incremental-decoding state for every directional sphere of one field (one path cache per
 // sphere, as the paper keeps one stack per sphere). Not shared between threads; movable.
+// Its bytes (vertex_count() x 120) count against the field's Limits::max_memory_bytes from
+// construction until it is destroyed, and so show in memory_in_use(). A cursor that does not
+// fit is kLimitExceeded in status(), and every lookup given it returns that error.
 class SLF_API LookupCursor {
  public:
   explicit LookupCursor(const Field& field);
   ~LookupCursor();
   LookupCursor(LookupCursor&&) noexcept;
   LookupCursor& operator=(LookupCursor&&) noexcept;
+  // Ok, or why the cursor holds no paths (over max_memory_bytes).
+  const Status& status() const;
   void reset();
   DecodeStats stats;
 
@@ -188,7 +193,8 @@ class SLF_API Field {
 
   // Loads and checks everything not checked yet (CRCs, every unit, tables, mesh, proxy).
   Status verify_all() const;
-  // Bytes the reader currently holds for decoded or read chunks.
+  // Bytes the reader currently holds against Limits::max_memory_bytes: decoded or read
+  // chunks, the decoded proxy, per-unit and per-frame flags, and the live cursors.
   uint64_t memory_in_use() const;
 
  private:
