@@ -87,6 +87,11 @@ class LightSlab {
       default: return f32_[i];
     }
   }
+  // The samples in index order (the array of `storage()`; the others are empty), for loops
+  // that hoist sample()'s index arithmetic out of their inner loop.
+  const uint8_t* u8_data() const { return u8_.data(); }
+  const uint16_t* u16_data() const { return u16_.data(); }
+  const float* f32_data() const { return f32_.data(); }
   // Stores values (clamped to [0, 1] for integer storage; NaN stored as 0).
   void set_sample(int u, int v, int s, int t, const float* channels);
 

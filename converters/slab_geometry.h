@@ -31,6 +31,10 @@ class SlabPlaneMap {
   // Texture coordinates of a point on the plane (finite) or of a direction (at infinity).
   // False where the point lies beyond the map's horizon or the result is not finite.
   bool coordinates(const glm::dvec3& point_or_direction, double* a, double* b) const;
+  // coordinates() that also rejects where either one lies outside [-tolerance, 1 + tolerance]
+  // (tolerance in [0, 0.5)) and clamps them to [0, 1], bit for bit as coordinates() and
+  // those tests, but rejects most points outside before dividing.
+  bool coordinates_within(const glm::dvec3& point_or_direction, double tolerance, double* a, double* b) const;
   // Finite: unit plane normal and a point on the plane. At infinity: the unit direction of
   // the quad's centre (normal) and the origin.
   const glm::dvec3& normal() const { return normal_; }
@@ -40,6 +44,9 @@ class SlabPlaneMap {
   const std::array<glm::dvec3, 4>& corners() const { return corners_; }
 
  private:
+  // Homogeneous texture coordinates of a point (finite) or a direction (at infinity).
+  glm::dvec3 texture_h(const glm::dvec3& point_or_direction) const;
+
   bool at_infinity_ = false;
   glm::dvec3 normal_{0.0}, anchor_{0.0}, axis_a_{0.0}, axis_b_{0.0};
   glm::dmat3 tex_to_plane_{1.0}, plane_to_tex_{1.0};
@@ -87,6 +94,19 @@ class SlabGeometry {
   // [0, 1] so that rays through corners count. Never produces NaN; rays parallel to a
   // plane are not seen.
   bool intersect(const Ray& ray, SlabHit* hit, double tolerance = 1e-9) const;
+
+  // intersect() split for many rays (the converter casts a whole directional sphere from
+  // each vertex): the ray parameters' numerators depend on the origin only, and the
+  // direction is normalised once for all slabs. intersect_from(o, origin_terms(o), d) with
+  // unit_ray_direction(ray.direction, &d) true and o finite is intersect(ray) bit for bit.
+  struct OriginTerms {
+    double uv = 0, st = 0;  // dot(normal, anchor - origin) of each finite quad
+  };
+  OriginTerms origin_terms(const glm::dvec3& origin) const;
+  // false where intersect() rejects the direction (zero or not finite).
+  static bool unit_ray_direction(const glm::dvec3& direction, glm::dvec3* unit);
+  bool intersect_from(const glm::dvec3& origin, const OriginTerms& terms, const glm::dvec3& unit_direction,
+                      SlabHit* hit, double tolerance = 1e-9) const;
 
  private:
   SlabPlaneMap uv_, st_;

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 namespace slf {
 
@@ -22,6 +24,17 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
 }
 
 namespace {
+RaySample covered_sample(const float acc[4], int channels, size_t slab) {
+  RaySample out;
+  out.r = acc[0];
+  out.g = acc[1];
+  out.b = acc[2];
+  out.a = channels == 4 ? acc[3] : 1.0f;
+  out.covered = true;
+  out.source = int(slab);
+  return out;
+}
+
 // Continuous index -> (lower index, weight of the upper one), clamped to the edge samples.
 inline void split(double x, int n, int* i0, double* f) {
   x = std::clamp(x, 0.0, double(n - 1));
@@ -31,7 +44,7 @@ inline void split(double x, int n, int* i0, double* f) {
 }
 }  // namespace
 
-RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
+RaySample SlabSource::fetch_reference(size_t index, const SlabHit& hit) const {
   const LightSlab& slab = pack_->slabs[index];
   const SlabGeometry& g = geometry_[index];
   const SlabDescription& d = slab.description();
@@ -59,31 +72,105 @@ RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
       for (int c = 0; c < channels; ++c) acc[c] += float(w) * slab.sample(i[0], i[1], i[2], i[3], c);
     }
   }
-  RaySample out;
-  out.r = acc[0];
-  out.g = acc[1];
-  out.b = acc[2];
-  out.a = channels == 4 ? acc[3] : 1.0f;
-  out.covered = true;
-  out.source = int(index);
-  return out;
+  return covered_sample(acc, channels, index);
 }
 
-RaySample SlabSource::sample_one(const Ray& ray) const {
+namespace {
+
+template <typename T>
+inline float texel(T v) {
+  if constexpr (std::is_same_v<T, uint8_t>) return v * (1.0f / 255.0f);
+  else if constexpr (std::is_same_v<T, uint16_t>) return v * (1.0f / 65535.0f);
+  else return v;
+}
+
+// fetch_reference's quadrilinear sum with its index arithmetic hoisted: the same weights
+// (the product in the same order, u first), corners in the same order, zero weights skipped;
+// the channel count fixed so the sums stay in registers.
+template <typename T, int CH>
+void linear_sum(const T* data, const size_t stride[4], const int i0[4], const int n[4], const double f[4],
+                float acc[4]) {
+  double wk[4][2];
+  size_t off[4][2];
+  for (int k = 0; k < 4; ++k) {
+    wk[k][0] = 1.0 - f[k];
+    wk[k][1] = f[k];
+    off[k][0] = size_t(i0[k]) * stride[k];
+    off[k][1] = size_t(std::min(i0[k] + 1, n[k] - 1)) * stride[k];
+  }
+  float a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  for (int b3 = 0; b3 < 2; ++b3) {
+    for (int b2 = 0; b2 < 2; ++b2) {
+      for (int b1 = 0; b1 < 2; ++b1) {
+        for (int b0 = 0; b0 < 2; ++b0) {
+          double w = wk[0][b0];
+          w *= wk[1][b1];
+          w *= wk[2][b2];
+          w *= wk[3][b3];
+          if (w == 0) continue;
+          const T* p = data + (off[0][b0] + off[1][b1] + off[2][b2] + off[3][b3]);
+          const float fw = float(w);
+          a0 += fw * texel(p[0]);
+          if constexpr (CH > 1) a1 += fw * texel(p[1]);
+          if constexpr (CH > 2) a2 += fw * texel(p[2]);
+          if constexpr (CH > 3) a3 += fw * texel(p[3]);
+        }
+      }
+    }
+  }
+  acc[0] = a0;
+  acc[1] = a1;
+  acc[2] = a2;
+  acc[3] = a3;
+}
+
+template <typename T>
+void nearest_sample(const T* data, const size_t stride[4], const double x[4], const int n[4], int channels,
+                    float acc[4]) {
+  size_t at = 0;
+  for (int k = 0; k < 4; ++k) at += size_t(std::lround(std::clamp(x[k], 0.0, double(n[k] - 1)))) * stride[k];
+  for (int c = 0; c < channels; ++c) acc[c] = texel(data[at + size_t(c)]);
+}
+
+template <typename T>
+void fetch_texels(const T* data, SlabFilter filter, const double x[4], const int n[4], int channels, float acc[4]) {
+  // LightSlab's index order: u, v, t, s, channel.
+  const size_t stride[4] = {size_t(n[1]) * size_t(n[3]) * size_t(n[2]) * size_t(channels),
+                            size_t(n[3]) * size_t(n[2]) * size_t(channels), size_t(channels),
+                            size_t(n[2]) * size_t(channels)};
+  if (filter == SlabFilter::kNearest) {
+    nearest_sample(data, stride, x, n, channels, acc);
+    return;
+  }
+  int i0[4];
+  double f[4];
+  for (int k = 0; k < 4; ++k) split(x[k], n[k], &i0[k], &f[k]);
+  switch (channels) {
+    case 1: linear_sum<T, 1>(data, stride, i0, n, f, acc); break;
+    case 2: linear_sum<T, 2>(data, stride, i0, n, f, acc); break;
+    case 3: linear_sum<T, 3>(data, stride, i0, n, f, acc); break;
+    default: linear_sum<T, 4>(data, stride, i0, n, f, acc); break;
+  }
+}
+
+// The slab choice and blending of sample_reference and sample_from: hit(i, &h) intersects
+// slab i, fetch(i, h) reads it.
+template <typename Hit, typename Fetch>
+RaySample blend_slabs(size_t slabs, SlabBlend blend, Hit&& hit_of, Fetch&& fetch) {
   int best = -1;
   double best_alignment = -std::numeric_limits<double>::infinity();
   SlabHit best_hit;
   double wsum = 0;
   float acc[4] = {0, 0, 0, 0};
-  for (size_t i = 0; i < geometry_.size(); ++i) {
+  for (size_t i = 0; i < slabs; ++i) {
     SlabHit hit;
-    if (!geometry_[i].intersect(ray, &hit, options_.tolerance)) continue;
+    if (!hit_of(i, &hit)) continue;
     if (hit.alignment > best_alignment) {
       best_alignment = hit.alignment;
       best = int(i);
       best_hit = hit;
     }
-    if (options_.blend == SlabBlend::kWeighted) {
+    if (blend == SlabBlend::kWeighted) {
       double c = std::max(hit.alignment, 0.0);
       double w = c * c * c * c;
       if (w > 0) {
@@ -97,7 +184,7 @@ RaySample SlabSource::sample_one(const Ray& ray) const {
     }
   }
   if (best < 0) return RaySample{};
-  if (options_.blend == SlabBlend::kWeighted && wsum > 0) {
+  if (blend == SlabBlend::kWeighted && wsum > 0) {
     RaySample out;
     float inv = float(1.0 / wsum);
     out.r = acc[0] * inv;
@@ -111,9 +198,71 @@ RaySample SlabSource::sample_one(const Ray& ray) const {
   return fetch(size_t(best), best_hit);
 }
 
+bool finite_point(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+}  // namespace
+
+RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
+  const LightSlab& slab = pack_->slabs[index];
+  const SlabGeometry& g = geometry_[index];
+  const SlabDescription& d = slab.description();
+  const double x[4] = {g.uv_index(hit.u, d.nu), g.uv_index(hit.v, d.nv), g.st_index(hit.s, d.ns),
+                       g.st_index(hit.t, d.nt)};
+  const int n[4] = {d.nu, d.nv, d.ns, d.nt};
+  const int channels = d.channels();
+  float acc[4] = {0, 0, 0, 0};
+  switch (slab.storage()) {
+    case SampleStorage::kU8: fetch_texels(slab.u8_data(), options_.filter, x, n, channels, acc); break;
+    case SampleStorage::kU16: fetch_texels(slab.u16_data(), options_.filter, x, n, channels, acc); break;
+    default: fetch_texels(slab.f32_data(), options_.filter, x, n, channels, acc); break;
+  }
+  return covered_sample(acc, channels, index);
+}
+
+RaySample SlabSource::sample_reference(const Ray& ray) const {
+  return blend_slabs(
+      geometry_.size(), options_.blend,
+      [&](size_t i, SlabHit* hit) { return geometry_[i].intersect(ray, hit, options_.tolerance); },
+      [&](size_t i, const SlabHit& hit) { return fetch_reference(i, hit); });
+}
+
+RaySample SlabSource::sample_from(const glm::dvec3& origin, const SlabGeometry::OriginTerms* terms,
+                                  const glm::dvec3& d) const {
+  return blend_slabs(
+      geometry_.size(), options_.blend,
+      [&](size_t i, SlabHit* hit) {
+        const SlabGeometry& g = geometry_[i];
+        return g.intersect_from(origin, terms ? terms[i] : g.origin_terms(origin), d, hit, options_.tolerance);
+      },
+      [&](size_t i, const SlabHit& hit) { return fetch(i, hit); });
+}
+
+RaySample SlabSource::sample_one(const Ray& ray) const {
+  glm::dvec3 d;
+  if (!finite_point(ray.origin) || !SlabGeometry::unit_ray_direction(ray.direction, &d)) return RaySample{};
+  return sample_from(ray.origin, nullptr, d);
+}
+
 void SlabSource::sample(std::span<const Ray> rays, std::span<RaySample> out) const {
-  size_t n = std::min(rays.size(), out.size());
-  for (size_t i = 0; i < n; ++i) out[i] = sample_one(rays[i]);
+  const size_t n = std::min(rays.size(), out.size());
+  std::vector<SlabGeometry::OriginTerms> terms(geometry_.size());
+  glm::dvec3 origin(0.0);
+  bool have_terms = false;
+  for (size_t i = 0; i < n; ++i) {
+    const Ray& r = rays[i];
+    glm::dvec3 d;
+    if (!finite_point(r.origin) || !SlabGeometry::unit_ray_direction(r.direction, &d)) {
+      out[i] = RaySample{};
+      continue;
+    }
+    // Bitwise: an origin of -0.0 must not reuse the terms of +0.0.
+    if (!have_terms || std::memcmp(&origin, &r.origin, sizeof origin) != 0) {
+      origin = r.origin;
+      for (size_t s = 0; s < geometry_.size(); ++s) terms[s] = geometry_[s].origin_terms(origin);
+      have_terms = true;
+    }
+    out[i] = sample_from(origin, terms.data(), d);
+  }
 }
 
 std::vector<std::string> SlabSource::part_names() const {

@@ -35,8 +35,13 @@ class SlabSource final : public RadianceSource {
   static StatusOr<std::unique_ptr<SlabSource>> Create(std::shared_ptr<const LightPack> pack,
                                                       const SlabSourceOptions& options = {});
 
+  // Runs of rays from one origin (as the converter casts them) share the per-origin terms.
   void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
   RaySample sample_one(const Ray& ray) const;
+  // The straightforward path (SlabGeometry::intersect per slab, LightSlab::sample per
+  // texel): the same samples as sample() and sample_one() bit for bit, kept as the
+  // reference for tests and for bench_convert's baseline.
+  RaySample sample_reference(const Ray& ray) const;
   // "slab <id> (<basename>)" per slab, in pack order (RaySample::source indexes them).
   std::vector<std::string> part_names() const override;
   // The box of the finite st-quad corners (the object sits near the st planes in every
@@ -48,7 +53,11 @@ class SlabSource final : public RadianceSource {
 
  private:
   SlabSource() = default;
+  // terms: the slabs' SlabGeometry::origin_terms(origin), or null to compute them.
+  RaySample sample_from(const glm::dvec3& origin, const SlabGeometry::OriginTerms* terms,
+                        const glm::dvec3& unit_direction) const;
   RaySample fetch(size_t slab, const SlabHit& hit) const;
+  RaySample fetch_reference(size_t slab, const SlabHit& hit) const;
 
   std::shared_ptr<const LightPack> pack_;
   std::vector<SlabGeometry> geometry_;

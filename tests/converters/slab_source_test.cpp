@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -185,6 +187,77 @@ TEST(SlabSource, OrthographicSlabSeesThePlane) {
     ASSERT_TRUE(s.covered);
     EXPECT_NEAR(s.r, texture(target).r, 1e-5);
     EXPECT_NEAR(s.g, texture(target).g, 1e-5);
+  }
+}
+
+// The same pack stored in each sample type (the fast fetch has one loop per type).
+LightPack restored(const LightPack& pack, SampleStorage storage) {
+  LightPack out;
+  for (const LightSlab& slab : pack.slabs)
+    out.slabs.push_back(testing::synthetic_slab(slab.description(), {}, storage, [](auto o, auto dir) {
+      return glm::vec4(sky(dir).r, texture(on_plane(o, dir)).g, sky(dir).b, 0.5f + 0.25f * float(dir.z));
+    }));
+  return out;
+}
+
+bool same_bits(const RaySample& a, const RaySample& b) {
+  return std::memcmp(&a.r, &b.r, 4 * sizeof(float)) == 0 && a.covered == b.covered && a.source == b.source;
+}
+
+TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
+  // Rays as the converter casts them (runs from one origin, unit directions) and odd ones
+  // (non-unit, zero, non-finite, -0.0 origins), through cubes and planes at infinity, every
+  // storage, filter and blend: sample() and sample_one() must give sample_reference()'s bits.
+  LightPack infinite;
+  infinite.slabs.push_back(testing::synthetic_slab(
+      desc(quad({-0.3, -0.3, 1}, {0.3, -0.3, 1}, {0.3, 0.3, 1}, {-0.3, 0.3, 1}, 0),
+           quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}), 5, 16), {}, SampleStorage::kF32,
+      [](auto o, auto dir) { return texture(on_plane(o, dir)); }));
+  infinite.slabs.push_back(testing::synthetic_slab(
+      desc(quad({-4, -4, -6}, {4, -4, -6}, {4, 4, -6}, {-4, 4, -6}),
+           quad({-1, -1, 0.5}, {1, -1, 0.5}, {1, 1, 0.5}, {-1, 1, 0.5}, 0), 4, 1, 1), {}, SampleStorage::kF32,
+      [](auto, auto dir) { return sky(dir); }));
+  std::vector<LightPack> packs;
+  for (SampleStorage storage : {SampleStorage::kU8, SampleStorage::kU16, SampleStorage::kF32}) {
+    packs.push_back(restored(cube(6, 4, 5, 12), storage));
+    packs.push_back(restored(infinite, storage));
+  }
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<Ray> rays;
+  for (int v = 0; v < 40; ++v) {
+    // Outside the cube's st faces, inside its camera planes (where the converter's sphere is).
+    glm::dvec3 origin = glm::normalize(glm::dvec3(n(rng), n(rng), n(rng))) * 2.5;
+    if (v == 1) origin = glm::dvec3(0.0, -0.0, 0.0);
+    if (v == 2) origin = glm::dvec3(-0.0, 0.0, -0.0);
+    for (int i = 0; i < 300; ++i) {
+      glm::dvec3 d = glm::dvec3(n(rng), n(rng), n(rng)) * 0.6 - origin * 0.3;
+      rays.push_back(Ray{origin, i % 7 == 0 ? d * 3.5 : glm::normalize(d)});
+    }
+    rays.push_back(Ray{origin, glm::dvec3(0.0)});
+    rays.push_back(Ray{origin, glm::dvec3(0.0, 0.0, std::numeric_limits<double>::infinity())});
+    rays.push_back(Ray{glm::dvec3(origin.x, std::numeric_limits<double>::quiet_NaN(), 0.0), glm::dvec3(0, 0, 1)});
+    rays.push_back(Ray{origin * 4.0, glm::dvec3(0, 0, -1)});
+  }
+  for (const LightPack& base : packs) {
+    for (SlabFilter filter : {SlabFilter::kLinear, SlabFilter::kNearest}) {
+      for (SlabBlend blend : {SlabBlend::kMostAligned, SlabBlend::kWeighted}) {
+        SlabSourceOptions o;
+        o.filter = filter;
+        o.blend = blend;
+        auto src = source_of(base, o);
+        std::vector<RaySample> batch(rays.size());
+        src->sample(rays, batch);
+        int covered = 0;
+        for (size_t i = 0; i < rays.size(); ++i) {
+          const RaySample ref = src->sample_reference(rays[i]);
+          covered += ref.covered;
+          ASSERT_TRUE(same_bits(batch[i], ref)) << "ray " << i;
+          ASSERT_TRUE(same_bits(src->sample_one(rays[i]), ref)) << "ray " << i;
+        }
+        EXPECT_GT(covered, int(rays.size()) / 20);  // the cube: ~1/3, planes at infinity: ~1/13
+      }
+    }
   }
 }
 
