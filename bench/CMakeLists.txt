@@ -15,3 +15,5 @@ foreach(src ${SLF_BENCHES})
 endforeach()
 # The depth benchmark builds its cube with the converter tests' synthetic slabs.
 target_sources(bench_depth PRIVATE ${PROJECT_SOURCE_DIR}/tests/converters/test_util.cpp)
+# The conversion benchmark builds its default cube the same way.
+target_sources(bench_convert PRIVATE ${PROJECT_SOURCE_DIR}/tests/converters/test_util.cpp)
