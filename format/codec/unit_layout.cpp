@@ -17,6 +17,17 @@ StatusOr<UnitLayout> UnitLayout::Create(int dir_level, int64_t vertex_count) {
   return UnitLayout(dir_level, vertex_count);
 }
 
+// A sphere is 2^(L+2) x 2^(L+1) texels, a unit 2^7 x 2^7.
+UnitLayout::UnitLayout(int level, int64_t vertices)
+    : level_(level),
+      vertices_(vertices),
+      spheres_shift_(std::max(0, 5 - level) + std::max(0, 6 - level)),
+      spheres_across_shift_(std::max(0, 5 - level)),
+      tiles_shift_(std::max(0, level - 5) + std::max(0, level - 6)),
+      tiles_across_shift_(std::max(0, level - 5)) {
+  static_assert(kUnitSize == 1 << kUnitShift);
+}
+
 int UnitLayout::spheres_across() const { return std::max(1, kUnitSize / sphere_width()); }
 int UnitLayout::spheres_down() const { return std::max(1, kUnitSize / sphere_height()); }
 int UnitLayout::spheres_per_unit() const { return spheres_across() * spheres_down(); }
@@ -27,17 +38,6 @@ int UnitLayout::units_per_sphere() const { return tiles_across() * tiles_down();
 int64_t UnitLayout::unit_count() const {
   const int64_t per = spheres_per_unit();
   return (vertices_ + per - 1) / per * units_per_sphere();
-}
-
-UnitLayout::Location UnitLayout::locate(int64_t vertex, int sphere_row, int sphere_col) const {
-  if (units_per_sphere() > 1) {
-    const int tile = (sphere_row / kUnitSize) * tiles_across() + sphere_col / kUnitSize;
-    return {vertex * units_per_sphere() + tile, sphere_row % kUnitSize, sphere_col % kUnitSize};
-  }
-  const int per = spheres_per_unit();
-  const int slot = int(vertex % per);
-  return {vertex / per, (slot / spheres_across()) * sphere_height() + sphere_row,
-          (slot % spheres_across()) * sphere_width() + sphere_col};
 }
 
 int64_t UnitLayout::first_vertex(int64_t unit) const {

@@ -42,7 +42,16 @@ class UnitLayout {
   };
   // Where texel (sphere_row, sphere_col) of `vertex`'s sphere lives. Arguments must be in
   // range (vertex < vertex_count, row < sphere_height, col < sphere_width).
-  Location locate(int64_t vertex, int sphere_row, int sphere_col) const;
+  // Inline, with shifts: it runs once per looked-up sample (every size here is a power of 2).
+  Location locate(int64_t vertex, int sphere_row, int sphere_col) const {
+    if (tiles_shift_ > 0) {
+      const int tile = ((sphere_row >> kUnitShift) << tiles_across_shift_) + (sphere_col >> kUnitShift);
+      return {(vertex << tiles_shift_) + tile, sphere_row & (kUnitSize - 1), sphere_col & (kUnitSize - 1)};
+    }
+    const int slot = int(vertex & ((int64_t(1) << spheres_shift_) - 1));
+    return {vertex >> spheres_shift_, ((slot >> spheres_across_shift_) << (level_ + 1)) + sphere_row,
+            ((slot & ((1 << spheres_across_shift_) - 1)) << (level_ + 2)) + sphere_col};
+  }
 
   // Vertices with a texel in `unit`: [first, first + count); count = 0 past the end.
   int64_t first_vertex(int64_t unit) const;
@@ -62,9 +71,12 @@ class UnitLayout {
                       const std::function<uint8_t*(int64_t vertex)>& sphere) const;
 
  private:
-  UnitLayout(int level, int64_t vertices) : level_(level), vertices_(vertices) {}
+  UnitLayout(int level, int64_t vertices);
+  static constexpr int kUnitShift = 7;  // kUnitSize = 2^7
   int level_;
   int64_t vertices_;
+  // log2 of spheres_per_unit(), spheres_across(), units_per_sphere() and tiles_across().
+  int spheres_shift_, spheres_across_shift_, tiles_shift_, tiles_across_shift_;
 };
 
 }  // namespace slf

@@ -110,7 +110,7 @@ SLF_API slf_error slf_field_description_get(const slf_field* field, slf_field_de
 SLF_API slf_error slf_field_info_get(const slf_field* field, slf_field_description* info)
     SLF_DEPRECATED("use slf_field_description_get");
 
-/* A cursor's bytes (vertex count x 120) count against max_memory_bytes until
+/* A cursor's bytes (vertex count x 152) count against max_memory_bytes until
  * slf_cursor_destroy: SLF_ERROR_LIMIT_EXCEEDED (and *out NULL) if they do not fit. */
 SLF_API slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
 SLF_API void slf_cursor_destroy(slf_cursor* cursor);

@@ -2,6 +2,7 @@
 #include "slf/advanced.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -270,30 +271,73 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
 Field::Field(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Field::~Field() = default;
 
-struct LookupCursor::Paths {
-  std::vector<PathCursor> at;  // one per vertex; empty when `status` says why not
-  Status status;
-  std::shared_ptr<std::atomic<uint64_t>> memory_count;  // the field's, which `bytes` are part of
-  uint64_t bytes = 0;
-  ~Paths() {
-    if (memory_count) memory_count->fetch_sub(bytes);
+// The samples an interpolated lookup of one vertex blended last. A turntable's next frame
+// asks mostly the same cells again (a 1-degree step stays inside a level-4 cell about five
+// frames in six), and a stencil's up to four cells share less of the Haar path with each other
+// than a nearest lookup shares with its previous frame: without this, every interpolated lookup
+// walked the path up to four times (7 x the nearest lookup's steady cost, spec/bench.md).
+struct StencilMemo {
+  static constexpr uint32_t kNoCell = UINT32_MAX;
+  std::array<uint32_t, 4> cell{kNoCell, kNoCell, kNoCell, kNoCell};  // row * width + col
+  std::array<std::array<uint8_t, 4>, 4> rgba{};
+  int find(uint32_t key) const {
+    for (int k = 0; k < 4; ++k)
+      if (cell[size_t(k)] == key) return k;
+    return -1;
   }
 };
 
-// The paths are reserved against max_memory_bytes before they are allocated (vertex_count x
-// sizeof(PathCursor), 120 bytes): at the default max_vertices one cursor would be 7.5 GiB.
+struct LookupCursor::Paths {
+  std::vector<PathCursor> at;     // one per vertex; empty when `status` says why not
+  std::vector<StencilMemo> memo;  // one per vertex; empty when `status` says why not
+  Status status;
+  std::shared_ptr<std::atomic<uint64_t>> memory_count;  // the field's, which `bytes` are part of
+  uint64_t bytes = 0;
+  // The direction lookup_vertices located last: callers that look up one direction in runs of
+  // vertices (the viewer, a frame's front vertices run by run) locate it once, which matters
+  // for the stencil (a few hundred ns, against tens for a remembered sample). Compared bit for
+  // bit: -0 and +0 can fall on different faces.
+  std::array<uint64_t, 3> probe_bits{};
+  Filter probe_filter = Filter::kNearest;
+  bool probe_valid = false;
+  Field::Impl::Probe probe;
+
+  ~Paths() {
+    if (memory_count) memory_count->fetch_sub(bytes);
+  }
+  const Field::Impl::Probe& probe_for(const Field::Impl& field, const glm::dvec3& omega, Filter filter) {
+    static_assert(sizeof(glm::dvec3) == 3 * sizeof(uint64_t));
+    std::array<uint64_t, 3> bits;
+    std::memcpy(bits.data(), &omega[0], sizeof(bits));
+    if (!probe_valid || bits != probe_bits || filter != probe_filter) {
+      probe = field.probe(omega, filter);
+      probe_bits = bits;
+      probe_filter = filter;
+      probe_valid = true;
+    }
+    return probe;
+  }
+};
+
+// A path and a stencil memo per vertex, 152 bytes.
+constexpr uint64_t kCursorBytesPerVertex = sizeof(PathCursor) + sizeof(StencilMemo);
+static_assert(kCursorBytesPerVertex == 152, "spec/slf.md section 14 and the headers say 152");
+
+// The cursor's state is reserved against max_memory_bytes before it is allocated (vertex_count
+// x 152 bytes): at the default max_vertices one cursor would be 9.5 GiB.
 LookupCursor::LookupCursor(const Field& field)
     : owner_(field.impl_.get()), paths_(std::make_unique<Paths>()) {
   Field::Impl& m = *field.impl_;
   const uint64_t vertices = field.vertex_count();
   const std::string what = "a LookupCursor (" + std::to_string(vertices) + " vertices x " +
-                           std::to_string(sizeof(PathCursor)) + " bytes)";
-  const std::optional<uint64_t> bytes = checked_mul(vertices, sizeof(PathCursor));
+                           std::to_string(kCursorBytesPerVertex) + " bytes)";
+  const std::optional<uint64_t> bytes = checked_mul(vertices, kCursorBytesPerVertex);
   paths_->status = bytes ? m.reserve_total(*bytes, what) : LimitExceeded(m.where() + what + " needs more than 2^64 bytes");
   if (!paths_->status.ok()) return;
   paths_->memory_count = m.memory_count;
   paths_->bytes = *bytes;
   paths_->at.resize(size_t(vertices));
+  paths_->memo.resize(size_t(vertices));
 }
 LookupCursor::~LookupCursor() = default;
 LookupCursor::LookupCursor(LookupCursor&&) noexcept = default;
@@ -303,6 +347,8 @@ const Status& LookupCursor::status() const { return paths_->status; }
 
 void LookupCursor::reset() {
   for (PathCursor& p : paths_->at) p.reset();
+  std::fill(paths_->memo.begin(), paths_->memo.end(), StencilMemo{});
+  paths_->probe_valid = false;
   stats = {};
 }
 
@@ -705,11 +751,28 @@ Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cur
   if (filter == Filter::kNearest) return decode_sample(vertex, probe.nearest, path, stats, out.data());
   detail::StencilBlend blend(desc.alpha_mode == AlphaMode::kStraight);
   const CellStencil& st = probe.stencil;
+  StencilMemo* memo = cursor ? &cursor->paths_->memo[vertex] : nullptr;
+  StencilMemo next;
+  const uint32_t width = uint32_t(sphere->width());
   for (int i = 0; i < st.count; ++i) {
-    uint8_t px[4] = {0, 0, 0, 255};
-    SLF_RETURN_IF_ERROR(decode_sample(vertex, st.cells[size_t(i)], path, stats, px));
-    blend.add(st.weights[size_t(i)], px);
+    const Cell cell = st.cells[size_t(i)];
+    const uint32_t key = uint32_t(cell.row) * width + uint32_t(cell.col);
+    std::array<uint8_t, 4>& px = next.rgba[size_t(i)];
+    px = {0, 0, 0, 255};
+    const int known = memo ? memo->find(key) : -1;
+    if (known >= 0) {
+      px = memo->rgba[size_t(known)];
+      if (stats) {  // counted as a lookup whose whole path was reused
+        ++stats->lookups;
+        stats->level_hits += kHaarLevels;
+      }
+    } else {
+      SLF_RETURN_IF_ERROR(decode_sample(vertex, cell, path, stats, px.data()));
+    }
+    next.cell[size_t(i)] = key;
+    blend.add(st.weights[size_t(i)], px.data());
   }
+  if (memo) *memo = next;
   blend.result(desc.channels, out);
   return Status::Ok();
 }
@@ -739,7 +802,8 @@ Status Field::lookup_vertices(const glm::dvec3& omega, uint64_t first, std::span
     return OutOfRange("vertices " + std::to_string(first) + ".." + std::to_string(first + out.size()) +
                       " outside 0.." + std::to_string(m.desc.vertex_count));
   SLF_RETURN_IF_ERROR(m.usable(cursor));
-  const Impl::Probe probe = m.probe(omega, filter);
+  const Impl::Probe probe_here = cursor ? Impl::Probe{} : m.probe(omega, filter);
+  const Impl::Probe& probe = cursor ? cursor->paths_->probe_for(m, omega, filter) : probe_here;
   for (size_t i = 0; i < out.size(); ++i)
     SLF_RETURN_IF_ERROR(m.lookup_one(first + i, filter, cursor, probe, out[i]));
   return Status::Ok();

@@ -25,7 +25,17 @@ class StencilBlend {
     float v[4] = {acc_[0], acc_[1], acc_[2], acc_[3]};
     if (straight_)
       for (int c = 0; c < 3; ++c) v[c] = colour_weight_ > 0 ? v[c] / colour_weight_ : 0.0f;
-    for (int c = 0; c < channels; ++c) out[size_t(c)] = uint8_t(std::clamp(std::lround(v[c]), 0l, 255l));
+    for (int c = 0; c < channels; ++c) out[size_t(c)] = round_to_byte(v[c]);
+  }
+
+  // std::clamp(std::lround(v), 0, 255) without the libm call (lroundf is not inlined and was
+  // a twentieth of an interpolated lookup): for 0 < v < 255, v + 0.5 is exact in double, so
+  // truncating it rounds half away from zero as lround does; NaN and v <= 0 give 0, and v past
+  // 255 saturates (lround's result is unspecified past long's range; blends of bytes stay in it).
+  static uint8_t round_to_byte(float v) {
+    if (!(v > 0.0f)) return 0;
+    if (v >= 255.0f) return 255;
+    return uint8_t(int(double(v) + 0.5));
   }
 
  private:

@@ -45,7 +45,7 @@ def test_open_modes_limits_and_errors(sample_path):
     with pytest.raises(slf.Error) as e:
         slf.open(sample_path, max_vertices=17)
     assert e.value.code == slf.ErrorCode.LIMIT_EXCEEDED and "17" in e.value.message
-    # Each thread's cursor (18 vertices x 120 bytes) counts against max_memory_bytes too.
+    # Each thread's cursor (18 vertices x 152 bytes) counts against max_memory_bytes too.
     with slf.open(sample_path, max_memory_bytes=2000) as tight, pytest.raises(slf.Error) as e:
         tight.lookup([0], [[0.0, 0.0, -1.0]])
     assert e.value.code == slf.ErrorCode.LIMIT_EXCEEDED and "LookupCursor" in e.value.message

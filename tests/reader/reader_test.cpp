@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -21,6 +22,7 @@
 #include "slf.h"
 #include "slf/advanced.h"
 #include "slf/field.h"
+#include "reader/src/stencil_blend.h"
 #include "tests/container/field_fixture.h"
 #include "tests/container/file_surgery.h"
 
@@ -274,6 +276,68 @@ TEST(Reader, LookupsAgreeWithSamplesAndEachOther) {
   EXPECT_EQ(f->ray(f->description().centre, {0, 0, 1}).status().code(), ErrorCode::kInvalidArgument);
   std::vector<Rgba> too_many(f->vertex_count());
   EXPECT_EQ(f->lookup_vertices({0, 0, 1}, 1, too_many).code(), ErrorCode::kOutOfRange);
+}
+
+// The cursor remembers each vertex's last interpolated samples (spec/slf.md, reader): along a
+// turntable, with jumps, repeats and a reset, every lookup must equal one made without it.
+TEST(Reader, InterpolatedLookupsThroughTheCursorEqualLookupsWithout) {
+  FieldParams p;
+  const auto path = temp_path("interp_memo.slf");
+  write_field(path.string(), p);
+  auto f = open_ok(path.string());
+  ASSERT_TRUE(f);
+  LookupCursor cursor(*f);
+  std::vector<glm::dvec3> dirs;
+  for (int k = 0; k < 90; ++k) {  // 0.7-degree steps, a jump back, a repeat, the pole, an arc
+    const double a = 0.0122 * k, e = 0.35;
+    dirs.push_back({std::cos(e) * std::sin(a), std::sin(e), std::cos(e) * std::cos(a)});
+  }
+  dirs.push_back(dirs[3]);
+  dirs.push_back(dirs[3]);
+  dirs.push_back({0, 1, 0});
+  dirs.push_back({1, 0, 1e-300});
+  // Signed zeros pick the face: the cursor's remembered direction must not confuse them.
+  dirs.push_back({1, 0, 0});
+  dirs.push_back({1, -0.0, -0.0});
+  dirs.push_back({1, 0, -0.0});
+  const uint64_t n = f->vertex_count();
+  for (size_t k = 0; k < dirs.size(); ++k) {
+    if (k == 60) cursor.reset();
+    std::vector<Rgba> with(n), without(n);
+    ASSERT_TRUE(f->lookup_vertices(dirs[k], 0, with, Filter::kInterpolated, &cursor).ok());
+    ASSERT_TRUE(f->lookup_vertices(dirs[k], 0, without, Filter::kInterpolated).ok());
+    for (uint64_t v = 0; v < n; ++v) ASSERT_EQ(with[v], without[v]) << "direction " << k << " vertex " << v;
+    // Interleaved nearest lookups move the shared path cursor, not the remembered samples.
+    ASSERT_TRUE(f->lookup_vertices(dirs[(k * 7) % dirs.size()], 0, with, Filter::kNearest, &cursor).ok());
+  }
+  // What the memo saves is measured by bench_cold_start (interp_over_nearest), not here.
+}
+
+// StencilBlend rounds without lroundf; it must round exactly as clamp(lround(v), 0, 255) did.
+TEST(Reader, StencilBlendRoundingEqualsLround) {
+  auto reference = [](float v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); };
+  std::vector<float> values = {0.0f, -0.0f, 0.5f, -0.5f, 254.5f, 255.0f, 255.5f, 1e9f, -1e30f,
+                               -INFINITY, 1e-45f, -1e-45f, 0.49999997f};
+  for (int n = -2; n <= 258; ++n) {
+    float x = float(n) + 0.5f, y = x;
+    for (int k = 0; k < 4; ++k) {
+      x = std::nextafter(x, 1e9f);
+      y = std::nextafter(y, -1e9f);
+      values.push_back(x);
+      values.push_back(y);
+    }
+    values.push_back(float(n));
+  }
+  for (uint32_t bits = 0; bits < (1u << 24); bits += 7) {  // a stride through [0, 256)
+    const float v = 256.0f * float(bits) / float(1u << 24);
+    values.push_back(v);
+  }
+  for (float v : values) ASSERT_EQ(slf::detail::StencilBlend::round_to_byte(v), reference(v)) << v;
+  EXPECT_EQ(slf::detail::StencilBlend::round_to_byte(std::nanf("")), 0);
+  // Past long's range lround's result is unspecified (x86 gives LONG_MIN, so 0); a blend of
+  // bytes never gets there, and round_to_byte saturates.
+  EXPECT_EQ(slf::detail::StencilBlend::round_to_byte(1e30f), 255);
+  EXPECT_EQ(slf::detail::StencilBlend::round_to_byte(INFINITY), 255);
 }
 
 TEST(Reader, RayBlendsTheTriangleCorners) {
@@ -612,13 +676,13 @@ TEST(Reader, DeclaredSizesOfTwoToTheFortyAllocateNothing) {
   EXPECT_EQ(Field::Open(plain, few).status().code(), ErrorCode::kLimitExceeded);
 }
 
-// A cursor's paths (vertex_count x sizeof(PathCursor)) count against max_memory_bytes from
+// A cursor's state (vertex_count x 152 bytes) counts against max_memory_bytes from
 // construction to destruction; one that does not fit fails cleanly, in C++ and in C.
 TEST(ReaderLimits, CursorsCountAgainstTheMemoryLimit) {
   const std::string path = small_file();
   auto f = open_ok(path);
   ASSERT_TRUE(f);
-  const uint64_t cursor_bytes = f->vertex_count() * sizeof(PathCursor);
+  const uint64_t cursor_bytes = f->vertex_count() * 152;  // a path and a stencil memo per vertex
   const uint64_t at_open = f->memory_in_use();
   const glm::dvec3 down(0, 0, -1);
   {

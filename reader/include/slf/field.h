@@ -95,10 +95,11 @@ using SurfaceRayInfo [[deprecated("use slf::RayThroughInfo")]] = RayThroughInfo;
 inline constexpr double kOcclusionTolerance = 1e-3;
 
 // Incremental-decoding state for every directional sphere of one field (one path cache per
-// sphere, as the paper keeps one stack per sphere). Not shared between threads; movable.
-// Its bytes (vertex_count() x 120) count against the field's Limits::max_memory_bytes from
-// construction until it is destroyed, and so show in memory_in_use(). A cursor that does not
-// fit is kLimitExceeded in status(), and every lookup given it returns that error.
+// sphere, as the paper keeps one stack per sphere, and the samples of its last interpolated
+// lookup). Not shared between threads; movable. Its bytes (vertex_count() x 152) count
+// against the field's Limits::max_memory_bytes from construction until it is destroyed, and
+// so show in memory_in_use(). A cursor that does not fit is kLimitExceeded in status(), and
+// every lookup given it returns that error.
 class SLF_API LookupCursor {
  public:
   explicit LookupCursor(const Field& field);
