@@ -1,5 +1,5 @@
 # One Google Benchmark executable per bench_*.cpp; each compares against a baseline in the
-# same run. Run them all with scripts/bench.sh.
+# same run. Each is run on its own (build/release/bench/bench_NAME); spec/bench.md says what each measures.
 file(GLOB SLF_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(src ${SLF_BENCHES})
   get_filename_component(name ${src} NAME_WE)

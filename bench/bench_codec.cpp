@@ -11,7 +11,7 @@
 //                                  raw-array read, x_decode_unit = decode_unit / this lookup
 //   BM_Turntable/rank/incremental  ns per lookup along a turntable walk (64 spheres, 1 degree
 //                                  a frame); x_vs_cold = cold decode_pixel / this, hit_rate
-// Times are thread CPU time. Run: build-*/bench/bench_codec  (or scripts/bench.sh).
+// Times are thread CPU time. Run: build-*/bench/bench_codec.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
