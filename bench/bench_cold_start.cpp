@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "bench/analytic_field.h"
+#include "bench/rewrite_field.h"
 #include "format/codec/unit_layout.h"
 #include "format/container/field_writer.h"
 #include "format/core/parallel.h"
@@ -62,38 +63,6 @@ double cpu_seconds() {
 void die(const Status& s) {
   std::fprintf(stderr, "bench_cold_start: %s\n", s.to_string().c_str());
   std::abort();
-}
-
-// The same coded units and tables, written again with other container options.
-Status rewrite(const std::string& from, const std::string& to, const WriterOptions& options) {
-  SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> field, Field::Open(from));
-  SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field->mesh());
-  const FieldDescription& d = field->description();
-  SLF_ASSIGN_OR_RETURN(auto writer, FieldWriter::Create(to, d, options, mesh));
-  const uint64_t units = d.unit_count, g = uint64_t(d.group_size);
-  for (uint64_t first = 0; first < units; first += g) {
-    EncodedGroup group;
-    for (uint64_t u = first; u < std::min(units, first + g); ++u) {
-      SLF_ASSIGN_OR_RETURN(UnitView v, slf::advanced::unit_view(*field, u));
-      EncodedUnit e;
-      e.nonnull_subblocks = v.nonnull_subblocks;
-      e.coefficient_count = v.coefficient_count;
-      std::copy(v.tags, v.tags + kSubblockCount, e.tags.begin());
-      e.flags.assign(v.flags, v.flags + 8 * size_t(v.nonnull_subblocks));
-      for (size_t k = 0; k < v.nonnull_subblocks; ++k) e.offsets.push_back(uint16_t(v.offsets[2 * k] | v.offsets[2 * k + 1] << 8));
-      e.stream.assign(v.stream, v.stream + v.stream_bytes);
-      if (d.vq && !group.table) {
-        ColourTable t;
-        t.channels = d.channels;
-        t.entries = v.table_entries;
-        t.data.assign(v.table, v.table + size_t(v.table_entries) * size_t(d.channels));
-        group.table = std::move(t);
-      }
-      group.units.push_back(std::move(e));
-    }
-    SLF_RETURN_IF_ERROR(writer->add_group(group));
-  }
-  return writer->finish();
 }
 
 // The raw-array baseline (issue 15 item 3): the same field decoded once into a plain
@@ -265,7 +234,7 @@ std::vector<Variant>& variants() {
       v.path = (dir / ("slf_bench_cold_" + v.name + ".slf")).string();
       opts.unit_frame_units = frame;
       std::fprintf(stderr, "bench_cold_start: writing %s ...\n", v.path.c_str());
-      if (Status s = rewrite(source, v.path, opts); !s.ok()) die(s);
+      if (Status s = slf::bench::rewrite_field(source, v.path, opts); !s.ok()) die(s);
       auto f = Field::Open(v.path);
       if (!f.ok()) die(f.status());
       for (const auto& c : (*f)->file_header().chunks)
