@@ -136,10 +136,16 @@ std::string layout_json(const Json& j) {
   std::string out = "{\n";
   size_t n = 0;
   for (auto it = j.begin(); it != j.end(); ++it, ++n) {
-    out += " " + Json(it.key()).dump() + ": ";
+    out += ' ';  // appended piece by piece: GCC 12's -Wrestrict misreads " " + std::string
+    out += Json(it.key()).dump();
+    out += ": ";
     if (it->is_array() && !it->empty() && it->front().is_structured()) {
       out += "[\n";
-      for (size_t i = 0; i < it->size(); ++i) out += "  " + (*it)[i].dump() + (i + 1 < it->size() ? ",\n" : "\n");
+      for (size_t i = 0; i < it->size(); ++i) {
+        out += "  ";
+        out += (*it)[i].dump();
+        out += i + 1 < it->size() ? ",\n" : "\n";
+      }
       out += " ]";
     } else {
       out += it->dump();
