@@ -115,7 +115,21 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
     return c.status;
   }
 
+  // A chunk that fails to load gives back what was reserved for it: the field stays open and
+  // its other chunks may still load within the limit.
   Status load_chunk_now(LazyChunk& c) {
+    uint64_t reserved = 0;
+    Status s = load_chunk_bytes(c, reserved);
+    if (!s.ok()) {
+      memory.fetch_sub(reserved);
+      c.owned = {};
+      c.data = nullptr;
+    }
+    return s;
+  }
+
+  // `reserved` follows what is reserved for c here; on success it is c.owned.size().
+  Status load_chunk_bytes(LazyChunk& c, uint64_t& reserved) {
     const container::ChunkEntry& e = *c.entry;
     const std::string name = "chunk '" + type_name(e.type) + "' at offset " + std::to_string(e.offset);
     // Sizes are checked against the limits before a single byte is allocated for them.
@@ -125,6 +139,7 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
       stored_ptr = file->mapped() + e.offset;
     } else {
       SLF_RETURN_IF_ERROR(reserve_memory(e.stored_length, name));
+      reserved += e.stored_length;
       stored.resize(size_t(e.stored_length));
       if (Status s = file->read(e.offset, stored.size(), stored.data()); !s.ok())
         return s.with_context(quoted_path() + ": " + name);
@@ -142,11 +157,13 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
       return Status::Ok();
     }
     SLF_RETURN_IF_ERROR(reserve_memory(e.raw_length, name + " (decoded)"));
+    reserved += e.raw_length;
     c.owned.resize(size_t(e.raw_length));
     if (Status s = zstd_decode_exact(stored_ptr, size_t(e.stored_length), c.owned.data(), e.raw_length); !s.ok())
       return FormatError(where() + name + ": " + s.message());
     if (!stored.empty()) {
       memory.fetch_sub(stored.size());
+      reserved -= stored.size();
       stored = {};
     }
     c.data = c.owned.data();

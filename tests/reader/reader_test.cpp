@@ -501,6 +501,30 @@ TEST(Reader, WrongSignatureNewerMajorAndCrcDamage) {
   EXPECT_NE(s.message().find("unit 0"), std::string::npos) << s.to_string();
 }
 
+// A chunk that fails its CRC when first loaded gives back the memory reserved for it (pread
+// reserves the stored bytes before reading them; before 2026-12-23 they stayed counted), in
+// both storages of the unit data.
+TEST(ReaderLimits, AChunkThatFailsToLoadGivesBackItsReservation) {
+  for (bool zstd : {false, true}) {
+    WriterOptions w;
+    w.units.zstd = zstd;
+    auto damaged = read_bytes(small_file(w));
+    damaged[64 + 300] ^= 0x40;  // inside the unit data, as above
+    const auto path = temp_path("reservation_bad.slf");
+    write_bytes(path, damaged);
+    OpenOptions o;
+    o.mode = OpenMode::kPread;
+    auto f = Field::Open(path.string(), o);
+    ASSERT_TRUE(f.ok());
+    const uint64_t at_open = (*f)->memory_in_use();
+    EXPECT_EQ((*f)->lookup(0, {0, 0, 1}).status().code(), ErrorCode::kChecksumMismatch) << zstd;
+    EXPECT_EQ((*f)->memory_in_use(), at_open) << zstd;
+    // The failure is remembered, and costs nothing more when asked again.
+    EXPECT_EQ((*f)->lookup(1, {0, 0, 1}).status().code(), ErrorCode::kChecksumMismatch) << zstd;
+    EXPECT_EQ((*f)->memory_in_use(), at_open) << zstd;
+  }
+}
+
 testing::LooseChunk loose_chunk(ChunkType type, std::vector<uint8_t> bytes) {
   testing::LooseChunk c;
   c.entry.type = type;
