@@ -65,7 +65,7 @@ endif()
 # with the reader and used by every layer.
 add_library(slf_public_headers INTERFACE)
 target_include_directories(slf_public_headers INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-add_subdirectory(format)      # core, geometry, codec, image and mesh files, the .slf container
+add_subdirectory(format)      # core, geometry, codec, image and mesh files, rays and camera, the .slf container
 add_subdirectory(reader)      # public reader library and C API (slf::slf)
 add_subdirectory(converters)  # slabs, lumigraphs, camera grids -> fields; exporters
 add_subdirectory(scene)       # ray-cast scenes: ground truth and synthetic sources

@@ -44,7 +44,7 @@
 #include "format/container/field_writer.h"
 #include "format/core/parallel.h"
 #include "format/geometry/directional_sphere.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "slf/advanced.h"
 #include "viewer/reader_colour_source.h"
 

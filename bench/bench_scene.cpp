@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "format/mesh/mesh.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "scene/scene.h"
 
 namespace {

@@ -17,7 +17,7 @@
 #include <filesystem>
 
 #include "converters/field_builder.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "viewer/gpu_decoder.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/inner_sphere_source.h"

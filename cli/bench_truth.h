@@ -12,7 +12,7 @@
 
 #include "format/core/progress.h"
 #include "format/core/status.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "scene/scene.h"
 #include "viewer/render_backend.h"
 

@@ -27,7 +27,7 @@
 #include "format/core/file_io.h"
 #include "format/core/parallel.h"
 #include "format/image/image.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "scene/scene.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/reader_colour_source.h"

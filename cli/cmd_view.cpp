@@ -17,7 +17,7 @@
 #include "format/core/memory.h"
 #include "format/image/image.h"
 #include "format/mesh/mesh.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "viewer/animated_png.h"
 #include "viewer/depth_corrected_view.h"
 #include "viewer/gpu_decoder.h"
@@ -374,7 +374,7 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("-o,--output", o->output,
                  "Image to write (.png: 8-bit, straight alpha, sRGB; .exr: half float, "
                  "premultiplied, linear); the camera's frame, after any turntable");
-  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (scene/camera.h)")->capture_default_str();
+  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (format/rays/camera.h)")->capture_default_str();
   sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees")->capture_default_str();
   sub.add_option("--distance", o->distance,
                  "Eye distance from the target (default: the field's bounding sphere fills 90 % "

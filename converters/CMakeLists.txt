@@ -15,5 +15,5 @@ add_library(slf_converters STATIC
   depth/conversion.cpp
   depth/depth_maps.cpp
 )
-target_link_libraries(slf_converters PUBLIC slf_core slf_image slf_codec slf_geometry slf_container slf_mesh slf glm::glm PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(slf_converters PUBLIC slf_rays slf_core slf_image slf_codec slf_geometry slf_container slf_mesh slf glm::glm PRIVATE nlohmann_json::nlohmann_json)
 slf_target_defaults(slf_converters)

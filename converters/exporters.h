@@ -11,10 +11,10 @@
 #include <glm/vec3.hpp>
 
 #include "converters/lightpack.h"
-#include "converters/source/radiance_source.h"
 #include "format/core/status.h"
 #include "format/image/image.h"
 #include "format/mesh/mesh.h"
+#include "format/rays/radiance_source.h"
 #include "slf/field.h"
 
 namespace slf {

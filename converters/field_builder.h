@@ -12,7 +12,6 @@
 
 #include <glm/vec3.hpp>
 
-#include "converters/source/radiance_source.h"
 #include "format/container/field_description.h"
 #include "format/container/mesh_chunk.h"
 #include "format/container/proxy.h"
@@ -20,6 +19,7 @@
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
 #include "format/geometry/positional_sphere.h"
+#include "format/rays/radiance_source.h"
 
 namespace slf {
 

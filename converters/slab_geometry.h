@@ -12,8 +12,8 @@
 #include <glm/vec3.hpp>
 
 #include "converters/lightpack.h"
-#include "converters/source/radiance_source.h"
 #include "format/core/status.h"
+#include "format/rays/radiance_source.h"
 
 namespace slf {
 

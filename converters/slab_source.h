@@ -8,8 +8,8 @@
 
 #include "converters/lightpack.h"
 #include "converters/slab_geometry.h"
-#include "converters/source/radiance_source.h"
 #include "format/core/status.h"
+#include "format/rays/radiance_source.h"
 
 namespace slf {
 

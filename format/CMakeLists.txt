@@ -4,4 +4,5 @@ add_subdirectory(geometry)   # directional and positional spheres
 add_subdirectory(codec)      # unit images: Haar, significance maps, colour tables
 add_subdirectory(image)      # PNG, TIFF, OpenEXR, SGI .rgb image files
 add_subdirectory(mesh)       # PLY, OBJ, Draco triangle meshes
+add_subdirectory(rays)       # rays, radiance sources, the camera: what sources and views share
 add_subdirectory(container)  # the .slf file: chunks, writer (spec/slf.md)

@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "converters/source/radiance_source.h"
 #include "format/core/progress.h"
 #include "format/core/status.h"
-#include "format/image/image.h"
 #include "format/geometry/positional_sphere.h"
+#include "format/image/image.h"
 #include "format/mesh/mesh.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
+#include "format/rays/radiance_source.h"
 #include "scene/effects.h"
 #include "scene/phantom.h"
 

@@ -13,7 +13,7 @@ add_library(slf_viewer STATIC
   loaded_field.cpp
   output_image.cpp
   reader_colour_source.cpp)
-target_link_libraries(slf_viewer PUBLIC slf slf_geometry slf_mesh slf_image slf_core glm::glm
-                      PRIVATE PkgConfig::OSMESA ZLIB::ZLIB)
+target_link_libraries(slf_viewer PUBLIC slf_rays slf slf_geometry slf_mesh slf_image slf_core glm::glm
+                      PRIVATE slf_container PkgConfig::OSMESA ZLIB::ZLIB)
 slf_target_defaults(slf_viewer)
 add_subdirectory(window)

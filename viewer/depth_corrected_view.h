@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "format/core/status.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "slf/field.h"
 #include "slf/mesh_intersector.h"
 #include "viewer/field_renderer.h"

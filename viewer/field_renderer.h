@@ -13,8 +13,8 @@
 
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
+#include "format/rays/camera.h"
 #include "viewer/render_backend.h"
-#include "scene/camera.h"
 
 namespace slf {
 

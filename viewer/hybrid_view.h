@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "format/core/status.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "viewer/field_renderer.h"
 #include "viewer/render_backend.h"
 #include "viewer/shaded_mesh.h"

@@ -2,7 +2,7 @@
 // turn it into a real .slf with build_field and compare the file with the in-memory field.
 #pragma once
 
-#include "converters/source/radiance_source.h"
+#include "format/rays/radiance_source.h"
 #include "viewer/function_colour_source.h"
 
 namespace slf {

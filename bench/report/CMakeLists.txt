@@ -8,6 +8,6 @@ else()
   set(SLF_BENCH_SOURCES_ZSTD ${SLF_ZSTD})
 endif()
 add_library(slf_bench_sources STATIC bench_sources.cpp)
-target_link_libraries(slf_bench_sources PUBLIC slf_converters slf_viewer slf_geometry slf_core glm::glm
+target_link_libraries(slf_bench_sources PUBLIC slf_rays slf_converters slf_viewer slf_geometry slf_core glm::glm
                       PRIVATE slf_image JPEG::JPEG ${SLF_BENCH_SOURCES_ZSTD})
 slf_target_defaults(slf_bench_sources)

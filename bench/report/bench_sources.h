@@ -16,11 +16,11 @@
 #include <glm/vec3.hpp>
 
 #include "converters/field_builder.h"
-#include "converters/source/radiance_source.h"
 #include "format/core/progress.h"
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
 #include "format/geometry/positional_sphere.h"
+#include "format/rays/radiance_source.h"
 #include "viewer/field_renderer.h"
 
 namespace slf::bench {

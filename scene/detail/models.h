@@ -17,8 +17,8 @@
 
 #include <glm/glm.hpp>
 
-#include "converters/source/radiance_source.h"
 #include "format/image/image.h"
+#include "format/rays/radiance_source.h"
 #include "scene/phantom.h"
 #include "scene/transfer_function.h"
 

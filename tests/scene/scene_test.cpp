@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "scene/scene.h"
 #include "scene/transfer_function.h"
 

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "format/image/image.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "viewer/function_colour_source.h"
 #include "viewer/render_backend.h"
 

@@ -7,7 +7,7 @@ if(TARGET glfw AND X11_FOUND)
   add_executable(slf_window_viewer slf_viewer_main.cpp)
   set_target_properties(slf_window_viewer PROPERTIES OUTPUT_NAME slf-viewer
                         RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-  target_link_libraries(slf_window_viewer PRIVATE slf_viewer slf_mesh CLI11::CLI11 glfw X11::X11)
+  target_link_libraries(slf_window_viewer PRIVATE slf_viewer slf_rays slf_mesh CLI11::CLI11 glfw X11::X11)
   slf_target_defaults(slf_window_viewer)
 else()
   message(STATUS "slf-viewer (window) not built: GLFW 3.3 (libglfw3-dev) or X11 (libx11-dev) not found")

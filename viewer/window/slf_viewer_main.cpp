@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "format/mesh/mesh.h"
-#include "scene/camera.h"
+#include "format/rays/camera.h"
 #include "slf/advanced.h"
 #include "viewer/gpu_decoder.h"
 #include "viewer/hybrid_view.h"
