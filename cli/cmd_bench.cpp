@@ -31,6 +31,7 @@
 #include "scene/scene.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/reader_colour_source.h"
+#include "viewer/view_camera.h"
 
 namespace slf::cli {
 namespace {
@@ -159,17 +160,13 @@ std::vector<RowSpec> sweep_rows(bool small) {
   return rows;
 }
 
-// The turntable's cameras: the field's bounding sphere fills 90 % of the view (as `slf view`).
+// The turntable's cameras: the field's bounding sphere fitted as `slf view` fits it.
 Camera base_camera(const Settings& s, Projection projection, const bench::SampledField& f) {
   Camera c;
   c.projection = projection;
   c.width = c.height = s.image_side;
   c.elevation_deg = s.elevation_deg;
-  c.target = f.centre;
-  const double fit = f.radius / 0.9;
-  c.ortho_height = 2.0 * fit;
-  c.distance = projection == Projection::kParallel ? 2.0 * fit
-                                                   : fit / std::sin(0.5 * c.fov_y_deg * M_PI / 180.0);
+  fit_view(c, BoundingSphere{f.centre, f.radius});
   return c;
 }
 

@@ -17,6 +17,7 @@
 #include "format/core/parallel.h"
 #include "format/image/image.h"
 #include "scene/scene.h"
+#include "viewer/view_camera.h"
 
 namespace slf::cli {
 namespace {
@@ -31,7 +32,7 @@ struct RenderSceneOptions {
   std::string image;
   std::string projection = "perspective";
   double azimuth = CameraDefaults::kAzimuth, elevation = CameraDefaults::kElevation, fov = CameraDefaults::kFov;
-  double distance = 0, ortho_height = 0;  // 0: Camera::fit_sphere to the sphere --slf would sample
+  double distance = 0, ortho_height = 0;  // 0: fitted (place_camera) to the sphere --slf would sample
   std::string size = CameraDefaults::kSize;
   std::string up = "z";
   std::vector<double> target;  // empty: that sphere's centre
@@ -57,7 +58,7 @@ uint64_t image_job_bytes(uint64_t pixels, ImageFileType type) {
 }
 
 // The sphere `--slf` would sample (derive_sphere): the default camera aims at it.
-StatusOr<std::pair<glm::dvec3, double>> field_sphere(const RadianceSource& scene, const RenderSceneOptions& o) {
+StatusOr<BoundingSphere> field_sphere(const RadianceSource& scene, const RenderSceneOptions& o) {
   BuildOptions bo;
   if (o.radius > 0.0) {
     bo.centre = glm::dvec3(0.0);
@@ -66,7 +67,7 @@ StatusOr<std::pair<glm::dvec3, double>> field_sphere(const RadianceSource& scene
   glm::dvec3 centre(0.0);
   double radius = 0;
   SLF_RETURN_IF_ERROR(derive_sphere(scene, bo, &centre, &radius));
-  return std::pair{centre, radius};
+  return BoundingSphere{centre, radius};
 }
 
 StatusOr<Camera> make_camera(const RenderSceneOptions& o, const RadianceSource& scene) {
@@ -83,14 +84,9 @@ StatusOr<Camera> make_camera(const RenderSceneOptions& o, const RadianceSource& 
   c.azimuth_deg = o.azimuth;
   c.elevation_deg = o.elevation;
   c.fov_y_deg = o.fov;
-  if (o.target.empty() || o.distance <= 0 || o.ortho_height <= 0) {
-    SLF_ASSIGN_OR_RETURN(auto sphere, field_sphere(scene, o));
-    c.fit_sphere(sphere.first, sphere.second);
-  }
-  if (!o.target.empty()) c.target = {o.target[0], o.target[1], o.target[2]};
-  if (o.distance > 0) c.distance = o.distance;
-  if (o.ortho_height > 0) c.ortho_height = o.ortho_height;
-  if (const std::string why = c.check(); !why.empty()) return InvalidArgument(why);
+  CameraPlacement placement{.distance = o.distance, .ortho_height = o.ortho_height};
+  if (!o.target.empty()) placement.target = glm::dvec3(o.target[0], o.target[1], o.target[2]);
+  SLF_RETURN_IF_ERROR(place_camera(c, placement, [&] { return field_sphere(scene, o); }));
   return c;
 }
 

@@ -25,6 +25,7 @@
 #include "viewer/loaded_field.h"
 #include "viewer/output_image.h"
 #include "viewer/reader_colour_source.h"
+#include "viewer/view_camera.h"
 
 namespace slf::cli {
 namespace {
@@ -308,14 +309,14 @@ StatusOr<int> run_view(const Options& o) {
   camera.azimuth_deg = o.azimuth;
   camera.elevation_deg = o.elevation;
   camera.fov_y_deg = o.fov;
-  camera.fit_sphere(renderer.world_centre(), renderer.world_radius());
+  CameraPlacement placement{.distance = o.distance, .ortho_height = o.ortho_height};
   if (!o.target.empty()) {
     SLF_ASSIGN_OR_RETURN(auto t, parse_numbers("--target", o.target, 3, 3));
-    camera.target = {t[0], t[1], t[2]};
+    placement.target = glm::dvec3(t[0], t[1], t[2]);
   }
-  if (o.ortho_height > 0) camera.ortho_height = o.ortho_height;
-  if (o.distance > 0) camera.distance = o.distance;
-  if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
+  SLF_RETURN_IF_ERROR(place_camera(camera, placement, [&]() -> StatusOr<BoundingSphere> {
+    return BoundingSphere{renderer.world_centre(), renderer.world_radius()};
+  }));
 
   if (o.depth_correct) return run_depth_corrected(o, *field, camera, view_options);
 

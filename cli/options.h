@@ -88,9 +88,9 @@ inline CLI::Option* add_filter_option(CLI::App& app, std::string& target, const 
 
 // One camera default for `slf view` and `slf render-scene` (spec/viewer.md, spec/scene.md),
 // so that a view and its ground truth need no camera options at all: orbit azimuth 30,
-// elevation 20, fov 40, 512 x 512, and the eye placed by Camera::fit_sphere (the bounding
-// sphere fills 90 % of the smaller side; view: the field's positional sphere, render-scene:
-// the sphere `--slf` would sample).
+// elevation 20, fov 40, 512 x 512, and the eye placed by place_camera (viewer/view_camera.h:
+// the bounding sphere fills kViewFill, 90 %, of the smaller side; view: the field's
+// positional sphere, render-scene: the sphere `--slf` would sample).
 struct CameraDefaults {
   static constexpr double kAzimuth = 30, kElevation = 20, kFov = 40;
   static constexpr const char* kSize = "512x512";

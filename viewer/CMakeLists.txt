@@ -12,7 +12,8 @@ add_library(slf_viewer STATIC
   hybrid_view.cpp
   loaded_field.cpp
   output_image.cpp
-  reader_colour_source.cpp)
+  reader_colour_source.cpp
+  view_camera.cpp)
 target_link_libraries(slf_viewer PUBLIC slf_rays slf slf_geometry slf_mesh slf_image slf_core glm::glm
                       PRIVATE slf_container PkgConfig::OSMESA ZLIB::ZLIB)
 slf_target_defaults(slf_viewer)

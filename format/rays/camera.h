@@ -84,9 +84,9 @@ struct Camera {
 
   // Aims at a bounding sphere so that it fills `fill` of the smaller image side: target its
   // centre, the distance (perspective: the sphere's silhouette fills the view; parallel:
-  // twice the fitted half height) and the ortho height from its radius. `slf view` and
-  // `slf render-scene` both default to this fit, so a view and its ground truth line up.
-  void fit_sphere(const glm::dvec3& centre, double radius, double fill = 0.9) {
+  // twice the fitted half height) and the ortho height from its radius. The tools' default
+  // fill and what the user fixes are viewer/view_camera.h's (place_camera).
+  void fit_sphere(const glm::dvec3& centre, double radius, double fill) {
     target = centre;
     const double half = radius / fill / std::min(1.0, aspect());
     ortho_height = 2.0 * half;

@@ -42,6 +42,7 @@
 #include "viewer/loaded_field.h"
 #include "viewer/output_image.h"
 #include "viewer/reader_colour_source.h"
+#include "viewer/view_camera.h"
 
 // After slf's headers: Xlib #defines Status (and other common words).
 #define GLFW_INCLUDE_NONE
@@ -221,13 +222,13 @@ class Viewer {
     return Status::Ok();
   }
 
-  // The same default camera as `slf view` (Camera::fit_sphere), then the given angles.
+  // The same default camera as `slf view` (fit_view), then the given angles.
   void reset_camera(bool parallel) {
     camera_.projection = parallel ? Projection::kParallel : Projection::kPerspective;
     camera_.azimuth_deg = args_.azimuth;
     camera_.elevation_deg = args_.elevation;
     camera_.fov_y_deg = args_.fov;
-    camera_.fit_sphere(renderer_->world_centre(), renderer_->world_radius());
+    fit_view(camera_, BoundingSphere{renderer_->world_centre(), renderer_->world_radius()});
     if (args_.distance > 0) camera_.distance = args_.distance;
   }
 
