@@ -17,7 +17,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 mode=time seconds=60
-all_targets=(fuzz_geometry fuzz_codec fuzz_validator fuzz_reader fuzz_lid fuzz_lif fuzz_scene)
+all_targets=(fuzz_geometry fuzz_codec fuzz_validator fuzz_reader fuzz_lid fuzz_lif fuzz_scene fuzz_shard)
 wanted=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -32,7 +32,8 @@ done
 
 # Runs per target in --ci mode: about a minute each on one core of the CI machine.
 declare -A ci_runs=([fuzz_geometry]=60000 [fuzz_codec]=1500 [fuzz_validator]=150000
-                    [fuzz_reader]=100000 [fuzz_lid]=600000 [fuzz_lif]=200000 [fuzz_scene]=500000)
+                    [fuzz_reader]=100000 [fuzz_lid]=600000 [fuzz_lif]=200000 [fuzz_scene]=500000
+                    [fuzz_shard]=200000)
 
 cmake --preset fuzz >/dev/null
 # Only the fuzz targets (and the libraries they need), not the whole tool.

@@ -6,7 +6,7 @@
 #    each configuration (release, asan) keeps those inputs passing.
 set(SLF_FUZZ_TARGETS
     "geometry:slf_geometry" "codec:slf_codec" "validator:slf_validator,slf" "reader:slf"
-    "lid:slf_converters" "lif:slf_converters" "scene:slf_scene")
+    "lid:slf_converters" "lif:slf_converters" "scene:slf_scene" "shard:slf_container")
 
 if(SLF_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
