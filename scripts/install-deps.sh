@@ -13,6 +13,7 @@ packages=(
   python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel  # python/ and its tests
   parallel                      # GNU parallel: the sharded-conversion recipe and its test
   libglfw3-dev libx11-dev xvfb xauth  # slf-viewer (window) and its test under xvfb-run
+  libxrandr-dev                 # X11/extensions/Xrandr.h: glfw3native.h includes it for X11
 )
 
 missing=()
