@@ -7,8 +7,10 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "cli/command.h"
+#include "format/container/chunks.h"  // the feature bits
 #include "format/geometry/geometry_report.h"
 #include "format/geometry/positional_sphere.h"  // positional_base_name
 #include "slf/field.h"
@@ -30,6 +32,16 @@ const char* alpha_mode_name(AlphaMode a) {
 const char* encoding_name(MeshEncoding e) { return e == MeshEncoding::kDraco ? "Draco" : "raw"; }
 
 // The proxy's model-frame bounding box: lower corner, upper corner.
+// The required-feature bits this version knows, by name (spec/slf.md section 2).
+std::vector<std::string> required_feature_names(uint64_t bits) {
+  std::vector<std::string> names;
+  if (bits & container::kFeatureFramedUnits) names.push_back("framed unit data");
+  if (bits & container::kFeatureGeneratedMeshOmitted) names.push_back("generated mesh omitted");
+  return names;
+}
+
+bool mesh_omitted(const FileHeader& fi) { return fi.required_features & container::kFeatureGeneratedMeshOmitted; }
+
 std::array<glm::dvec3, 2> bounds(const TriangleMesh& m) {
   std::array<glm::dvec3, 2> b{m.vertices.at(0), m.vertices.at(0)};
   for (const glm::dvec3& v : m.vertices)
@@ -61,6 +73,7 @@ nlohmann::ordered_json to_json(const Field& f) {
   j["file"] = fi.path;
   j["header"] = {{"version", std::to_string(fi.version_major) + "." + std::to_string(fi.version_minor)},
                  {"required_features", fi.required_features},
+                 {"required_feature_names", required_feature_names(fi.required_features)},
                  {"compatible_features", fi.compatible_features},
                  {"file_size", fi.file_size},
                  {"table_offset", fi.table_offset},
@@ -81,7 +94,7 @@ nlohmann::ordered_json to_json(const Field& f) {
   nlohmann::ordered_json field;
   if (d.positional_kind == PositionalKind::kGenerated)
     field["positional"] = {{"kind", "generated"}, {"base", positional_base_name(d.positional_base)},
-                           {"level", d.positional_level}};
+                           {"level", d.positional_level}, {"mesh_stored", !mesh_omitted(fi)}};
   else
     field["positional"] = {{"kind", "explicit mesh"}};
   field["vertices"] = d.vertex_count;
@@ -136,8 +149,12 @@ void write_text(std::ostream& out, const Field& f) {
   char line[256];
   out << fi.path << ": .slf " << fi.version_major << "." << fi.version_minor << ", " << fi.file_size
       << " bytes, " << fi.chunks.size() << " chunks (table at " << fi.table_offset << ")\n";
-  if (fi.required_features || fi.compatible_features)
-    out << "  features: required " << fi.required_features << ", compatible " << fi.compatible_features << "\n";
+  if (fi.required_features || fi.compatible_features) {
+    out << "  features: required " << fi.required_features;
+    const auto names = required_feature_names(fi.required_features);
+    for (size_t i = 0; i < names.size(); ++i) out << (i ? ", " : " (") << names[i] << (i + 1 == names.size() ? ")" : "");
+    out << ", compatible " << fi.compatible_features << "\n";
+  }
   out << "chunks:\n";
   for (const ChunkEntry& c : fi.chunks) {
     std::snprintf(line, sizeof line, "  %-4s %-9s %-4s offset %10llu  stored %10llu  raw %10llu  crc %08x%s\n",
@@ -149,7 +166,8 @@ void write_text(std::ostream& out, const Field& f) {
   out << "field:\n";
   if (d.positional_kind == PositionalKind::kGenerated)
     out << "  positional sphere: " << positional_base_name(d.positional_base) << " level " << d.positional_level
-        << ", " << d.vertex_count << " vertices\n";
+        << ", " << d.vertex_count << " vertices"
+        << (mesh_omitted(fi) ? ", mesh not stored (generated when read)" : "") << "\n";
   else
     out << "  positional sphere: explicit mesh, " << d.vertex_count << " vertices\n";
   out << "  directional spheres: level " << d.directional_level << " (" << f.sphere_width() << " x "

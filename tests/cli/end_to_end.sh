@@ -29,6 +29,14 @@ cmp -s "$work/one.slf" "$work/merged.slf" || fail "merged shards differ from the
 "$slf" validate "$work/one.slf" >/dev/null || fail "validate rejects a converted file"
 "$slf" validate --format json "$work/one.slf" | grep -q '"valid"' || fail "validate --format json"
 "$slf" info "$work/one.slf" --json | grep -q '"alpha"' || fail "info --json"
+"$slf" info "$work/one.slf" | grep -q "features" && fail "info names features a 1.0 file does not use"
+# A generated mesh left out of the file (--omit-mesh, required-feature bit 1): info says so.
+"$slf" convert "$work/cube/cube.lid" -o "$work/omitted.slf" "${common[@]}" --omit-mesh >/dev/null \
+  || fail "convert --omit-mesh"
+"$slf" info "$work/omitted.slf" >"$work/omitted.txt" || fail "info of a field without its mesh"
+grep -q "features: required 2 (generated mesh omitted)" "$work/omitted.txt" || fail "info names no omitted mesh feature"
+grep -q "mesh not stored (generated when read)" "$work/omitted.txt" || fail "info does not say the mesh is not stored"
+"$slf" info "$work/omitted.slf" --json | grep -q '"mesh_stored": false' || fail "info --json: mesh_stored"
 
 "$slf" view "$work/one.slf" -o "$work/view.png" --size 64x64 --turntable 3 >"$work/view.txt" || fail "view"
 [ -s "$work/view.png" ] || fail "view wrote no image"
