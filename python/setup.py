@@ -41,6 +41,26 @@ class BuildWithLibraries(build_py):
         print(f"slf: bundled {', '.join(LIBRARIES)} from {os.path.realpath(d)}")
 
 
+try:
+    from wheel.bdist_wheel import bdist_wheel
+except ImportError:  # no wheel package: pip then installs without building a wheel
+    bdist_wheel = None
+
+if bdist_wheel is not None:
+
+    class PlatformWheel(bdist_wheel):
+        """A wheel that bundles the C libraries is for this platform only (py3-none-linux_x86_64,
+        say: ctypes needs no Python ABI); without them it stays pure (py3-none-any)."""
+
+        def finalize_options(self):
+            super().finalize_options()
+            self.root_is_pure = library_dir() is None
+
+        def get_tag(self):
+            python, abi, platform = super().get_tag()
+            return (python, abi, platform) if self.root_is_pure else ("py3", "none", platform)
+
+
 setup(
     name="slf",
     version="1.0.0",
@@ -48,6 +68,6 @@ setup(
     packages=["slf"],
     python_requires=">=3.9",
     install_requires=[],  # numpy: the system's (python3-numpy); listing it would make pip look for it
-    cmdclass={"build_py": BuildWithLibraries},
+    cmdclass={"build_py": BuildWithLibraries, **({"bdist_wheel": PlatformWheel} if bdist_wheel else {})},
     zip_safe=False,
 )
