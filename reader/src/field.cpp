@@ -360,9 +360,15 @@ LookupCursor::~LookupCursor() = default;
 LookupCursor::LookupCursor(LookupCursor&&) noexcept = default;
 LookupCursor& LookupCursor::operator=(LookupCursor&&) noexcept = default;
 
-const Status& LookupCursor::status() const { return paths_->status; }
+// A moved-from cursor holds nothing: it answers as unusable instead of dereferencing null.
+const Status& LookupCursor::status() const {
+  static const Status moved_from = InvalidArgument("the LookupCursor was moved from; it holds no state");
+  return paths_ ? paths_->status : moved_from;
+}
 
 void LookupCursor::reset() {
+  stats = {};
+  if (!paths_) return;
   for (PathCursor& p : paths_->at) p.reset();
   std::fill(paths_->memo.begin(), paths_->memo.end(), StencilMemo{});
   paths_->probe_valid = false;

@@ -501,6 +501,21 @@ TEST(Reader, WrongSignatureNewerMajorAndCrcDamage) {
   EXPECT_NE(s.message().find("unit 0"), std::string::npos) << s.to_string();
 }
 
+// A moved-from cursor is unusable, and says so, instead of dereferencing its moved state.
+TEST(ReaderLimits, AMovedFromCursorIsRefusedNotDereferenced) {
+  auto f = open_ok(small_file());
+  ASSERT_TRUE(f);
+  LookupCursor a(*f);
+  LookupCursor b(std::move(a));
+  a.reset();
+  EXPECT_EQ(a.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(a.status().message().find("moved from"), std::string::npos);
+  EXPECT_EQ(f->lookup(0, {0, 0, 1}, Filter::kNearest, &a).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_TRUE(f->lookup(0, {0, 0, 1}, Filter::kInterpolated, &b).ok());
+  a = std::move(b);  // assigned again, it works
+  EXPECT_TRUE(f->lookup(0, {0, 0, 1}, Filter::kInterpolated, &a).ok());
+}
+
 // A chunk that fails its CRC when first loaded gives back the memory reserved for it (pread
 // reserves the stored bytes before reading them; before 2026-12-23 they stayed counted), in
 // both storages of the unit data.

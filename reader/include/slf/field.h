@@ -106,7 +106,7 @@ class SLF_API LookupCursor {
   ~LookupCursor();
   LookupCursor(LookupCursor&&) noexcept;
   LookupCursor& operator=(LookupCursor&&) noexcept;
-  // Ok, or why the cursor holds no paths (over max_memory_bytes).
+  // Ok, or why the cursor holds no paths (over max_memory_bytes, or moved from: kInvalidArgument).
   const Status& status() const;
   void reset();
   DecodeStats stats;
