@@ -274,13 +274,16 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
         }
       }
-    // The file's own proxy, when it is the scene's surface (exact rays), is trusted.
+    // The file's own proxy is trusted when it is the scene's surface (exact rays) or a hull
+    // refined by photo-consistency (slf convert): on the textured mesh the refined hull
+    // trusted gains 0.4 dB over it untrusted, where the bare hull trusted loses 0.1 dB.
     SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field_.proxy_intersector());
     exact_proxy_ = false;
     if (own == proxy_) {
       SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field_.proxy());
-      exact_proxy_ = stored && stored->origin == ProxyOrigin::kSceneSurface &&
-                     field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact);
+      exact_proxy_ = stored && ((stored->origin == ProxyOrigin::kSceneSurface &&
+                                 field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact)) ||
+                                stored->origin == ProxyOrigin::kPhotoConsistentHull);
     }
   }
   const RaySelection selection{unit_vertices_, neighbours_,

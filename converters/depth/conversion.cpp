@@ -11,6 +11,10 @@
 namespace slf {
 
 namespace {
+// The share of hull vertices that photo-consistency must move for the refined hull to be
+// stored (and trusted by the viewer, spec/viewer.md section 8.1).
+constexpr double kMinMovedShare = 0.5;
+
 std::string vec_text(const glm::dvec3& v) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "%.6g,%.6g,%.6g", v.x, v.y, v.z);
@@ -122,6 +126,29 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
     if (!out.proxy) {
       out.proxy = proxy.surface();
       out.proxy_origin = ProxyOrigin::kVisualHull;
+      if (o.refine_proxy) {
+        // The stored proxy only: the resampling keeps the hull and its own per-ray search
+        // (through the refined mesh it measured 0.2-0.3 dB worse), so the samples do not change.
+        ProxyRefineOptions ro = o.refine;
+        ro.threads = o.depth.threads;
+        ro.progress = o.depth.progress;
+        TriangleMesh refined = refine_proxy(rig, proxy, *out.proxy, ro, &out.refine);
+        // Most of an opaque textured surface is photo-consistent; a translucent volume's hull
+        // is not (phantom 8 %, CT head 31 % of vertices moved; the textured mesh 94 %), and
+        // trusting a refined hull there cost its depth-corrected views 0.2-0.6 dB: it keeps
+        // the bare hull.
+        const bool surface = double(out.refine.moved) >= kMinMovedShare * double(out.refine.vertices);
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "photo-consistent: %llu of %llu hull vertices confident, %llu moved, mean %.3g%s",
+                      (unsigned long long)out.refine.confident, (unsigned long long)out.refine.vertices,
+                      (unsigned long long)out.refine.moved, out.refine.mean_shift,
+                      surface ? "" : " (too few: the bare hull is stored)");
+        out.metadata.emplace_back("proxy_refine", buf);
+        if (surface) {
+          out.proxy = std::move(refined);
+          out.proxy_origin = ProxyOrigin::kPhotoConsistentHull;
+        }
+      }
     }
     double miss = proxy_miss_share(rig, proxy);
     if (miss > 0.02) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "converters/depth/depth_source.h"
+#include "converters/depth/proxy_refine.h"
 #include "converters/depth/visual_hull.h"
 #include "converters/slab_source.h"
 #include "format/container/proxy.h"
@@ -41,6 +42,10 @@ struct ConversionOptions {
   ResampleMode resample = ResampleMode::kAuto;
   SilhouetteOptions silhouette;
   DepthResampleOptions depth = conversion_depth_defaults();
+  // The carved hull refined by photo-consistency (proxy_refine.h) as the stored proxy and
+  // the resampling's; false: the hull itself.
+  bool refine_proxy = true;
+  ProxyRefineOptions refine;
   std::optional<TriangleMesh> proxy_mesh;  // --proxy: in the slabs' frame
   // Given by the user: they win over the fit.
   std::optional<glm::dvec3> centre;
@@ -54,6 +59,7 @@ struct PreparedConversion {
   std::string fit;       // "silhouette", "box" or "given"
   std::string resample;  // "depth" or "quadrilinear"
   HullFit hull;          // what the carve found (hull.fitted false if not run or failed)
+  ProxyRefineStats refine;  // what refining the hull did (vertices 0 if not run)
   std::vector<std::string> warnings;
   // The proxy as a mesh (the hull's surface or the given mesh), for the file's proxy chunk.
   std::optional<TriangleMesh> proxy;

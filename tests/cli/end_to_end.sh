@@ -101,7 +101,7 @@ small=(--positional-level 3 --directional-level 3)
 grep -q "^fit: silhouette hull (background detected" "$work/fit.txt" || fail "convert prints no silhouette fit"
 grep -q "^sphere: silhouette, resampling: depth" "$work/fit.txt" || fail "default is not silhouette + depth"
 "$slf" info "$work/fit.slf" >"$work/fit_info.txt" || fail "info of a fitted field"
-grep -q "proxy: visual hull" "$work/fit_info.txt" || fail "the fitted field stores no proxy"
+grep -Eq "^proxy: (photo-consistent hull|visual hull)," "$work/fit_info.txt" || fail "the fitted field stores no proxy"
 grep -q "fit = silhouette" "$work/fit_info.txt" || fail "the fit is not in the metadata"
 grep -q "held_out = 1,2" "$work/fit_info.txt" || fail "the held-out camera is not in the metadata"
 "$slf" validate "$work/fit.slf" >/dev/null || fail "validate rejects a field with a proxy"

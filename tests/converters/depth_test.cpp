@@ -17,6 +17,7 @@
 
 #include "converters/depth/conversion.h"
 #include "converters/depth/depth_maps.h"
+#include "converters/depth/proxy_refine.h"
 #include "converters/field_builder.h"
 #include "converters/inputs.h"
 #include "format/image/image.h"
@@ -172,6 +173,7 @@ struct Ball {
   glm::vec3 background{0, 0, 0};
   float background_alpha = 0;
   int checks = 8;  // checker squares around the equator
+  double flat_above = 2;  // one flat colour where the unit normal's z exceeds this
   // The ray's first hit, or -1.
   double hit(const glm::dvec3& o, const glm::dvec3& d) const {
     glm::dvec3 oc = o - centre;
@@ -185,6 +187,7 @@ struct Ball {
     double t = hit(o, d);
     if (t < 0) return glm::vec4(background, background_alpha);
     glm::dvec3 p = (o + d * t - centre) / radius;
+    if (p.z > flat_above) return glm::vec4(0.6f, 0.5f, 0.4f, 1.0f);
     double phi = std::atan2(p.y, p.x), theta = std::acos(std::clamp(p.z, -1.0, 1.0));
     int a = int(std::floor(phi / (2 * M_PI) * checks + 100)), b = int(std::floor(theta / M_PI * checks / 2 + 100));
     float v = ((a + b) & 1) ? 0.9f : 0.15f;
@@ -496,6 +499,9 @@ TEST(Conversion, FitsByDefaultAndRecordsItsChoices) {
   EXPECT_LT(p->radius, 1.0);
   ASSERT_TRUE(p->proxy.has_value());
   EXPECT_FALSE(p->proxy->triangles.empty());
+  // The stored proxy is the hull refined by photo-consistency.
+  EXPECT_EQ(p->proxy_origin, ProxyOrigin::kPhotoConsistentHull);
+  EXPECT_GT(p->refine.moved, 0u);
   bool has_fit = false;
   for (const auto& [k, v] : p->metadata) has_fit = has_fit || (k == "fit" && v == "silhouette");
   EXPECT_TRUE(has_fit);
@@ -515,6 +521,24 @@ TEST(Conversion, FitsByDefaultAndRecordsItsChoices) {
   EXPECT_EQ(p->fit, "box");
   EXPECT_EQ(p->resample, "quadrilinear");
   EXPECT_NEAR(p->radius, std::sqrt(3.0), 1e-9);
+}
+
+TEST(Conversion, AnObjectPhotoConsistencyCannotPlaceKeepsTheBareHull) {
+  Ball ball;
+  ball.flat_above = -2;  // one flat colour: no vertex can move
+  auto slabs = ball_cube(ball, 3, 32, true);
+  ConversionOptions co;
+  co.silhouette = quiet();
+  co.depth.progress = Progress::Mode::kQuiet;
+  co.refine.progress = Progress::Mode::kQuiet;
+  auto p = prepare_conversion(slabs, co);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_TRUE(p->proxy.has_value());
+  EXPECT_EQ(p->proxy_origin, ProxyOrigin::kVisualHull);
+  EXPECT_TRUE(p->proxy->vertices == p->hull.proxy.surface().vertices);
+  bool noted = false;
+  for (const auto& [k, v] : p->metadata) noted = noted || (k == "proxy_refine" && v.find("bare hull") != std::string::npos);
+  EXPECT_TRUE(noted);
 }
 
 TEST(Conversion, AProxyThatMissesTheObjectWarns) {
@@ -572,6 +596,130 @@ TEST(Conversion, OutputDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(files[0], files[2]);
 }
 
+
+// ---- the refined proxy -----------------------------------------------------------------------
+
+// Mean distance of the mesh's vertices from the ball's surface.
+double sphere_error(const TriangleMesh& m, const Ball& ball) {
+  double sum = 0;
+  for (const auto& v : m.vertices) sum += std::fabs(glm::length(v - ball.centre) - ball.radius);
+  return m.vertices.empty() ? 0 : sum / double(m.vertices.size());
+}
+
+ProxyRefineOptions quiet_refine() {
+  ProxyRefineOptions o;
+  o.progress = Progress::Mode::kQuiet;
+  return o;
+}
+
+TEST(ProxyRefine, MovesTheHullOntoTheSurface) {
+  Ball ball;
+  auto slabs = ball_cube(ball, 4, 64, true);
+  HullFit f = fit(slabs, quiet());
+  ASSERT_TRUE(f.fitted);
+  const TriangleMesh hull = f.proxy.surface();
+  ProxyRefineStats st;
+  const TriangleMesh refined = refine_proxy(CameraRig(*slabs), f.proxy, hull, quiet_refine(), &st);
+  ASSERT_EQ(refined.vertices.size(), hull.vertices.size());
+  EXPECT_EQ(refined.triangles, hull.triangles);
+  const double before = sphere_error(hull, ball), after = sphere_error(refined, ball);
+  // Measured: the hull's vertices 0.064 from the surface on average, refined 0.018 (voxel 0.042).
+  EXPECT_LT(after, 0.4 * before) << "hull " << before << ", refined " << after << ", voxel " << f.proxy.voxel();
+  EXPECT_GT(st.confident, st.vertices / 2);
+  // Never outside the hull: every vertex moved inwards along its normal or stayed.
+  for (size_t i = 0; i < hull.vertices.size(); ++i)
+    EXPECT_LE(glm::length(refined.vertices[i] - ball.centre), glm::length(hull.vertices[i] - ball.centre) + 1e-9);
+}
+
+TEST(ProxyRefine, TexturelessRegionsKeepTheHull) {
+  Ball ball;
+  ball.flat_above = 0.2;  // the top cap one flat colour
+  auto slabs = ball_cube(ball, 4, 64, true);
+  HullFit f = fit(slabs, quiet());
+  ASSERT_TRUE(f.fitted);
+  const TriangleMesh hull = f.proxy.surface();
+  ProxyRefineStats st;
+  const TriangleMesh refined = refine_proxy(CameraRig(*slabs), f.proxy, hull, quiet_refine(), &st);
+  EXPECT_GT(st.textureless, 0u) << st.vertices << " vertices, " << st.confident << " confident, " << st.unseen
+                                << " unseen, " << st.moved << " moved";
+  TriangleMesh top_hull, top_refined, bottom_hull, bottom_refined;
+  for (size_t i = 0; i < hull.vertices.size(); ++i) {
+    const double z = glm::normalize(hull.vertices[i] - ball.centre).z;
+    if (z > 0.5) {
+      // Fused from confident neighbours at most: far inside the cap, the hull itself.
+      if (z > 0.8) {
+        EXPECT_EQ(refined.vertices[i], hull.vertices[i]) << i;
+      }
+      top_hull.vertices.push_back(hull.vertices[i]);
+      top_refined.vertices.push_back(refined.vertices[i]);
+    } else if (z < -0.2) {
+      bottom_hull.vertices.push_back(hull.vertices[i]);
+      bottom_refined.vertices.push_back(refined.vertices[i]);
+    }
+  }
+  ASSERT_FALSE(top_hull.vertices.empty());
+  EXPECT_LT(sphere_error(bottom_refined, ball), 0.5 * sphere_error(bottom_hull, ball));
+  // The cap as a whole stays the hull, but for its rim's vertices fused from textured
+  // neighbours (measured: 0.0628 against the hull's 0.0625).
+  EXPECT_LE(sphere_error(top_refined, ball), 1.01 * sphere_error(top_hull, ball));
+
+  // All flat: nothing moves (patches that reach past the outline see alpha 0 and do not
+  // count, or the outline's edge against the background would correlate).
+  ball.flat_above = -2;
+  auto flat = ball_cube(ball, 4, 64, true);
+  HullFit g = fit(flat, quiet());
+  ASSERT_TRUE(g.fitted);
+  const TriangleMesh flat_hull = g.proxy.surface();
+  const TriangleMesh flat_refined = refine_proxy(CameraRig(*flat), g.proxy, flat_hull, quiet_refine(), &st);
+  EXPECT_EQ(st.confident, 0u);
+  EXPECT_EQ(st.moved, 0u);
+  EXPECT_TRUE(flat_refined.vertices == flat_hull.vertices);
+}
+
+TEST(ProxyRefine, CamerasBehindTheSurfaceAreNotUsed) {
+  Ball ball;
+  auto slabs = ball_cube(ball, 4, 64, true);
+  HullFit f = fit(slabs, quiet());
+  ASSERT_TRUE(f.fitted);
+  // Only the +z face's cameras: the ball's far side faces none of them.
+  auto pack = std::make_shared<LightPack>(slabs->pack());
+  pack->slabs.erase(pack->slabs.begin() + 5);
+  pack->slabs.erase(pack->slabs.begin(), pack->slabs.begin() + 4);
+  ASSERT_EQ(pack->slabs.size(), 1u);
+  auto one = SlabSource::Create(pack);
+  ASSERT_TRUE(one.ok()) << one.status().message();
+  const TriangleMesh hull = f.proxy.surface();
+  ProxyRefineStats st;
+  const TriangleMesh refined = refine_proxy(CameraRig(**one), f.proxy, hull, quiet_refine(), &st);
+  EXPECT_GT(st.unseen, 0u);
+  TriangleMesh front_hull, front_refined;
+  for (size_t i = 0; i < hull.vertices.size(); ++i) {
+    const double z = (hull.vertices[i].z - ball.centre.z) / ball.radius;
+    if (z < -0.5) {
+      EXPECT_EQ(refined.vertices[i], hull.vertices[i]) << i;
+    }
+    if (z > 0.5) {
+      front_hull.vertices.push_back(hull.vertices[i]);
+      front_refined.vertices.push_back(refined.vertices[i]);
+    }
+  }
+  EXPECT_LT(sphere_error(front_refined, ball), 0.5 * sphere_error(front_hull, ball));
+}
+
+TEST(ProxyRefine, DoesNotDependOnTheThreadCount) {
+  Ball ball;
+  auto slabs = ball_cube(ball, 3, 32, true);
+  HullFit f = fit(slabs, quiet());
+  ASSERT_TRUE(f.fitted);
+  const TriangleMesh hull = f.proxy.surface();
+  std::vector<TriangleMesh> out;
+  for (int threads : {1, 3}) {
+    ProxyRefineOptions o = quiet_refine();
+    o.threads = threads;
+    out.push_back(refine_proxy(CameraRig(*slabs), f.proxy, hull, o));
+  }
+  EXPECT_EQ(out[0].vertices, out[1].vertices);
+}
 
 // ---- per-camera depth maps (PFM) -------------------------------------------------------------
 
