@@ -248,14 +248,19 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
                  "Ground-truth image: .png (8-bit RGB), .exr (float RGBA, premultiplied), .tif (16-bit RGB)");
   sub.add_option("--projection", o->projection, "parallel or perspective")->capture_default_str();
   sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (up z: 0 = eye on +x, 90 = on +y)")
-      ->capture_default_str();
-  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees (90 = above)")->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_camera_number(false));
+  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees (90 = above)")->capture_default_str()
+      ->check(finite_camera_number(false));
   sub.add_option("--distance", o->distance,
                  "Eye distance from the target (default: the sphere --slf samples fills 90 % of the view, "
-                 "as 'slf view' fits a field's sphere)");
-  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view in degrees")->capture_default_str();
+                 "as 'slf view' fits a field's sphere)")
+      ->check(finite_camera_number(true));
+  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view in degrees")->capture_default_str()
+      ->check(finite_camera_number(true));
   sub.add_option("--ortho-height", o->ortho_height,
-                 "Parallel: full vertical extent of the view (default: fit that sphere)");
+                 "Parallel: full vertical extent of the view (default: fit that sphere)")
+      ->check(finite_camera_number(true));
   sub.add_option("--size", o->size, "Image size WxH, at most " + std::to_string(CameraDefaults::kMaxSide) +
                                      " a side (as 'slf view')")->capture_default_str();
   sub.add_option("--up", o->up, "Up axis: z or y (spec/scene.md, camera model)")->capture_default_str();

@@ -375,17 +375,22 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_option("-o,--output", o->output,
                  "Image to write (.png: 8-bit, straight alpha, sRGB; .exr: half float, "
                  "premultiplied, linear); the camera's frame, after any turntable");
-  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (format/rays/camera.h)")->capture_default_str();
-  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees")->capture_default_str();
+  sub.add_option("--azimuth", o->azimuth, "Orbit azimuth in degrees (format/rays/camera.h)")->capture_default_str()
+      ->check(finite_camera_number(false));
+  sub.add_option("--elevation", o->elevation, "Orbit elevation in degrees")->capture_default_str()
+      ->check(finite_camera_number(false));
   sub.add_option("--distance", o->distance,
                  "Eye distance from the target (default: the field's bounding sphere fills 90 % "
-                 "of the view, as in 'slf render-scene'); the eye must stay outside the bounding sphere");
+                 "of the view, as in 'slf render-scene'); the eye must stay outside the bounding sphere")
+      ->check(finite_camera_number(true));
   sub.add_option("--target", o->target, "Orbit target X,Y,Z (default: the field's centre)");
-  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view, degrees")->capture_default_str();
+  sub.add_option("--fov", o->fov, "Perspective: full vertical field of view, degrees")->capture_default_str()
+      ->check(finite_camera_number(true));
   sub.add_flag("--parallel", o->parallel, "Parallel projection (one lookup direction per frame)");
   sub.add_flag("--perspective", o->perspective, "Perspective projection (the default; one direction per vertex)");
   sub.add_option("--ortho-height", o->ortho_height,
-                 "Parallel: world height of the view (default: fit the bounding sphere)");
+                 "Parallel: world height of the view (default: fit the bounding sphere)")
+      ->check(finite_camera_number(true));
   sub.add_option("--up", o->up, "World up axis: z or y")->capture_default_str();
   sub.add_option("--size", o->size, "Image size WxH, at most " + std::to_string(CameraDefaults::kMaxSide) +
                                      " a side (as 'slf render-scene')")->capture_default_str();

@@ -32,6 +32,21 @@ inline CLI::Validator radius_range() {
       "RADIUS in [1e-15, 1e15]");
 }
 
+// A camera number (azimuth, elevation, distance, field of view, ortho height): finite, and > 0
+// when `positive`. CLI11 parses "nan" and "inf" as doubles, and a NaN passes `<= 0` tests:
+// without this a NaN distance silently meant "fit the camera".
+inline CLI::Validator finite_camera_number(bool positive) {
+  return CLI::Validator(
+      [positive](std::string& text) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(text, v)) return "'" + text + "' is not a number";
+        if (!std::isfinite(v)) return "must be finite, got " + text;
+        if (positive && !(v > 0)) return "must be > 0, got " + text;
+        return {};
+      },
+      positive ? "FINITE > 0" : "FINITE");
+}
+
 // How a command that writes a field stores its meshes (spec/slf.md sections 3 and 6):
 // `--mesh-coding raw|draco` and `--omit-mesh`. The same two options on every such command.
 struct MeshStorageArgs {

@@ -106,4 +106,11 @@ grep -q "{nearest,interpolated}" "$work/help.txt" || fail "convert --filter is n
 cmp -s "$work/q.slf" "$work/old_filter.slf" || fail "convert --filter linear differs from the default (interpolated)"
 "$slf" bench --help >"$work/help.txt"
 grep -q -- "-o,--output,--out" "$work/help.txt" || fail "bench has no -o/--output"
+# Camera numbers must be finite (CLI11 reads "nan" as a number; a NaN distance meant "fit").
+expect 1 "--distance: must be finite, got nan" "$slf" render-scene --phantom --distance nan --image "$work/nan.png"
+[ ! -e "$work/nan.png" ] || fail "a refused render-scene --distance nan wrote an image"
+expect 1 "--distance: must be finite, got inf" "$slf" view --demo --distance inf -o "$work/inf.png"
+expect 1 "--ortho-height: must be > 0, got -2" "$slf" view --demo --parallel --ortho-height -2 -o "$work/neg.png"
+expect 1 "--azimuth: must be finite, got nan" "$slf" view --demo --azimuth nan -o "$work/az.png"
+expect 1 "--fov: must be > 0, got 0" "$slf" render-scene --phantom --fov 0 --image "$work/fov.png"
 echo "cli failures: ok (default cameras: $same dB, 15 degrees off: $other dB)"
