@@ -372,7 +372,6 @@ void LookupCursor::reset() {
   for (PathCursor& p : paths_->at) p.reset();
   std::fill(paths_->memo.begin(), paths_->memo.end(), StencilMemo{});
   paths_->probe_valid = false;
-  stats = {};
 }
 
 Status Field::Impl::open(const std::string& path, const OpenOptions& opts) {
