@@ -17,7 +17,10 @@
 // times are process CPU time (all lookup threads), which a loaded machine disturbs far less
 // than wall time. The counter `first_over_steady` is the target (<= 3). Each coded row
 // then replays frames 1..kFrames-1 interpolated (`interp_over_nearest`, target <= 2) and
-// nearest without the incremental cursors (`scratch_over_incremental`: what they save). A fifth row
+// nearest without the incremental cursors (`scratch_over_incremental`: what they save);
+// `nearest_decoding_frames` and `interp_decoding_frames` say in how many of those 23 frames the
+// lookups decoded (recomputed path levels for most vertices), which decides where each median
+// falls. A fifth row
 // times a second, identical copy of the first: `identical_rows_noise` is how far the two differ
 // (first frame or steady state, whichever more), and every label says TOO NOISY past 10 %.
 //
@@ -144,6 +147,10 @@ struct Variant {
   // Coded rows, after the nearest turntable, the same frames 1..kFrames-1 again: interpolated
   // (incremental cursors), and nearest decoded from scratch (no cursors). Medians per repeat.
   std::vector<double> interpolated_s, scratch_s;
+  // Of those frames, how many decoded (for most vertices) per repeat: every vertex looks up the
+  // same direction, so a frame decodes for nearly all of them or for hardly any, and the
+  // median frame is one that decodes when more than half do.
+  std::vector<double> nearest_decoding, interpolated_decoding;
 };
 
 double median(std::vector<double> v) {
@@ -181,28 +188,42 @@ void measure(Variant& v) {
   if (!renderer.ok()) die(renderer.status());
   const double t1 = cpu_seconds();
   std::vector<double> frames;
+  auto* reader = raw ? nullptr : dynamic_cast<ReaderColourSource*>(loaded->source.get());
+  auto misses = [&] { return reader ? reader->decode_stats().level_misses : 0; };
+  // More path levels recomputed than half the vertices looked up: the rim's vertices, new to
+  // the front each frame, recompute a few hundred in any frame.
+  auto decoded = [&](uint64_t before, const FieldFrameStats& s) {
+    return 2 * (misses() - before) > uint64_t(s.looked_up_vertices);
+  };
+  int decoding = 0;
   for (int k = 0; k < kFrames; ++k) {
+    const uint64_t m = misses();
     const double a = cpu_seconds();
     auto stats = renderer->prepare(turntable_camera(k), ColourFilter::kNearest);
     if (!stats.ok()) die(stats.status());
     frames.push_back(cpu_seconds() - a);
+    if (k > 0 && decoded(m, *stats)) ++decoding;
   }
   v.open_s.push_back(t1 - t0);
   v.first_s.push_back(frames[0]);
   v.steady_s.push_back(median(std::vector<double>(frames.begin() + 1, frames.end())));
   if (raw) return;
-  auto* reader = dynamic_cast<ReaderColourSource*>(loaded->source.get());
+  v.nearest_decoding.push_back(decoding);
   auto steady = [&](ColourFilter filter) {
     std::vector<double> t;
+    decoding = 0;
     for (int k = 0; k < kFrames; ++k) {
+      const uint64_t m = misses();
       const double a = cpu_seconds();
       auto stats = renderer->prepare(turntable_camera(k), filter);
       if (!stats.ok()) die(stats.status());
       if (k > 0) t.push_back(cpu_seconds() - a);  // frame 0 follows a jump back of 23 degrees
+      if (k > 0 && decoded(m, *stats)) ++decoding;
     }
     return median(t);
   };
   v.interpolated_s.push_back(steady(ColourFilter::kInterpolated));
+  v.interpolated_decoding.push_back(decoding);
   reader->set_incremental(false);
   v.scratch_s.push_back(steady(ColourFilter::kNearest));
   reader->set_incremental(true);
@@ -297,6 +318,8 @@ void BM_ColdStart(benchmark::State& state) {
     state.counters["interp_over_nearest"] = median(v.interpolated_s) / median(v.steady_s);
     state.counters["scratch_ms_med"] = 1e3 * median(v.scratch_s);
     state.counters["scratch_over_incremental"] = median(v.scratch_s) / median(v.steady_s);
+    state.counters["nearest_decoding_frames"] = median(v.nearest_decoding);
+    state.counters["interp_decoding_frames"] = median(v.interpolated_decoding);
   }
   state.SetLabel(v.name + (noise > 0.10 ? " (TOO NOISY: identical files differ by more than 10 %)" : ""));
 }

@@ -12,7 +12,8 @@ namespace slf {
 // Every declared size is compared with these before anything is allocated for it.
 struct Limits {
   // All the reader holds for a field: chunk bytes it reads or decodes, the decoded proxy,
-  // per-unit and per-frame flags, and each LookupCursor (vertex_count x 152 bytes).
+  // per-unit and per-frame flags, and each LookupCursor (vertex_count x 152 bytes; x 428 once
+  // it has served an interpolated lookup and its block memo fitted).
   uint64_t max_memory_bytes = uint64_t(4) << 30;
   uint64_t max_chunk_bytes = uint64_t(2) << 30;   // raw_length of any one chunk it loads
   uint32_t max_chunks = 1024;

@@ -111,7 +111,9 @@ SLF_API slf_error slf_field_info_get(const slf_field* field, slf_field_descripti
     SLF_DEPRECATED("use slf_field_description_get");
 
 /* A cursor's bytes (vertex count x 152) count against max_memory_bytes until
- * slf_cursor_destroy: SLF_ERROR_LIMIT_EXCEEDED (and *out NULL) if they do not fit. */
+ * slf_cursor_destroy: SLF_ERROR_LIMIT_EXCEEDED (and *out NULL) if they do not fit. Its first
+ * interpolated lookup adds vertex count x 276 (a memo of decoded blocks) when that fits, and
+ * goes on without it, to the same colours, when it does not. */
 SLF_API slf_error slf_cursor_create(const slf_field* field, slf_cursor** out);
 SLF_API void slf_cursor_destroy(slf_cursor* cursor);
 

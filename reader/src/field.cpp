@@ -45,6 +45,12 @@ enum UnitState : uint8_t { kUnchecked = 0, kGood = 1, kBad = 2, kAveragesGood = 
 
 }  // namespace
 
+// The cursor's memos (defined with LookupCursor::Paths below).
+struct StencilMemo;
+struct StencilBlocks;
+struct BlockPixels;
+using VertexBlockPixels = std::array<BlockPixels, 4>;
+
 // Hidden although Field is exported: its members are not part of libslf.so's interface.
 struct [[gnu::visibility("hidden")]] Field::Impl {
   std::unique_ptr<RandomAccessFile> file;
@@ -277,6 +283,14 @@ struct [[gnu::visibility("hidden")]] Field::Impl {
     return cursor->status();
   }
   Status lookup_one(uint64_t vertex, Filter filter, LookupCursor* cursor, const Probe& probe, Rgba& out);
+  // An interpolated lookup's samples through the cursor's block memo (`blocks` and `pixels`
+  // its vertex's), for a stencil not all of whose cells the colour memo holds.
+  // known[i]: where the colour memo holds cell i, or -1.
+  Status stencil_through_blocks(uint64_t vertex, const CellStencil& st, const StencilMemo& memo,
+                                const std::array<int, 4>& known, StencilBlocks& blocks, VertexBlockPixels& pixels,
+                                PathCursor& path, DecodeStats* stats, std::array<std::array<uint8_t, 4>, 4>& px);
+  // The 16 pixels of the 4 x 4 block holding `loc`, through `path`, which ends on loc's leaf.
+  Status decode_block(const UnitLayout::Location& loc, PathCursor& path, DecodeStats* stats, BlockPixels& out);
   // The samples of hit's vertices k with weight[k] > 0, vertex k at probes[k], blended with
   // those weights (straight alpha: colour weighted by alpha too). The weights need not sum
   // to 1; they are renormalised.
@@ -304,9 +318,36 @@ struct StencilMemo {
   }
 };
 
+// Behind the colour memo, for the lookups it cannot serve: the reconstructed pixels of the
+// 4 x 4 blocks (Haar tree level 2 nodes, aligned in the unit) that held the vertex's recent
+// stencil cells, most recently used first. A step that brings a new cell into the stencil
+// mostly finds it in a block an earlier stencil used (spec/bench.md: the level 7 / 5 turntable
+// asks a new cell in two frames of three, a new block in one of six), and a block costs about
+// what one cell costs: its 16 pixels' finest details lie in the same three subblocks, so the
+// same three chains of dependent reads into the unit (misses, at 65,538 vertices) serve 16
+// pixels instead of 4.
+struct StencilBlocks {
+  static constexpr int kSlots = 4;  // a stencil has at most 4 cells
+  static constexpr uint32_t kNoBlock = UINT32_MAX;
+  std::array<uint32_t, kSlots> key{kNoBlock, kNoBlock, kNoBlock, kNoBlock};  // most recent first
+  std::array<uint8_t, kSlots> slot{0, 1, 2, 3};  // key[k]'s pixels are the vertex's pixels[slot[k]]
+};
+// 16 pixels, row-major, 4 bytes each (alpha 255 for RGB): one cache line.
+struct alignas(64) BlockPixels {
+  std::array<std::array<uint8_t, 4>, 16> rgba;
+};
+static_assert(sizeof(BlockPixels) == 64);
+static_assert(std::tuple_size_v<VertexBlockPixels> == StencilBlocks::kSlots);
+
 struct LookupCursor::Paths {
   std::vector<PathCursor> at;     // one per vertex; empty when `status` says why not
   std::vector<StencilMemo> memo;  // one per vertex; empty when `status` says why not
+  // One per vertex, allocated (and counted against max_memory_bytes) by the first interpolated
+  // lookup given the cursor: empty before, and for good when they did not fit (then lookups go
+  // without them, to the same colours).
+  std::vector<StencilBlocks> blocks;
+  std::vector<VertexBlockPixels> block_pixels;
+  bool blocks_tried = false;
   Status status;
   std::shared_ptr<std::atomic<uint64_t>> memory_count;  // the field's, which `bytes` are part of
   uint64_t bytes = 0;
@@ -334,11 +375,29 @@ struct LookupCursor::Paths {
     }
     return probe;
   }
+  // Whether the block memo is there, allocating it the first time it is asked for.
+  bool ensure_blocks(Field::Impl& field);
 };
 
 // A path and a stencil memo per vertex, 152 bytes.
 constexpr uint64_t kCursorBytesPerVertex = sizeof(PathCursor) + sizeof(StencilMemo);
 static_assert(kCursorBytesPerVertex == 152, "spec/slf.md section 14 and the headers say 152");
+// The block memo, per vertex, from the first interpolated lookup.
+constexpr uint64_t kBlockMemoBytesPerVertex = sizeof(StencilBlocks) + sizeof(VertexBlockPixels);
+static_assert(kBlockMemoBytesPerVertex == 276, "spec/slf.md section 14 and the headers say 276");
+
+bool LookupCursor::Paths::ensure_blocks(Field::Impl& field) {
+  if (!blocks.empty()) return true;
+  if (blocks_tried || !status.ok()) return false;
+  blocks_tried = true;
+  const uint64_t vertices = at.size();
+  const std::optional<uint64_t> n = checked_mul(vertices, kBlockMemoBytesPerVertex);
+  if (!n || !field.reserve_total(*n, "a LookupCursor's block memo").ok()) return false;
+  bytes += *n;  // given back with the paths (memory_count is the field's, set with them)
+  blocks.resize(size_t(vertices));
+  block_pixels.resize(size_t(vertices));
+  return true;
+}
 
 // The cursor's state is reserved against max_memory_bytes before it is allocated (vertex_count
 // x 152 bytes): at the default max_vertices one cursor would be 9.5 GiB.
@@ -371,6 +430,7 @@ void LookupCursor::reset() {
   if (!paths_) return;
   for (PathCursor& p : paths_->at) p.reset();
   std::fill(paths_->memo.begin(), paths_->memo.end(), StencilMemo{});
+  std::fill(paths_->blocks.begin(), paths_->blocks.end(), StencilBlocks{});
   paths_->probe_valid = false;
 }
 
@@ -776,26 +836,106 @@ Status Field::Impl::lookup_one(uint64_t vertex, Filter filter, LookupCursor* cur
   StencilMemo* memo = cursor ? &cursor->paths_->memo[vertex] : nullptr;
   StencilMemo next;
   const uint32_t width = uint32_t(sphere->width());
+  std::array<int, 4> known{-1, -1, -1, -1};  // where the colour memo holds each cell
+  bool all_known = memo != nullptr;
   for (int i = 0; i < st.count; ++i) {
     const Cell cell = st.cells[size_t(i)];
-    const uint32_t key = uint32_t(cell.row) * width + uint32_t(cell.col);
-    std::array<uint8_t, 4>& px = next.rgba[size_t(i)];
-    px = {0, 0, 0, 255};
-    const int known = memo ? memo->find(key) : -1;
-    if (known >= 0) {
-      px = memo->rgba[size_t(known)];
-      if (stats) {  // counted as a lookup whose whole path was reused
-        ++stats->lookups;
-        stats->level_hits += kHaarLevels;
-      }
-    } else {
-      SLF_RETURN_IF_ERROR(decode_sample(vertex, cell, path, stats, px.data()));
-    }
-    next.cell[size_t(i)] = key;
-    blend.add(st.weights[size_t(i)], px.data());
+    next.cell[size_t(i)] = uint32_t(cell.row) * width + uint32_t(cell.col);
+    if (memo) known[size_t(i)] = memo->find(next.cell[size_t(i)]);
+    all_known = all_known && known[size_t(i)] >= 0;
   }
+  if (memo && !all_known && cursor->paths_->ensure_blocks(*this)) {
+    auto& paths = *cursor->paths_;
+    SLF_RETURN_IF_ERROR(stencil_through_blocks(vertex, st, *memo, known, paths.blocks[vertex],
+                                               paths.block_pixels[vertex], *path, stats, next.rgba));
+  } else {
+    for (int i = 0; i < st.count; ++i) {
+      std::array<uint8_t, 4>& px = next.rgba[size_t(i)];
+      if (known[size_t(i)] >= 0) {
+        px = memo->rgba[size_t(known[size_t(i)])];
+        if (stats) {  // counted as a lookup whose whole path was reused
+          ++stats->lookups;
+          stats->level_hits += kHaarLevels;
+        }
+      } else {
+        px = {0, 0, 0, 255};
+        SLF_RETURN_IF_ERROR(decode_sample(vertex, st.cells[size_t(i)], path, stats, px.data()));
+      }
+    }
+  }
+  for (int i = 0; i < st.count; ++i) blend.add(st.weights[size_t(i)], next.rgba[size_t(i)].data());
   if (memo) *memo = next;
   blend.result(desc.channels, out);
+  return Status::Ok();
+}
+
+Status Field::Impl::stencil_through_blocks(uint64_t vertex, const CellStencil& st, const StencilMemo& memo,
+                                           const std::array<int, 4>& known, StencilBlocks& blocks,
+                                           VertexBlockPixels& pixels, PathCursor& path, DecodeStats* stats,
+                                           std::array<std::array<uint8_t, 4>, 4>& px) {
+  for (int i = 0; i < st.count; ++i) {
+    const Cell cell = st.cells[size_t(i)];
+    const UnitLayout::Location loc = layout->locate(int64_t(vertex), cell.row, cell.col);
+    // A vertex's units are consecutive and aligned to their count (at most 32, at directional
+    // level 8), so the unit's low 6 bits tell them apart; then 5 bits each for the block's row
+    // and column in the unit.
+    const uint32_t key =
+        ((uint32_t(loc.unit) & 63u) << 10) | (uint32_t(loc.row >> 2) << 5) | uint32_t(loc.col >> 2);
+    int k = 0;
+    while (k < StencilBlocks::kSlots && blocks.key[size_t(k)] != key) ++k;
+    const int c = known[size_t(i)];
+    if (k == StencilBlocks::kSlots && c < 0) {
+      // The least recently used block goes: never one this stencil used (those are in front,
+      // at most i of them).
+      k = StencilBlocks::kSlots - 1;
+      SLF_RETURN_IF_ERROR(decode_block(loc, path, stats, pixels[blocks.slot[size_t(k)]]));
+      blocks.key[size_t(k)] = key;
+    } else if (stats) {  // counted as a lookup whose whole path was reused
+      ++stats->lookups;
+      stats->level_hits += kHaarLevels;
+    }
+    if (k == StencilBlocks::kSlots) {  // a known colour whose block is gone: not worth decoding
+      px[size_t(i)] = memo.rgba[size_t(c)];
+      continue;
+    }
+    const uint8_t slot = blocks.slot[size_t(k)];
+    for (; k > 0; --k) {
+      blocks.key[size_t(k)] = blocks.key[size_t(k - 1)];
+      blocks.slot[size_t(k)] = blocks.slot[size_t(k - 1)];
+    }
+    blocks.key[0] = key;
+    blocks.slot[0] = slot;
+    // A known colour is the same as its block's pixel; the memo's line is already at hand.
+    px[size_t(i)] =
+        c >= 0 ? memo.rgba[size_t(c)] : pixels[slot].rgba[size_t((loc.row & 3) * 4 + (loc.col & 3))];
+  }
+  return Status::Ok();
+}
+
+// Each 2 x 2 leaf of the block by one incremental path step: the PathCursor then holds the
+// leaf's four reconstructed pixels (unclamped; clamped as decode_pixel_incremental clamps),
+// so the colours are the ones a lookup of each pixel would give. The leaf of `loc` goes last,
+// leaving the path where a plain lookup of it would.
+Status Field::Impl::decode_block(const UnitLayout::Location& loc, PathCursor& path, DecodeStats* stats,
+                                 BlockPixels& out) {
+  SLF_RETURN_IF_ERROR(unit_ready(uint64_t(loc.unit)));
+  const UnitView v = view_unchecked(uint64_t(loc.unit));
+  const int r0 = loc.row & ~3, c0 = loc.col & ~3;
+  const int own = ((loc.row >> 1) & 1) * 2 + ((loc.col >> 1) & 1);
+  for (int n = 0; n < 4; ++n) {
+    const int leaf = (own + 1 + n) & 3;  // own last
+    const int lr = r0 + 2 * (leaf >> 1), lc = c0 + 2 * (leaf & 1);
+    uint8_t ignored[4];
+    decode_pixel_incremental(v, lr, lc, path, ignored, RankMethod::kPopcount, stats);
+    for (int q = 0; q < 4; ++q) {
+      std::array<uint8_t, 4>& px = out.rgba[size_t((lr - r0 + (q >> 1)) * 4 + (lc - c0 + (q & 1)))];
+      px = {0, 0, 0, 255};
+      for (int c = 0; c < v.channels; ++c) {
+        const int32_t x = path.value[kHaarLevels - 1][q][c];
+        px[size_t(c)] = uint8_t(x < 0 ? 0 : x > 255 ? 255 : x);
+      }
+    }
+  }
   return Status::Ok();
 }
 

@@ -313,6 +313,115 @@ TEST(Reader, InterpolatedLookupsThroughTheCursorEqualLookupsWithout) {
   // What the memo saves is measured by bench_cold_start (interp_over_nearest), not here.
 }
 
+// Behind the colour memo the cursor keeps the 4 x 4 blocks of recent stencil cells (spec/slf.md
+// section 14). The hard cases: stencils on octant planes (cells on two faces, far apart in
+// the sphere image), at the octahedron's vertices (the poles: 4 cells), across unit borders
+// (directional level 6: a sphere spans two units), spheres smaller than a block (levels 0 and
+// 1: a block holds several vertices' cells), RGBA with straight alpha, VQ off; arcs in small
+// steps through all of them, jumps, a reset, nearest lookups and lookup_pairs interleaved.
+// Every lookup must equal one made without a cursor, and the stencils must have met each case.
+TEST(Reader, InterpolatedLookupsThroughTheBlockMemoEqualLookupsWithout) {
+  struct Case {
+    const char* name;
+    FieldParams p;
+  };
+  std::vector<Case> cases(6);
+  cases[0].name = "level 4";
+  cases[1].name = "level 6 (two units a sphere)";
+  cases[1].p.directional_level = 6;
+  cases[1].p.positional_level = 0;
+  cases[2].name = "level 0";
+  cases[2].p.directional_level = 0;
+  cases[3].name = "level 1";
+  cases[3].p.directional_level = 1;
+  cases[4].name = "level 5, RGBA straight";
+  cases[4].p.directional_level = 5;
+  cases[4].p.channels = 4;
+  cases[5].name = "level 3, VQ off";
+  cases[5].p.directional_level = 3;
+  cases[5].p.vq = false;
+  // Arcs through the octant planes and over the poles, in 0.3-degree steps.
+  std::vector<glm::dvec3> dirs;
+  const double step = 0.3 * M_PI / 180;
+  for (double e : {0.0, 0.26, -0.9})  // the equator is the plane y = 0
+    for (int k = 0; k < 400; ++k) {
+      const double a = -0.3 + step * k;  // through the planes x = 0 and z = 0
+      dirs.push_back({std::cos(e) * std::sin(a), std::sin(e), std::cos(e) * std::cos(a)});
+    }
+  for (const glm::dvec3& axis : {glm::dvec3(0, 1, 0), glm::dvec3(1, 0, 0), glm::dvec3(0, 0, -1)})
+    for (int k = -40; k <= 40; ++k) {  // over each pole, and across it
+      const double t = step * k;
+      const glm::dvec3 side = axis.y != 0 ? glm::dvec3(0.6, 0, 0.8) : glm::dvec3(0, 1, 0);
+      dirs.push_back(glm::normalize(std::cos(t) * axis + std::sin(t) * side));
+    }
+  dirs.push_back(dirs[5]);  // a jump back
+  dirs.push_back({0, 1, 0});
+  dirs.push_back({0, -1, 0});
+  dirs.push_back({1, -0.0, -0.0});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto path = temp_path("block_memo.slf");
+    write_field(path.string(), c.p);
+    auto f = open_ok(path.string());
+    ASSERT_TRUE(f);
+    const uint64_t n = f->vertex_count();
+    const DirectionalSphere* sphere = &slf::advanced::directional_sphere(*f);
+    auto layout = UnitLayout::Create(c.p.directional_level, int64_t(n));
+    ASSERT_TRUE(layout.ok());
+    bool four_cells = false, two_units = false, two_blocks = false, far_apart = false;
+    for (const glm::dvec3& d : dirs) {
+      const CellStencil st = sphere->stencil(d);
+      four_cells |= st.count == 4;
+      for (int i = 1; i < st.count; ++i) {
+        const auto a = layout->locate(0, st.cells[0].row, st.cells[0].col);
+        const auto b = layout->locate(0, st.cells[size_t(i)].row, st.cells[size_t(i)].col);
+        two_units |= a.unit != b.unit;
+        two_blocks |= (a.row >> 2) != (b.row >> 2) || (a.col >> 2) != (b.col >> 2);
+        far_apart |= std::abs(st.cells[0].row - st.cells[size_t(i)].row) +
+                         std::abs(st.cells[0].col - st.cells[size_t(i)].col) >= sphere->height() / 2;
+      }
+    }
+    EXPECT_TRUE(four_cells);
+    if (c.p.directional_level >= 2) {
+      EXPECT_TRUE(two_blocks);
+      EXPECT_TRUE(far_apart) << "no stencil took cells half the sphere image apart";
+    }
+    if (c.p.directional_level == 6) {
+      EXPECT_TRUE(two_units) << "no stencil crossed a unit border";
+    }
+
+    const uint64_t before = f->memory_in_use();
+    LookupCursor cursor(*f);
+    ASSERT_TRUE(cursor.status().ok());
+    EXPECT_EQ(f->memory_in_use(), before + n * 152) << "nothing more before an interpolated lookup";
+    std::vector<Rgba> with(n), without(n);
+    for (size_t k = 0; k < dirs.size(); ++k) {
+      if (k == dirs.size() / 2) cursor.reset();
+      ASSERT_TRUE(f->lookup_vertices(dirs[k], 0, with, Filter::kInterpolated, &cursor).ok());
+      if (k == 0) {
+        EXPECT_EQ(f->memory_in_use(), before + n * (152 + 276)) << "the block memo, counted";
+      }
+      ASSERT_TRUE(f->lookup_vertices(dirs[k], 0, without, Filter::kInterpolated).ok());
+      for (uint64_t v = 0; v < n; ++v) ASSERT_EQ(with[v], without[v]) << "direction " << k << " vertex " << v;
+      if (k % 5 == 0) {  // nearest lookups move the paths the blocks are decoded from
+        ASSERT_TRUE(f->lookup_vertices(dirs[(k * 7) % dirs.size()], 0, with, Filter::kNearest, &cursor).ok());
+      }
+      if (k % 11 == 0) {  // one direction per vertex, some of them repeated
+        std::vector<uint64_t> ids;
+        std::vector<glm::dvec3> omegas;
+        for (uint64_t v = 0; v < n; ++v) {
+          ids.push_back(v);
+          omegas.push_back(dirs[(k + 3 * v) % dirs.size()]);
+        }
+        std::vector<Rgba> pairs(n);
+        ASSERT_TRUE(f->lookup_pairs(ids, omegas, pairs, Filter::kInterpolated, &cursor).ok());
+        for (uint64_t v = 0; v < n; ++v) ASSERT_EQ(pairs[v], *f->lookup(v, omegas[v], Filter::kInterpolated)) << k;
+      }
+    }
+    EXPECT_EQ(f->memory_in_use(), before + n * (152 + 276));
+  }
+}
+
 // StencilBlend rounds without lroundf; it must round exactly as clamp(lround(v), 0, 255) did.
 TEST(Reader, StencilBlendRoundingEqualsLround) {
   auto reference = [](float v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); };
@@ -786,6 +895,34 @@ TEST(ReaderLimits, CursorsCountAgainstTheMemoryLimit) {
   ASSERT_EQ(slf_cursor_create(field, &cursor), SLF_OK) << slf_last_error_message();
   slf_cursor_destroy(cursor);
   slf_close(field);
+}
+
+// When the block memo does not fit under max_memory_bytes the cursor goes on without it: the
+// same colours, no error, nothing more counted.
+TEST(ReaderLimits, ACursorWhoseBlockMemoDoesNotFitGoesOnWithout) {
+  const std::string path = small_file();
+  auto probe = open_ok(path);
+  ASSERT_TRUE(probe);
+  const glm::dvec3 down(0, 0, -1);
+  ASSERT_TRUE(probe->lookup(0, down).ok());  // the bulk chunks' bytes
+  const uint64_t n = probe->vertex_count();
+  OpenOptions tight;
+  tight.limits.max_memory_bytes = probe->memory_in_use() + n * 152 + n * 276 - 1;
+  auto f = open_ok(path, tight);
+  ASSERT_TRUE(f);
+  ASSERT_TRUE(f->lookup(0, down).ok());
+  LookupCursor cursor(*f);
+  ASSERT_TRUE(cursor.status().ok()) << cursor.status().to_string();
+  const uint64_t with_cursor = f->memory_in_use();
+  for (int k = 0; k < 60; ++k) {
+    const double a = 0.01 * k;
+    const glm::dvec3 d(std::sin(a), 0.3, std::cos(a));
+    std::vector<Rgba> with(n), without(n);
+    ASSERT_TRUE(f->lookup_vertices(d, 0, with, Filter::kInterpolated, &cursor).ok());
+    ASSERT_TRUE(f->lookup_vertices(d, 0, without, Filter::kInterpolated).ok());
+    for (uint64_t v = 0; v < n; ++v) ASSERT_EQ(with[v], without[v]) << k << " " << v;
+  }
+  EXPECT_EQ(f->memory_in_use(), with_cursor);
 }
 
 TEST(Reader, LyingZstdFrameIsRejected) {

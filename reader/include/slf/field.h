@@ -95,11 +95,13 @@ using SurfaceRayInfo [[deprecated("use slf::RayThroughInfo")]] = RayThroughInfo;
 inline constexpr double kOcclusionTolerance = 1e-3;
 
 // Incremental-decoding state for every directional sphere of one field (one path cache per
-// sphere, as the paper keeps one stack per sphere, and the samples of its last interpolated
-// lookup). Not shared between threads; movable. Its bytes (vertex_count() x 152) count
-// against the field's Limits::max_memory_bytes from construction until it is destroyed, and
-// so show in memory_in_use(). A cursor that does not fit is kLimitExceeded in status(), and
-// every lookup given it returns that error.
+// sphere, as the paper keeps one stack per sphere, the samples of its last interpolated
+// lookup, and the 4 x 4 blocks its recent stencils used). Not shared between threads; movable.
+// Its bytes (vertex_count() x 152) count against the field's Limits::max_memory_bytes from
+// construction until it is destroyed, and so show in memory_in_use(). A cursor that does not
+// fit is kLimitExceeded in status(), and every lookup given it returns that error. The block
+// memo, vertex_count() x 276 bytes more, is allocated and counted by the first interpolated
+// lookup given the cursor; when it does not fit, the cursor goes on without it (same colours).
 class SLF_API LookupCursor {
  public:
   explicit LookupCursor(const Field& field);
