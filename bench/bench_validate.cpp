@@ -1,10 +1,10 @@
 // `slf validate` throughput (issue 15 item 5: >= 500 MB/s of file with every check made),
 // against reading the file's bytes once, in the same run.
 //
-//   BM_ReadFile/v          read() of the whole file into memory, then one pass over it (a
-//                          sum), so the bytes are really touched: the floor any check of every
-//                          byte has
-//   BM_Validate/v/threads  validate_file(): mmap, every check of spec/validator.md, on 1 or 2
+//   BM_ReadFile/v          read() of the whole file into memory (a fresh std::vector), then
+//                          one pass over it (a sum), so the bytes are really touched
+//   BM_Validate/v/threads  validate_file(): the file read into memory (2 MiB pages where the
+//                          system gives them), every check of spec/validator.md, on 1 or 2
 //                          threads (the report is the same)
 //
 // Two storages of the same coded units (framed:0 = UDAT as one zstd frame, format 1.0, the

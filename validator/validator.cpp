@@ -3,6 +3,7 @@
 // the file is checked (format/core/checked.h) before it decides an offset or an allocation.
 #include "validator/validator.h"
 
+#include <sys/mman.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -148,6 +149,60 @@ struct IssueBuffer {
 };
 thread_local IssueBuffer* t_sink = nullptr;
 
+// Memory for large buffers (the file, decoded chunks, the unit stream's ring): an anonymous
+// mapping in 2 MiB pages where the system gives them (MADV_HUGEPAGE, a hint), else the heap
+// for small sizes. On the machines of spec/bench.md the first touch of each fresh 4 KiB page
+// costs more than the checks do on it. Empty (data() null) when the memory is not there.
+class PageBuffer {
+ public:
+  PageBuffer() = default;
+  explicit PageBuffer(size_t n) {
+    if (n < kHuge) {
+      heap_.reset(new (std::nothrow) uint8_t[std::max<size_t>(n, 1)]);
+      data_ = heap_.get();
+      return;
+    }
+    if (n > std::numeric_limits<size_t>::max() - 2 * kHuge) return;
+    const size_t size = (n + kHuge - 1) & ~(kHuge - 1);
+    void* p = ::mmap(nullptr, size + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) return;
+    // Aligned to 2 MiB (the pages are only that when aligned); the rest unmapped.
+    const uintptr_t start = uintptr_t(p), aligned = (start + kHuge - 1) & ~uintptr_t(kHuge - 1);
+    if (aligned > start) ::munmap(p, aligned - start);
+    if (aligned + size < start + size + kHuge) ::munmap(reinterpret_cast<void*>(aligned + size), start + kHuge - aligned);
+#ifdef MADV_HUGEPAGE
+    ::madvise(reinterpret_cast<void*>(aligned), size, MADV_HUGEPAGE);
+#endif
+    data_ = reinterpret_cast<uint8_t*>(aligned);
+    mapped_ = size;
+  }
+  PageBuffer(PageBuffer&& o) noexcept
+      : heap_(std::move(o.heap_)), data_(std::exchange(o.data_, nullptr)), mapped_(std::exchange(o.mapped_, 0)) {}
+  PageBuffer& operator=(PageBuffer&& o) noexcept {
+    if (this != &o) {
+      release();
+      heap_ = std::move(o.heap_);
+      data_ = std::exchange(o.data_, nullptr);
+      mapped_ = std::exchange(o.mapped_, 0);
+    }
+    return *this;
+  }
+  ~PageBuffer() { release(); }
+  uint8_t* data() const { return data_; }
+
+ private:
+  static constexpr size_t kHuge = size_t(2) << 20;
+  void release() {
+    if (mapped_) ::munmap(data_, mapped_);
+    heap_.reset();
+    data_ = nullptr;
+    mapped_ = 0;
+  }
+  std::unique_ptr<uint8_t[]> heap_;
+  uint8_t* data_ = nullptr;
+  size_t mapped_ = 0;
+};
+
 // UDAT's decoded bytes in order, produced into a ring of kSlots blocks (by a thread of its own,
 // or on demand when there is one thread) and read by the unit checks at non-decreasing
 // offsets. Memory: kSlots blocks plus one unit, whatever the chunk's raw_length.
@@ -157,7 +212,8 @@ class UnitStream {
   static constexpr uint64_t kSlots = 4;
 
   UnitStream(size_t block, Fill fill, bool threaded)
-      : block_(block), fill_(std::move(fill)), ring_(new uint8_t[kSlots * block]) {
+      : block_(block), fill_(std::move(fill)), ring_(kSlots * block) {
+    if (!ring_.data()) throw std::bad_alloc();
     if (threaded) producer_ = std::thread([this] { produce(); });
   }
   ~UnitStream() {
@@ -183,12 +239,12 @@ class UnitStream {
       cv_.wait(lock, [&] { return ended_ || produced_ >= off + n; });
     }
     if (produced_ < off + n) return nullptr;
-    if (first == last) return ring_.get() + (first % kSlots) * block_ + (off - first * block_);
+    if (first == last) return ring_.data() + (first % kSlots) * block_ + (off - first * block_);
     scratch_.resize(n);
     for (uint64_t b = first, done = 0; b <= last; ++b) {
       const uint64_t from = b == first ? off - first * block_ : 0;
       const uint64_t len = std::min<uint64_t>(block_ - from, n - done);
-      std::memcpy(scratch_.data() + done, ring_.get() + (b % kSlots) * block_ + from, size_t(len));
+      std::memcpy(scratch_.data() + done, ring_.data() + (b % kSlots) * block_ + from, size_t(len));
       done += len;
     }
     return scratch_.data();
@@ -218,7 +274,7 @@ class UnitStream {
       cv_.wait(lock, [&] { return blocks_ < released_ + kSlots; });
       g = blocks_;
     }
-    uint8_t* dst = ring_.get() + (g % kSlots) * block_;
+    uint8_t* dst = ring_.data() + (g % kSlots) * block_;
     size_t got = 0;
     bool more = true;
     while (got < block_) {
@@ -250,7 +306,7 @@ class UnitStream {
 
   const size_t block_;
   Fill fill_;
-  std::unique_ptr<uint8_t[]> ring_;
+  PageBuffer ring_;
   std::vector<uint8_t> scratch_;
   std::mutex m_;
   std::condition_variable cv_;
@@ -262,6 +318,13 @@ class UnitStream {
   std::thread producer_;
 };
 
+// The generated sphere built on a thread of its own (Checker::check_contents).
+struct SphereJob {
+  std::thread* thread = nullptr;
+  std::optional<StatusOr<TriangleMesh>> mesh;
+  std::exception_ptr error;
+};
+
 class Checker {
  public:
   Checker(std::span<const uint8_t> bytes, const Limits& limits, Report& report)
@@ -270,8 +333,53 @@ class Checker {
 
   void run() {
     if (!check_header()) return;
-    if (!check_table()) return;
-    check_contents();
+    if (threads_ <= 1) {
+      const std::vector<uint32_t> crcs = chunk_crcs(1);
+      if (check_table(&crcs, entries_)) check_contents();
+      return;
+    }
+    // The chunk CRCs (a pass over the whole file) are summed on a thread of their own beside the
+    // contents. The table pass is run first without them: a CRC mismatch is an error, never
+    // fatal, so that run says whether the contents are checked; its issues are dropped, and the
+    // pass is run again, with the CRCs, once they are known, before the contents' issues.
+    bool fatal;
+    {
+      const size_t issues = report_.issues.size();
+      const uint64_t suppressed = report_.suppressed;
+      const std::map<int, size_t> per_code = per_code_;
+      check_table(nullptr, entries_);
+      fatal = has_fatal();
+      report_.issues.erase(report_.issues.begin() + std::ptrdiff_t(issues), report_.issues.end());
+      report_.suppressed = suppressed;
+      per_code_ = per_code;
+    }
+    std::vector<Entry> again;  // entries_ stays as the contents read it
+    if (fatal) {
+      const std::vector<uint32_t> crcs = chunk_crcs(threads_);
+      check_table(&crcs, again);
+      return;
+    }
+    std::vector<uint32_t> crcs;
+    std::exception_ptr crc_error, contents_error;
+    std::thread crc_thread([&] {
+      try {
+        crcs = chunk_crcs(1);
+      } catch (...) {
+        crc_error = std::current_exception();
+      }
+    });
+    IssueBuffer contents(limits_.max_issues_per_code);
+    try {
+      SinkScope scope(&contents);
+      check_contents();
+    } catch (...) {
+      contents_error = std::current_exception();
+    }
+    crc_thread.join();
+    if (crc_error) std::rethrow_exception(crc_error);
+    if (contents_error) std::rethrow_exception(contents_error);
+    check_table(&crcs, again);
+    replay(contents);
   }
 
  private:
@@ -414,14 +522,14 @@ class Checker {
   }
 
   // ---- pass 2: chunk table
-  bool check_table() {
-    entries_.resize(chunk_count_);
+  // crcs: each chunk's CRC-32C (chunk_crcs), or nullptr to leave the CRCs unchecked.
+  bool check_table(const std::vector<uint32_t>* crcs, std::vector<Entry>& entries) {
+    entries.assign(chunk_count_, Entry{});
     uint64_t expected = kHeaderBytes;  // where the next chunk must start
     bool layout_known = true;
     std::map<std::array<uint8_t, 4>, int> seen;
-    const std::vector<uint32_t> crcs = chunk_crcs();
     for (uint32_t i = 0; i < chunk_count_; ++i) {
-      Entry& e = entries_[i];
+      Entry& e = entries[i];
       const uint8_t* p = file_ + table_offset_ + kEntryBytes * i;
       e.entry_offset = table_offset_ + kEntryBytes * i;
       std::memcpy(e.type.data(), p, 4);
@@ -471,8 +579,8 @@ class Checker {
           add(c::kChunkPadding, b, label + ": padding byte at " + to_string(b) + " is " + to_string(file_[b]));
           break;
         }
-      if (e.in_bounds) {
-        const uint32_t crc = crcs[i];
+      if (e.in_bounds && crcs) {
+        const uint32_t crc = (*crcs)[i];
         if (crc != e.crc)
           add(c::kChunkCrc, e.entry_offset + 8,
               label + ": crc is " + hex32(e.crc) + ", its " + to_string(e.stored) + " stored bytes give " + hex32(crc));
@@ -497,8 +605,8 @@ class Checker {
   }
 
   // The CRC-32C of every chunk whose stored bytes the table pass checks (in bounds, aligned,
-  // after the header), summed in pieces of 4 MiB on the threads and joined.
-  std::vector<uint32_t> chunk_crcs() const {
+  // after the header), summed in pieces of 4 MiB on `threads` threads and joined.
+  std::vector<uint32_t> chunk_crcs(int threads) const {
     constexpr uint64_t kPiece = uint64_t(4) << 20;
     struct Piece {
       uint32_t chunk;
@@ -514,7 +622,7 @@ class Checker {
     }
     parallel_for(0, int64_t(pieces.size()),
                  [&](int64_t k) { pieces[size_t(k)].crc = crc32c(file_ + pieces[size_t(k)].begin, size_t(pieces[size_t(k)].length)); },
-                 threads_);
+                 threads);
     std::vector<uint32_t> crcs(chunk_count_, 0);
     std::vector<bool> started(chunk_count_, false);
     for (const Piece& piece : pieces) {
@@ -536,7 +644,7 @@ class Checker {
   struct Pending {
     const Entry* entry = nullptr;
     std::optional<std::span<const uint8_t>> in_place;
-    std::unique_ptr<uint8_t[]> buf;  // zstd: raw_length bytes to decode into
+    PageBuffer buf;  // zstd: raw_length bytes to decode into
   };
 
   // The chunk's content: in place when stored as is, decoded (within the limits) for zstd.
@@ -546,11 +654,11 @@ class Checker {
   }
 
   std::optional<std::span<const uint8_t>> decode(Pending& p) {
-    if (p.in_place || !p.buf) return p.in_place;
+    if (p.in_place || !p.buf.data()) return p.in_place;
     const Entry& e = *p.entry;
     const uint8_t* src = file_ + e.offset;
-    std::unique_ptr<uint8_t[]>& buf = p.buf;
-    const DecodeResult r = decode_zstd_exact(src, size_t(e.stored), buf.get(), e.raw, kZstdWindowLogMax);
+    PageBuffer& buf = p.buf;
+    const DecodeResult r = decode_zstd_exact(src, size_t(e.stored), buf.data(), e.raw, kZstdWindowLogMax);
     switch (r.outcome) {
       case DecodeOutcome::kOk: break;
       case DecodeOutcome::kCorrupt:
@@ -571,7 +679,7 @@ class Checker {
     }
     std::lock_guard<std::mutex> lock(buffers_mutex_);
     decoded_buffers_.push_back(std::move(buf));
-    return std::span<const uint8_t>(decoded_buffers_.back().get(), size_t(e.raw));
+    return std::span<const uint8_t>(decoded_buffers_.back().data(), size_t(e.raw));
   }
 
   // stream: when not null, a frame with no declared content size is admitted for streaming
@@ -618,8 +726,8 @@ class Checker {
       *stream = true;
       return p;
     }
-    std::unique_ptr<uint8_t[]> buf(new (std::nothrow) uint8_t[size_t(e.raw)]);
-    if (!buf) {
+    PageBuffer buf(size_t(e.raw));
+    if (!buf.data()) {
       add(c::kChunkLimit, e.entry_offset + 32, "chunk '" + e.name() + "': cannot allocate " + to_string(e.raw) + " bytes");
       return p;
     }
@@ -677,6 +785,20 @@ class Checker {
       SinkScope scope(&proxy_issues);
       proxy_bytes = admit(*prxy);
     }
+    // The generated sphere PMSH is compared with, built beside the Draco decoding; within the
+    // limits FDSC passed (usable: vertex_count is the sphere's and within max_vertices).
+    std::thread sphere_thread;
+    if (threads_ > 1 && with_mesh && d.usable && d.generated_valid) {
+      sphere_.emplace();
+      sphere_thread = std::thread([this, &d] {
+        try {
+          sphere_->mesh.emplace(make_positional_sphere(PositionalBase(d.base), d.level));
+        } catch (...) {
+          sphere_->error = std::current_exception();
+        }
+      });
+      sphere_->thread = &sphere_thread;
+    }
     std::exception_ptr mesh_error;
     const auto meshes = [&] {
       try {
@@ -707,6 +829,8 @@ class Checker {
       }
     }
     if (mesh_thread.joinable()) mesh_thread.join();
+    if (sphere_thread.joinable()) sphere_thread.join();
+    sphere_.reset();
     if (mesh_error) std::rethrow_exception(mesh_error);
     if (rest_error) std::rethrow_exception(rest_error);
     replay(mesh_issues);
@@ -716,18 +840,64 @@ class Checker {
 
   void check_tables_and_units(const Entry* fdsc, const Description& d, const Entry* uidx, const Entry* udat,
                               const Entry* ctab, const Entry* ufrm) {
-
-    std::vector<int> table_entries;  // per group; 0 = unusable table
-    uint64_t colour_bytes = 0;
-    bool tables_ok = !d.vq;
-    if (d.vq && ctab) tables_ok = check_colour_tables(*ctab, d, table_entries, colour_bytes);
+    // UDAT's decoding (the longest piece of work) starts before the colour tables are decoded
+    // and checked: the chunks are admitted in the passes' order (CTAB, UIDX, UDAT: the memory
+    // limit counts them so), and CTAB's issues are merged before the others.
+    const size_t cap = limits_.max_issues_per_code;
+    IssueBuffer table_issues(cap), later_issues(cap);
+    check_tables_and_units(fdsc, d, uidx, udat, ctab, ufrm, table_issues, later_issues);
+    replay(table_issues);
+    replay(later_issues);
+  }
+  void check_tables_and_units(const Entry* fdsc, const Description& d, const Entry* uidx, const Entry* udat,
+                              const Entry* ctab, const Entry* ufrm, IssueBuffer& table_issues,
+                              IssueBuffer& later_issues) {
+    const bool with_tables = d.vq && ctab;
+    Pending table_bytes;
+    if (with_tables) {
+      SinkScope scope(&table_issues);
+      table_bytes = admit(*ctab);
+    }
+    SinkScope scope(&later_issues);
     IndexSummary index;
     std::optional<std::span<const uint8_t>> index_bytes;
     if (uidx) index_bytes = content(*uidx);
     if (index_bytes) index = check_index(*uidx, *index_bytes, d, udat);
-    if (index.usable && udat) check_unit_data(*udat, ufrm, *index_bytes, d, table_entries);
+    std::optional<UnitData> unit_data;
+    if (index.usable && udat && !framed_units_) unit_data.emplace(admit_unit_data(*udat));
+    std::vector<int> table_entries;  // per group; 0 = unusable table
+    uint64_t colour_bytes = 0;
+    bool tables_ok = !d.vq;
+    if (with_tables) {
+      SinkScope tables(&table_issues);
+      tables_ok = check_colour_tables(*ctab, table_bytes, d, table_entries, colour_bytes);
+    }
+    if (index.usable && udat) check_unit_data(*udat, ufrm, *index_bytes, d, table_entries, unit_data);
     if (index.usable && fdsc) cross_check(*fdsc, d, index, udat, tables_ok, colour_bytes);
   }
+
+  // Unframed UDAT, admitted: in place or decoded whole (p), or streamed (stream: its decoding
+  // already under way).
+  struct StreamedUnits {
+    StreamedUnits(const uint8_t* src, size_t n, uint64_t raw, size_t block, bool threaded)
+        : reader(src, n, raw, kZstdWindowLogMax),
+          stream(block, [this](uint8_t* out, size_t k) { return reader.read(out, k); }, threaded) {}
+    ZstdExactReader reader;
+    UnitStream stream;  // after reader: it stops reading from it before reader is destroyed
+  };
+  struct UnitData {
+    Pending p;
+    std::unique_ptr<StreamedUnits> stream;
+  };
+  UnitData admit_unit_data(const Entry& e) {
+    UnitData u;
+    bool stream = false;
+    u.p = admit(e, &stream);
+    if (stream)
+      u.stream = std::make_unique<StreamedUnits>(file_ + e.offset, size_t(e.stored), e.raw, unit_block(), threads_ > 1);
+    return u;
+  }
+  size_t unit_block() const { return size_t(std::max<uint64_t>(limits_.unit_block_bytes, kMinUnitBlock)); }
 
   struct FramePlan {
     std::span<const uint8_t> ufrm;  // UFRM's content
@@ -786,13 +956,22 @@ class Checker {
     return FramePlan{b, per, frames, std::move(starts)};
   }
 
-  // Frame f's CRC and (zstd) decoding into *out, resized to the frame's raw bytes; false when
-  // it fails. raw_begin: where its bytes belong in the unit data.
+  // Where a zstd frame's raw bytes go: into `direct` when they belong at unit data offset
+  // direct_at and fit in direct_cap bytes (the stream's block: no copy), else into *buffer.
+  struct FrameOut {
+    std::vector<uint8_t>* buffer = nullptr;
+    uint8_t* direct = nullptr;
+    size_t direct_cap = 0;
+    uint64_t direct_at = 0;
+    size_t direct_length = 0;  // bytes decoded into direct
+    uint64_t raw_begin = 0;    // where the frame's bytes belong in the unit data
+  };
+  // Frame f's CRC and (zstd) decoding into *out; false when it fails.
   bool check_frame(const Entry& e, const FramePlan& plan, std::span<const uint8_t> index, const Description& d,
-                   uint64_t f, std::vector<uint8_t>* out, uint64_t* raw_begin_out) {
+                   uint64_t f, FrameOut* out) {
     const uint8_t* src = file_ + e.offset + plan.starts[size_t(f)];
     const uint64_t n = plan.starts[size_t(f) + 1] - plan.starts[size_t(f)];
-    const std::string label = "'UDAT' frame " + to_string(f);
+    const auto label = [&] { return "'UDAT' frame " + to_string(f); };
     const uint64_t first = f * plan.per, next = first + plan.per;
     const uint64_t raw_begin = load_u64le(index.data() + 16 * first);
     const uint64_t raw_end = next < d.units ? load_u64le(index.data() + 16 * next) : e.raw;
@@ -800,17 +979,25 @@ class Checker {
     const uint32_t stored_crc = load_u32le(plan.ufrm.data() + 8 + 16 * f + 8);
     if (crc != stored_crc) {
       add(c::kUnitFrameCrc, e.offset + plan.starts[size_t(f)],
-          label + ": UFRM says crc " + hex32(stored_crc) + ", its " + to_string(n) + " stored bytes give " + hex32(crc));
+          label() + ": UFRM says crc " + hex32(stored_crc) + ", its " + to_string(n) + " stored bytes give " + hex32(crc));
       return false;
     }
     if (e.coding == 0) return true;
     if (raw_end < raw_begin || raw_end > e.raw) return false;  // reported by check_index
-    out->resize(size_t(raw_end - raw_begin));
-    *raw_begin_out = raw_begin;
-    const DecodeResult r = decode_zstd_exact(src, size_t(n), out->data(), raw_end - raw_begin, kZstdWindowLogMax);
+    const uint64_t raw_n = raw_end - raw_begin;
+    out->raw_begin = raw_begin;
+    uint8_t* dst;
+    if (out->direct && raw_begin == out->direct_at && raw_n <= out->direct_cap) {
+      dst = out->direct;
+      out->direct_length = size_t(raw_n);
+    } else {
+      out->buffer->resize(size_t(raw_n));
+      dst = out->buffer->data();
+    }
+    const DecodeResult r = decode_zstd_exact(src, size_t(n), dst, raw_n, kZstdWindowLogMax);
     if (r.outcome != DecodeOutcome::kOk) {
       const uint64_t where = e.offset + plan.starts[size_t(f)];
-      const std::string m = label + ": does not decode to its " + to_string(raw_end - raw_begin) + " bytes (units " +
+      const std::string m = label() + ": does not decode to its " + to_string(raw_end - raw_begin) + " bytes (units " +
                             to_string(first) + ".." + to_string(std::min(next, d.units) - 1) + ")" +
                             (r.detail.empty() ? std::string() : ": " + r.detail);
       if (r.outcome == DecodeOutcome::kCorrupt)
@@ -829,18 +1016,15 @@ class Checker {
   // the units are checked. The passes' order of issues is kept: the decoding's own issues first
   // (in the order of its frames), and the units' only when all of the data decoded.
   void check_unit_data(const Entry& e, const Entry* ufrm, std::span<const uint8_t> index, const Description& d,
-                       const std::vector<int>& table_entries) {
+                       const std::vector<int>& table_entries, std::optional<UnitData>& admitted) {
     if (!framed_units_) {
-      bool stream = false;
-      Pending p = admit(e, &stream);
-      if (!stream) {
-        if (auto data = decode(p)) check_units_in_place(e, *data, index, d, table_entries);
+      if (!admitted->stream) {
+        if (auto data = decode(admitted->p)) check_units_in_place(e, *data, index, d, table_entries);
         return;
       }
-      ZstdExactReader reader(file_ + e.offset, size_t(e.stored), e.raw, kZstdWindowLogMax);
       IssueBuffer units(limits_.max_issues_per_code);
-      stream_units(e, [&](uint8_t* out, size_t n) { return reader.read(out, n); }, index, d, table_entries, units);
-      const DecodeResult& r = reader.result();
+      stream_units(e, admitted->stream->stream, index, d, table_entries, units);
+      const DecodeResult& r = admitted->stream->reader.result();
       if (r.outcome == DecodeOutcome::kOk)
         replay(units);
       else
@@ -852,7 +1036,7 @@ class Checker {
     if (!plan) return;
     if (e.coding == 0) {
       bool ok = true;
-      for (uint64_t f = 0; f < plan->frames; ++f) ok = check_frame(e, *plan, index, d, f, nullptr, nullptr) && ok;
+      for (uint64_t f = 0; f < plan->frames; ++f) ok = check_frame(e, *plan, index, d, f, nullptr) && ok;
       if (ok) check_units_in_place(e, std::span<const uint8_t>(file_ + e.offset, size_t(e.stored)), index, d, table_entries);
       return;
     }
@@ -883,15 +1067,28 @@ class Checker {
         if (next_frame == plan->frames) return 0;
         frame_used = 0;
         frame.clear();
-        if (!check_frame(e, *plan, index, d, next_frame++, &frame, &frame_begin)) ok = false;
+        FrameOut o;
+        o.buffer = &frame;
+        if (ok) {  // straight into the block when the frame follows on and fits
+          o.direct = out;
+          o.direct_cap = n;
+          o.direct_at = pos;
+        }
+        if (!check_frame(e, *plan, index, d, next_frame++, &o)) ok = false;
         if (!ok) {
           frame.clear();
           continue;
         }
+        if (o.direct_length > 0) {
+          pos += o.direct_length;
+          return o.direct_length;
+        }
+        frame_begin = o.raw_begin;
         if (frame_begin > pos) gap = frame_begin - pos;
       }
     };
-    stream_units(e, fill, index, d, table_entries, units);
+    UnitStream stream(unit_block(), fill, threads_ > 1);
+    stream_units(e, stream, index, d, table_entries, units);
     replay(frame_issues);
     if (ok) replay(units);
   }
@@ -918,10 +1115,8 @@ class Checker {
   }
 
   // The units read from a stream of the unit data's raw_length bytes; their issues into `units`.
-  void stream_units(const Entry& e, UnitStream::Fill fill, std::span<const uint8_t> index, const Description& d,
+  void stream_units(const Entry& e, UnitStream& stream, std::span<const uint8_t> index, const Description& d,
                     const std::vector<int>& table_entries, IssueBuffer& units) {
-    UnitStream stream(size_t(std::max<uint64_t>(limits_.unit_block_bytes, kMinUnitBlock)), std::move(fill),
-                      threads_ > 1);
     {
       SinkScope scope(&units);
       check_units(e, e.raw, index, d, table_entries,
@@ -1115,8 +1310,9 @@ class Checker {
 
   uint64_t group_count(const Description& d) const { return d.units / d.group_size + (d.units % d.group_size != 0); }
 
-  bool check_colour_tables(const Entry& e, const Description& d, std::vector<int>& entries, uint64_t& colour_bytes) {
-    auto bytes = content(e);
+  bool check_colour_tables(const Entry& e, Pending& admitted, const Description& d, std::vector<int>& entries,
+                           uint64_t& colour_bytes) {
+    auto bytes = decode(admitted);
     if (!bytes) return false;
     const uint64_t stride = 4 + 256 * uint64_t(d.channels);
     const uint64_t groups = group_count(d);
@@ -1133,18 +1329,19 @@ class Checker {
       const uint64_t base = j * stride;
       const uint8_t* t = bytes->data() + base;
       const uint16_t n = load_u16le(t);
-      const std::string label = "colour table " + to_string(j) + " (" + where(e, base) + ")";
+      // Built only for an issue: one per table would cost more than the checks.
+      const auto label = [&] { return "colour table " + to_string(j) + " (" + where(e, base) + ")"; };
       if (n < 1 || n > 256) {
-        add(c::kTableEntries, at(e, base), label + ": entries is " + to_string(n) + ", expected 1..256");
+        add(c::kTableEntries, at(e, base), label() + ": entries is " + to_string(n) + ", expected 1..256");
         ok = false;
         continue;
       }
-      if (load_u16le(t + 2)) add(c::kTableReserved, at(e, base + 2), label + ": reserved field is not 0");
+      if (load_u16le(t + 2)) add(c::kTableReserved, at(e, base + 2), label() + ": reserved field is not 0");
       const uint64_t used = uint64_t(n) * d.channels;
       for (uint64_t k = 4 + used; k < stride; ++k)
         if (t[k]) {
           add(c::kUnusedEntry, at(e, base + k),
-              label + ": unused entry " + to_string((k - 4) / d.channels) + " is not 0");
+              label() + ": unused entry " + to_string((k - 4) / d.channels) + " is not 0");
           break;
         }
       entries[size_t(j)] = n;
@@ -1169,15 +1366,15 @@ class Checker {
       const uint64_t off = load_u64le(r);
       const uint32_t nc = load_u32le(r + 8);
       const uint16_t ns = load_u16le(r + 12);
-      const std::string label = "unit record " + to_string(u);
-      if (load_u16le(r + 14)) add(c::kUnitRecordReserved, at(e, 16 * u + 14), label + ": reserved field is not 0");
+      const auto label = [&] { return "unit record " + to_string(u); };
+      if (load_u16le(r + 14)) add(c::kUnitRecordReserved, at(e, 16 * u + 14), label() + ": reserved field is not 0");
       if (nc > 16384)
-        add(c::kCoefficientCount, at(e, 16 * u + 8), label + ": coefficient_count is " + to_string(nc) + ", at most 16384");
+        add(c::kCoefficientCount, at(e, 16 * u + 8), label() + ": coefficient_count is " + to_string(nc) + ", at most 16384");
       if (ns > 256)
-        add(c::kNonnullCount, at(e, 16 * u + 12), label + ": nonnull_subblocks is " + to_string(ns) + ", at most 256");
+        add(c::kNonnullCount, at(e, 16 * u + 12), label() + ": nonnull_subblocks is " + to_string(ns) + ", at most 256");
       if (off != running)
         add(c::kDataOffset, at(e, 16 * u),
-            label + ": data_offset is " + to_string(off) + ", the previous units end at " + to_string(running));
+            label() + ": data_offset is " + to_string(off) + ", the previous units end at " + to_string(running));
       running += 256 + 10 * uint64_t(ns) + uint64_t(nc) * b;  // < 2^26 * 2^20: no overflow
       s.coefficient_total += nc;
       s.nonnull_total += ns;
@@ -1210,7 +1407,7 @@ class Checker {
       if (nc > 16384 || ns > 256 || !placed || !range_within(off, length, data_size)) continue;
       const uint8_t* unit = bytes(off, size_t(length));
       if (!unit) return;
-      const std::string label = "unit " + to_string(u);
+      const auto label = [&] { return "unit " + to_string(u); };
       const auto rel = [&](uint64_t k) { return at(e, off + k); };
 
       const bool all = ns == 256;
@@ -1220,7 +1417,7 @@ class Checker {
         if (all) {
           if (tag != ((sb + 1) & 0xFF)) {
             add(c::kTagOrder, rel(sb),
-                label + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected " +
+                label() + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected " +
                     to_string((sb + 1) & 0xFF) + " (all 256 subblocks non-null)");
             break;
           }
@@ -1229,33 +1426,33 @@ class Checker {
         if (tag == 0) continue;
         if (tag != seen + 1) {
           add(c::kTagOrder, rel(sb),
-              label + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected 0 or " + to_string(seen + 1));
+              label() + " tag " + to_string(sb) + " is " + to_string(tag) + ", expected 0 or " + to_string(seen + 1));
           seen = -1;
           break;
         }
         ++seen;
       }
       if (!all && seen >= 0 && seen != ns)
-        add(c::kTagCount, rel(0), label + ": " + to_string(seen) + " non-zero tags, nonnull_subblocks is " + to_string(ns));
+        add(c::kTagCount, rel(0), label() + ": " + to_string(seen) + " non-zero tags, nonnull_subblocks is " + to_string(ns));
 
       uint32_t running = 0;
       bool flags_ok = true;
       for (int slot = 0; slot < ns; ++slot) {
         const uint64_t flags = load_u64le(unit + 256 + 8 * slot);
         if (flags == 0) {
-          add(c::kEmptyFlagBlock, rel(256 + 8 * slot), label + " flag block " + to_string(slot) + " has no bit set");
+          add(c::kEmptyFlagBlock, rel(256 + 8 * slot), label() + " flag block " + to_string(slot) + " has no bit set");
           flags_ok = false;
         }
         const uint16_t o = load_u16le(unit + 256 + 8 * uint64_t(ns) + 2 * slot);
         if (o != running) {
           add(c::kSubblockOffset, rel(256 + 8 * uint64_t(ns) + 2 * slot),
-              label + " offset " + to_string(slot) + " is " + to_string(o) + ", the running popcount is " + to_string(running));
+              label() + " offset " + to_string(slot) + " is " + to_string(o) + ", the running popcount is " + to_string(running));
         }
         running += popcount64(flags);
       }
       if (flags_ok && running != nc)
         add(c::kStreamLength, rel(256),
-            label + ": the flag blocks mark " + to_string(running) + " coefficients, coefficient_count is " + to_string(nc));
+            label() + ": the flag blocks mark " + to_string(running) + " coefficients, coefficient_count is " + to_string(nc));
 
       if (d.vq && !table_entries.empty()) {
         const int entries = table_entries[size_t(u / d.group_size)];
@@ -1267,7 +1464,7 @@ class Checker {
         for (uint32_t i = 0; i < nc; ++i)
           if (stream[i] >= entries) {
             add(c::kColourIndex, rel(256 + 10 * uint64_t(ns) + i),
-                label + " stream entry " + to_string(i) + " is colour index " + to_string(stream[i]) + ", table " +
+                label() + " stream entry " + to_string(i) + " is colour index " + to_string(stream[i]) + ", table " +
                     to_string(u / d.group_size) + " has " + to_string(entries) + " entries");
             break;
           }
@@ -1447,6 +1644,14 @@ class Checker {
     check_mesh_geometry(e, d, encoding == 0, mesh->vertices, mesh->triangles);
   }
 
+  // The sphere built beside (check_contents), or built here.
+  StatusOr<TriangleMesh> generated_sphere(const Description& d) {
+    if (!sphere_) return make_positional_sphere(PositionalBase(d.base), d.level);
+    if (sphere_->thread->joinable()) sphere_->thread->join();
+    if (sphere_->error) std::rethrow_exception(std::exchange(sphere_->error, nullptr));
+    return std::move(*sphere_->mesh);
+  }
+
   void check_mesh_geometry(const Entry& e, const Description& d, bool raw, const std::vector<std::array<float, 3>>& vs,
                            const std::vector<std::array<uint32_t, 3>>& ts) {
     const uint64_t v = vs.size();
@@ -1463,7 +1668,7 @@ class Checker {
     }
     const bool indices_ok = check_indices(e, c::kMeshIndex, raw, v, ts);
     if (d.generated_valid && vertices_ok) {
-      StatusOr<TriangleMesh> generated = make_positional_sphere(PositionalBase(d.base), d.level);
+      StatusOr<TriangleMesh> generated = generated_sphere(d);
       if (generated.ok() && generated->vertices.size() == v) {
         for (uint64_t i = 0; i < v; ++i) {
           const glm::dvec3& g = generated->vertices[i];
@@ -1605,9 +1810,10 @@ class Checker {
   uint32_t chunk_count_ = 0;
   std::vector<Entry> entries_;
   uint64_t decoded_ = 0;
-  std::vector<std::unique_ptr<uint8_t[]>> decoded_buffers_;
+  std::vector<PageBuffer> decoded_buffers_;
   std::mutex buffers_mutex_;
   int threads_ = 1;
+  std::optional<SphereJob> sphere_;
 };
 
 }  // namespace
@@ -1619,10 +1825,36 @@ Report validate_bytes(std::span<const uint8_t> bytes, const Limits& limits, std:
   return report;
 }
 
+namespace {
+
+// A file of up to this size is read into memory (a PageBuffer) rather than mapped.
+constexpr uint64_t kReadWholeMax = uint64_t(1) << 30;
+
+}  // namespace
+
 StatusOr<Report> validate_file(const std::string& path, const Limits& limits) {
+  static const uint8_t kEmpty = 0;
+  {
+    SLF_ASSIGN_OR_RETURN(auto file, RandomAccessFile::Open(path, RandomAccessFile::Mode::kPread));
+    const uint64_t n = file->size();
+    if (n <= kReadWholeMax) {
+      PageBuffer buffer{size_t(n)};
+      if (buffer.data()) {
+        // In two halves at once when there are threads (the copy is memory-bound per core).
+        const uint64_t half = resolve_thread_count(limits.threads) > 1 && n >= (uint64_t(8) << 20) ? n / 2 : 0;
+        Status second;
+        std::thread t;
+        if (half) t = std::thread([&] { second = file->read(half, size_t(n - half), buffer.data() + half); });
+        const Status first = file->read(0, size_t(half ? half : n), buffer.data());
+        if (t.joinable()) t.join();
+        SLF_RETURN_IF_ERROR(first);
+        SLF_RETURN_IF_ERROR(second);
+        return validate_bytes(std::span<const uint8_t>(n ? buffer.data() : &kEmpty, size_t(n)), limits, path);
+      }
+    }
+  }
   SLF_ASSIGN_OR_RETURN(auto file, RandomAccessFile::Open(path, RandomAccessFile::Mode::kMmap));
   const uint8_t* data = file->mapped();
-  static const uint8_t kEmpty = 0;
   return validate_bytes(std::span<const uint8_t>(data ? data : &kEmpty, size_t(file->size())), limits, path);
 }
 

@@ -42,9 +42,10 @@ const IssueKind* find_issue_kind(int code);
 // reader's limits (format/core/limits.h), so that one slf::Limits value bounds both
 // (validator::Limits{reader_limits}). The validator reads them as: max_chunk_bytes, the
 // raw_length of one zstd chunk it decodes; max_memory_bytes, all decoded chunk bytes it holds
-// at once (it maps the file, so uncompressed chunks cost nothing); the counts as the reader
-// does. max_chunks it does not apply: it checks any table the format allows (65536 entries,
-// each in 40 bytes of the file it maps), since a table beyond the reader's max_chunks is valid.
+// at once (the file itself is held once, read or mapped, so uncompressed chunks cost nothing
+// more); the counts as the reader does. max_chunks it does not apply: it checks any table the
+// format allows (65536 entries, each in 40 bytes of the file), since a table beyond the
+// reader's max_chunks is valid.
 struct Limits : slf::Limits {
   size_t max_issues_per_code = 16;  // further occurrences are counted, not listed
 
@@ -66,7 +67,8 @@ struct Report {
 // Checks a whole file held in memory.
 Report validate_bytes(std::span<const uint8_t> bytes, const Limits& limits = {},
                       std::string path = "<memory>");
-// Maps the file and checks it; a Status only for input/output failures.
+// Reads the file into memory (up to 1 GiB; a larger one is mapped) and checks it; a Status
+// only for input/output failures.
 StatusOr<Report> validate_file(const std::string& path, const Limits& limits = {});
 
 void write_text(std::ostream& out, const Report& report);

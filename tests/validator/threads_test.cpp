@@ -5,10 +5,16 @@
 #include <gtest/gtest.h>
 #include <zstd.h>
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <random>
 #include <string>
 
+#include "format/core/bytes.h"
+#include "format/core/file_io.h"
 #include "tests/validator/corpus.h"
+#include "validator/issue_codes.h"
 #include "validator/validator.h"
 
 namespace slf {
@@ -38,12 +44,11 @@ std::string describe(const validator::Report& r) {
   return s;
 }
 
-void expect_same_whatever_the_threads(const Bytes& file, const std::string& what) {
-  validator::Limits one;
+void expect_same_whatever_the_threads(const Bytes& file, const std::string& what, validator::Limits one = {}) {
   one.threads = 1;
   const validator::Report reference = validator::validate_bytes(file, one);
   for (auto [threads, block] : {std::pair{1, uint64_t(68352)}, {2, uint64_t(68352)}, {2, uint64_t(1) << 20}, {3, uint64_t(100000)}}) {
-    validator::Limits l;
+    validator::Limits l = one;
     l.threads = threads;
     l.unit_block_bytes = block;
     const validator::Report r = validator::validate_bytes(file, l);
@@ -112,6 +117,77 @@ TEST(ValidatorThreads, SameReportForAnyThreadCountAndBlockSize) {
   }
   EXPECT_GT(unit_codes, 10) << "the damaged units reach the unit checks";
   EXPECT_GT(invalid, total / 2) << invalid << " of " << total << " damaged files were invalid";
+}
+
+// With threads the chunk CRCs are summed beside the contents, UDAT is decoded before CTAB is
+// checked and the file is read rather than mapped: CRC and table issues still come first, the
+// memory limit still counts the chunks in the passes' order, and a file gives the report its
+// bytes give.
+TEST(ValidatorThreads, TablePassLimitsAndFilesSameForAnyThreadCount) {
+  auto made = corpus::make_base_file({.zstd_units = true, .positional_level = 4});
+  ASSERT_TRUE(made.ok()) << made.status().to_string();
+  corpus::RawFile original = corpus::split(*made);
+  for (const char* type : {"CTAB", "UIDX"}) {  // through zstd as well, as the writer stores them
+    corpus::RawChunk& chunk = *original.find(type);
+    ASSERT_EQ(chunk.coding, 0);
+    chunk.stored = zstd_unsized(chunk.stored);
+    chunk.coding = 1;
+  }
+  const Bytes built = corpus::build(original);
+  ASSERT_TRUE(validator::validate_bytes(built).issues.empty());
+  const Bytes* base = &built;
+  int crc_issues = 0, limit_issues = 0;
+  for (int m = 0; m < 8; ++m) {
+    Bytes file = *base;
+    // Stored bytes changed without their chunk CRC: a chunk CRC issue and the contents' own.
+    const int entry = corpus::find_entry(file, m % 2 ? "FDSC" : "CTAB");
+    ASSERT_GE(entry, 0);
+    const uint64_t e = corpus::entry_offset(file, uint32_t(entry));
+    const uint64_t offset = load_u64le(file.data() + e + 16), stored = load_u64le(file.data() + e + 24);
+    file[size_t(offset + (m % 2 ? 11 + m % 5 : stored / 2 + m))] ^= 0x40;
+    if (m >= 4) {  // and a table issue after it: a reserved field of the last entry
+      file[size_t(corpus::entry_offset(file, uint32_t(corpus::find_entry(file, "UIDX")) ) + 13)] = 1;
+      corpus::fix_table_crc(file);
+    }
+    for (size_t cap : {size_t(0), size_t(1), size_t(16)}) {
+      validator::Limits l;
+      l.max_issues_per_code = cap;
+      const validator::Report r = validator::validate_bytes(file, l);
+      crc_issues += r.has_code(validator::code::kChunkCrc);
+      expect_same_whatever_the_threads(file, "CRC case " + std::to_string(m) + ", cap " + std::to_string(cap), l);
+    }
+  }
+  // A memory limit between the chunks' sizes: which chunk is refused depends on the order.
+  const uint64_t ctab = original.chunks[size_t(corpus::find_entry(*base, "CTAB"))].raw_length;
+  const uint64_t uidx = original.chunks[size_t(corpus::find_entry(*base, "UIDX"))].raw_length;
+  const uint64_t udat = original.chunks[size_t(corpus::find_entry(*base, "UDAT"))].raw_length;
+  for (uint64_t memory : {ctab, ctab + uidx, ctab + uidx + udat - 1, uidx + udat, udat}) {
+    validator::Limits l;
+    l.max_memory_bytes = memory + 4096;  // and the small chunks
+    limit_issues += validator::validate_bytes(*base, l).has_code(validator::code::kChunkLimit);
+    expect_same_whatever_the_threads(*base, "memory limit " + std::to_string(memory), l);
+  }
+  EXPECT_GT(crc_issues, 0);
+  EXPECT_GT(limit_issues, 0);
+  // validate_file reads the file (or maps it): the report of its bytes, on any threads.
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("slf_threads_test_" + std::to_string(getpid()) + ".slf");
+  Bytes damaged = built;
+  damaged[size_t(load_u64le(damaged.data() + corpus::entry_offset(damaged, 0) + 16) + 100)] ^= 1;
+  for (const Bytes* f : {base, static_cast<const Bytes*>(&damaged)}) {
+    ASSERT_TRUE(write_file_atomic(path.string(), f->data(), f->size()).ok());
+    validator::Limits one;
+    one.threads = 1;
+    const std::string reference = describe(validator::validate_bytes(*f, one));
+    for (int threads : {1, 2}) {
+      validator::Limits l;
+      l.threads = threads;
+      auto r = validator::validate_file(path.string(), l);
+      ASSERT_TRUE(r.ok()) << r.status().to_string();
+      EXPECT_EQ(describe(*r), reference) << threads << " threads";
+    }
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace
