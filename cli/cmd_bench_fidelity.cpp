@@ -245,7 +245,9 @@ std::string markdown(const json& report) {
         "rays that meet the surface nearest x among the cells within 2 cell angles of the pixel's direction (ULR "
         "ray selection, occluded rays skipped; pixels that miss the proxy blend stored rays that miss it too; the "
         "default), *vertex dirs* looks up at each vertex the direction towards x (Field::ray_through, "
-        "the Lumigraph's correction). *share*: pixels in the sphere whose ray met the proxy.\n\n"
+        "the Lumigraph's correction). A hull the conversion found not photo-consistent (the translucent volumes': "
+        "the bare hull is stored) is not used, as the viewer does not use it: every pixel plain, share 0 %. "
+        "*share*: pixels in the sphere whose ray met the proxy.\n\n"
         "| scene | cameras | field | levels | plain PSNR | corrected | gain | vertex dirs | worst plain / corrected | "
         "frame ms plain / corrected | ratio | share |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto dc_row = [&](const std::string& scene, const std::string& grid, const std::string& field, int pl, int dl,
@@ -406,6 +408,7 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
       std::shared_ptr<const RadianceSource> depth_source;
       std::optional<TriangleMesh> depth_proxy;
       ProxyOrigin depth_proxy_origin = ProxyOrigin::kUnspecified;
+      std::vector<std::pair<std::string, std::string>> depth_metadata;
       // View 0 of the plain and corrected renderings, at the first grid of 8 cameras or more.
       const bool images = !o.images_dir.empty() && n == *std::find_if(grids.begin(), grids.end(), [&](int g) {
         return g >= 8 || g == grids.back();
@@ -429,7 +432,10 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         BuildOptions bo = field_options(o, o.positional_level, o.directional_level, alpha, prep.centre, prep.radius,
                                         threads);
         const bool depth = v.resample == ResampleMode::kDepth && prep.proxy.has_value();
+        // What slf convert records (the viewer reads the proxy's photo-consistency test there).
+        bo.metadata = prep.metadata;
         if (depth) {
+          depth_metadata = prep.metadata;
           bo.proxy = prep.proxy;
           bo.proxy_origin = prep.proxy_origin;
           depth_proxy = prep.proxy;
@@ -492,6 +498,7 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
             BuildOptions bo = field_options(o, pl, dl, alpha, fitted_centre, fitted_radius, threads);
             bo.proxy = exact_rays ? surface : *depth_proxy;
             bo.proxy_origin = exact_rays ? ProxyOrigin::kSceneSurface : depth_proxy_origin;
+            if (!exact_rays) bo.metadata = depth_metadata;
             if (exact_rays)
               bo.metadata.push_back({kProxySurfaceKey, scene->is_surface() ? kProxySurfaceExact : "first-hit iso-surface"});
             const fs::path level_field = work / "level.slf";

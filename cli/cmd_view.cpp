@@ -184,6 +184,13 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
   const OutputEncoding encoding{.field_srgb = loaded.srgb};
   std::printf("%s\ndepth-corrected (CPU, per pixel) through %s: %zu triangles%s\n", loaded.summary.c_str(),
               proxy_from.c_str(), proxy->triangle_count(), dc.occlusion ? ", occlusion tested" : "");
+  if (o.proxy.empty()) {
+    SLF_ASSIGN_OR_RETURN(bool rejected, proxy_rejected(field));
+    if (rejected)
+      std::printf("note: slf convert found this visual hull not photo-consistent (a translucent volume?); "
+                  "correcting through it makes views worse than plain, so every pixel gets the plain lookup "
+                  "(--proxy MESH corrects through a mesh)\n");
+  }
   auto print = [](const char* label, const DepthCorrectStats& s) {
     std::printf("%-13s %8.3f ms  %lld sphere pixels: %lld corrected, %lld missed the proxy, %lld all "
                 "vertices occluded (plain lookup); %lld vertices or rays occluded\n",

@@ -262,7 +262,23 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
                            "field describes only views from outside it");
 
   const Filter filter = reader_filter(options.filter);
-  if (options.mode == DepthCorrectMode::kNearestRays && proxy_ && unit_vertices_.empty()) {
+  if (proxy_ && !trust_known_) {
+    // The file's own proxy is trusted when it is the scene's surface (exact rays) or a hull
+    // refined by photo-consistency (slf convert): on the textured mesh the refined hull
+    // trusted gains 0.4 dB over it untrusted, where the bare hull trusted loses 0.1 dB. A
+    // hull the converter found not photo-consistent is not used at all.
+    SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field_.proxy_intersector());
+    if (own == proxy_) {
+      SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field_.proxy());
+      exact_proxy_ = stored && ((stored->origin == ProxyOrigin::kSceneSurface &&
+                                 field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact)) ||
+                                stored->origin == ProxyOrigin::kPhotoConsistentHull);
+      SLF_ASSIGN_OR_RETURN(rejected_, proxy_rejected(field_));
+    }
+    trust_known_ = true;
+  }
+  const MeshIntersector* proxy = rejected_ && !options.use_rejected_proxy ? nullptr : proxy_;
+  if (options.mode == DepthCorrectMode::kNearestRays && proxy && unit_vertices_.empty()) {
     SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field_.mesh());
     unit_vertices_ = mesh->vertices;
     neighbours_.assign(unit_vertices_.size(), {});
@@ -274,23 +290,12 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
         }
       }
-    // The file's own proxy is trusted when it is the scene's surface (exact rays) or a hull
-    // refined by photo-consistency (slf convert): on the textured mesh the refined hull
-    // trusted gains 0.4 dB over it untrusted, where the bare hull trusted loses 0.1 dB.
-    SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field_.proxy_intersector());
-    exact_proxy_ = false;
-    if (own == proxy_) {
-      SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field_.proxy());
-      exact_proxy_ = stored && ((stored->origin == ProxyOrigin::kSceneSurface &&
-                                 field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact)) ||
-                                stored->origin == ProxyOrigin::kPhotoConsistentHull);
-    }
   }
   const RaySelection selection{unit_vertices_, neighbours_,
                                std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count())),
                                options.angle_penalty ? *options.angle_penalty
                                                      : (exact_proxy_ ? 0.0 : kAnglePenalty)};
-  const bool select = options.mode == DepthCorrectMode::kNearestRays && proxy_;
+  const bool select = options.mode == DepthCorrectMode::kNearestRays && proxy;
   const bool select_misses = select && options.occlusion && options.select_misses.value_or(exact_proxy_);
   const bool opaque = d.channels == 3;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
@@ -329,19 +334,19 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           ++n.sphere;
           const glm::dvec3 p = om + t_entry * dm;
           std::optional<SurfaceHit> hit;
-          if (proxy_) hit = proxy_->first_hit(om, dm, 0.0, std::numeric_limits<double>::infinity());
+          if (proxy) hit = proxy->first_hit(om, dm, 0.0, std::numeric_limits<double>::infinity());
           Rgba s{};
           std::optional<Rgba> through;
           if (hit && select) {
-            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, proxy_->normal(hit->triangle),
-                                                       &cursor, options.occlusion ? proxy_ : nullptr, scratch,
+            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, proxy->normal(hit->triangle),
+                                                       &cursor, options.occlusion ? proxy : nullptr, scratch,
                                                        n.occluded_vertices));
           } else if (select_misses) {
             // A ray that misses the proxy sees what lies beyond it: the stored rays that
             // pass nearest its exit from the sphere and miss the proxy too (no colour of
             // the object bleeds past its outline, as the vertex blend's does).
             SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, om + (-b + std::sqrt(disc)) * dm,
-                                                       glm::dvec3(0.0), &cursor, proxy_, scratch,
+                                                       glm::dvec3(0.0), &cursor, proxy, scratch,
                                                        n.occluded_vertices));
           }
           if (through) {
@@ -350,7 +355,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           } else if (hit) {
             RayThroughInfo info;
             SLF_ASSIGN_OR_RETURN(s, field_.ray_through(p, dm, hit->point, filter, &cursor,
-                                                      options.occlusion ? proxy_ : nullptr, &info));
+                                                      options.occlusion ? proxy : nullptr, &info));
             if (info.fell_back) {
               ++n.occluded;
             } else {
@@ -359,7 +364,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
             }
           } else {
             SLF_ASSIGN_OR_RETURN(s, field_.ray(p, dm, filter, &cursor));
-            if (proxy_) ++n.missed;
+            if (proxy) ++n.missed;
           }
           if (opaque) {
             for (int k = 0; k < 3; ++k) out[k] = s[size_t(k)];
@@ -388,6 +393,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
       stats->occluded_pixels += n.occluded;
       stats->occluded_vertices += n.occluded_vertices;
     }
+    stats->proxy_skipped = proxy_ && !proxy;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return image;
@@ -398,6 +404,13 @@ StatusOr<RgbaImage> render_depth_corrected(const Field& field, const MeshInterse
                                            DepthCorrectStats* stats) {
   DepthCorrectedRenderer renderer(field, proxy, threads);
   return renderer.render(camera, options, stats);
+}
+
+StatusOr<bool> proxy_rejected(const Field& field) {
+  SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field.proxy());
+  if (!stored || stored->origin != ProxyOrigin::kVisualHull) return false;
+  const std::optional<std::string_view> refine = field.metadata_value(kProxyRefineKey);
+  return refine && refine->ends_with(kProxyRefineRejected);
 }
 
 StatusOr<MeshIntersector> load_proxy_mesh(const std::string& path) {

@@ -66,6 +66,9 @@ struct DepthCorrectOptions {
   // only for an exact scene surface (elsewhere, e.g. a volume's translucent skin outside its
   // iso-surface or a hull that may cut the object, the plain lookup).
   std::optional<bool> select_misses;
+  // A file's own proxy that slf convert tested and found not photo-consistent (proxy_rejected
+  // below) is not used: every pixel gets the plain lookup. true: correct through it anyway.
+  bool use_rejected_proxy = false;
 };
 
 struct DepthCorrectStats {
@@ -75,6 +78,7 @@ struct DepthCorrectStats {
   int64_t occluded_pixels = 0;   // every vertex occluded: the plain lookup
   int64_t occluded_vertices = 0; // vertices (kNearestRays: candidate rays) dropped as occluded
   double seconds = 0;            // the whole frame, wall clock
+  bool proxy_skipped = false;    // the proxy was not used (proxy_rejected): every pixel plain
 };
 
 class DepthCorrectedRenderer {
@@ -103,6 +107,8 @@ class DepthCorrectedRenderer {
   std::vector<glm::dvec3> unit_vertices_;
   std::vector<std::vector<uint32_t>> neighbours_;
   bool exact_proxy_ = false;
+  bool trust_known_ = false;  // exact_proxy_ and rejected_ are set (on the first frame)
+  bool rejected_ = false;
 
  public:
   struct Scratch;
@@ -115,6 +121,14 @@ class DepthCorrectedRenderer {
 StatusOr<RgbaImage> render_depth_corrected(const Field& field, const MeshIntersector* proxy, const Camera& camera,
                                            const DepthCorrectOptions& options = {}, int threads = 0,
                                            DepthCorrectStats* stats = nullptr);
+
+// Whether the field's own proxy is a bare visual hull that slf convert found not
+// photo-consistent (origin "visual hull", metadata proxy_refine ending in
+// kProxyRefineRejected; spec/converters.md section 4.1): a translucent volume's hull, where
+// the colour does not come from the surface the proxy describes. Through it depth
+// correction made the fidelity bench's volume views 0.6-0.9 dB worse than plain
+// (spec/viewer.md section 8.1).
+StatusOr<bool> proxy_rejected(const Field& field);
 
 // A proxy from a mesh file (.ply, .obj, .drc: format/mesh), its vertices taken as model-frame
 // points (the frame of the file's prxy chunk, spec/slf.md section 11).

@@ -142,8 +142,8 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
         std::snprintf(buf, sizeof buf, "photo-consistent: %llu of %llu hull vertices confident, %llu moved, mean %.3g%s",
                       (unsigned long long)out.refine.confident, (unsigned long long)out.refine.vertices,
                       (unsigned long long)out.refine.moved, out.refine.mean_shift,
-                      surface ? "" : " (too few: the bare hull is stored)");
-        out.metadata.emplace_back("proxy_refine", buf);
+                      surface ? "" : kProxyRefineRejected);
+        out.metadata.emplace_back(kProxyRefineKey, buf);
         if (surface) {
           out.proxy = std::move(refined);
           out.proxy_origin = ProxyOrigin::kPhotoConsistentHull;

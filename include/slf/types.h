@@ -99,6 +99,11 @@ inline constexpr uint8_t kMaxProxyOrigin = uint8_t(ProxyOrigin::kSceneSurface);
 // lies around it, is a proxy like any other for depth-corrected rendering.
 inline constexpr const char* kProxySurfaceKey = "proxy_surface";
 inline constexpr const char* kProxySurfaceExact = "exact";
+// Metadata key where slf convert records its photo-consistency test of the hull
+// (spec/converters.md section 4.1); a value ending in kProxyRefineRejected says the test
+// failed and the stored proxy is the bare hull, which depth-corrected rendering then skips.
+inline constexpr const char* kProxyRefineKey = "proxy_refine";
+inline constexpr const char* kProxyRefineRejected = " (too few: the bare hull is stored)";
 
 inline const char* proxy_origin_name(ProxyOrigin origin) {
   switch (origin) {

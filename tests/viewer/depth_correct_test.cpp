@@ -183,6 +183,56 @@ TEST(DepthCorrect, ThreadCountDoesNotChangeThePicture) {
   EXPECT_EQ(one.rgba, reused.render(cam, o)->rgba);  // cursors kept between frames change nothing
 }
 
+// A bare visual hull that slf convert found not photo-consistent (a translucent volume's) is
+// not corrected through: every pixel is the plain lookup, in both modes, unless asked. The
+// same hull without that record (or accepted) is used as before.
+TEST(DepthCorrect, RejectedHullGivesThePlainPicture) {
+  const std::filesystem::path dir = viewer_test::temp_dir("depth_correct_rejected");
+  auto build = [&](const char* name, bool rejected) {
+    BuildOptions o = exact_build(4, 4);
+    o.proxy = sphere_mesh(glm::dvec3(0.0), 0.6);
+    o.proxy_origin = ProxyOrigin::kVisualHull;
+    o.metadata.push_back({kProxyRefineKey, std::string("photo-consistent: 1 of 642 hull vertices confident, 1 moved, "
+                                                       "mean 0.001") + (rejected ? kProxyRefineRejected : "")});
+    InnerSphereSource source;
+    const std::string path = (dir / name).string();
+    auto built = build_field(source, o, path);
+    EXPECT_TRUE(built.ok()) << built.status().to_string();
+    auto f = Field::Open(path);
+    EXPECT_TRUE(f.ok()) << f.status().to_string();
+    return std::move(f).value();
+  };
+  const std::unique_ptr<Field> rejected = build("rejected.slf", true), kept = build("kept.slf", false);
+  EXPECT_TRUE(*proxy_rejected(*rejected));
+  EXPECT_FALSE(*proxy_rejected(*kept));
+  EXPECT_FALSE(*proxy_rejected(*inner().field));  // an exact scene surface
+  const Camera cam = small_camera(Projection::kPerspective);
+  const RgbaImage plain = render_dc(*rejected, nullptr, cam);
+  const MeshIntersector* proxy = *rejected->proxy_intersector();
+  for (DepthCorrectMode mode : {DepthCorrectMode::kNearestRays, DepthCorrectMode::kVertexDirections}) {
+    DepthCorrectStats stats;
+    EXPECT_EQ(plain.rgba, render_dc(*rejected, proxy, cam, ColourFilter::kInterpolated, &stats, 2, true, mode).rgba);
+    EXPECT_TRUE(stats.proxy_skipped);
+    EXPECT_EQ(stats.corrected_pixels, 0);
+  }
+  // Asked for, or a proxy given apart from the file: corrected through it.
+  DepthCorrectOptions o;
+  o.filter = ColourFilter::kInterpolated;
+  o.use_rejected_proxy = true;
+  DepthCorrectStats forced;
+  auto image = render_depth_corrected(*rejected, proxy, cam, o, 2, &forced);
+  ASSERT_TRUE(image.ok());
+  EXPECT_FALSE(forced.proxy_skipped);
+  EXPECT_GT(forced.corrected_pixels, 0);
+  EXPECT_EQ(image->rgba, render_dc(*kept, *kept->proxy_intersector(), cam).rgba);
+  const MeshIntersector apart = intersector(sphere_mesh(glm::dvec3(0.0), 0.6));
+  DepthCorrectStats given;
+  render_dc(*rejected, &apart, cam, ColourFilter::kInterpolated, &given);
+  EXPECT_FALSE(given.proxy_skipped);
+  EXPECT_GT(given.corrected_pixels, 0);
+  std::filesystem::remove_all(dir);
+}
+
 // A proxy wrong by a known offset or scale: quality falls off smoothly, towards (and for
 // large errors below) the plain method. The numbers are in spec/viewer.md section 8.
 TEST(DepthCorrect, WrongProxyDegradesGracefully) {
