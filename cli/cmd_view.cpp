@@ -444,7 +444,8 @@ std::function<int()> setup_view(CLI::App& sub) {
                "meets the depth proxy at x and blends the stored rays that pass nearest x (see --correct-by), "
                "so detail away from the sphere stays sharp. Uses the file's proxy (prxy chunk) or --proxy; "
                "pixels that miss it blend stored rays that miss it too (rays) or get the plain lookup "
-               "(vertices). Not with --mesh");
+               "(vertices). A file's visual hull that slf convert found not photo-consistent (a translucent "
+               "volume's) is not used: every pixel plain. Not with --mesh");
   sub.add_option("--correct-by", o->correct_by,
                  "With --depth-correct: rays = the 4 stored rays that meet the surface nearest x among the cells "
                  "within 2 cell angles of the pixel's direction (ULR ray selection); vertices = each vertex of the pixel's triangle looks along its "
