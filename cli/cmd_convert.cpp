@@ -36,7 +36,7 @@ struct ConvertArgs {
   bool flip_y = false, lawnmower = false;
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
-  int cameras_per_ray = 4, refine_steps = 8, hull_resolution = 96;
+  int cameras_per_ray = 4, refine_steps = 16, hull_resolution = 96;
   bool no_occlusion = false, no_proxy_chunk = false, no_depth_maps = false;
   MeshStorageArgs mesh_storage;
   std::vector<std::string> hold_out;
@@ -277,8 +277,9 @@ std::function<int()> setup_convert(CLI::App& sub) {
   s.add_option("--cameras-per-ray", a->cameras_per_ray, "Depth resampling: cameras blended per ray")
       ->check(CLI::Range(1, 16))->capture_default_str();
   s.add_flag("--no-occlusion", a->no_occlusion, "Depth resampling: blend cameras even where the proxy hides the point");
-  s.add_option("--refine-steps", a->refine_steps, "Depth resampling: photo-consistency depths tried behind the "
-                                                  "proxy's surface per ray (0: the proxy's depth)")
+  s.add_option("--refine-steps", a->refine_steps, "Depth resampling: photo-consistency depths tried per ray, "
+                                                  "along its whole chord through the carved hull, or just "
+                                                  "behind a given proxy's surface (0: the proxy's depth)")
       ->check(CLI::Range(0, 256))->capture_default_str();
   s.add_option("--hold-out", a->hold_out, "Leave camera U,V of every slab out (repeatable), to score the field "
                                           "against it with 'slf export --slab ... --only U,V'");

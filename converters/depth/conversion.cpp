@@ -159,7 +159,9 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
                     100 * miss);
       out.warnings.push_back(buf);
     }
-    SLF_ASSIGN_OR_RETURN(auto src, DepthSource::Create(slabs, std::move(proxy), o.depth));
+    DepthResampleOptions depth_options = o.depth;
+    depth_options.search_chord = !o.proxy_mesh;  // the carved hull
+    SLF_ASSIGN_OR_RETURN(auto src, DepthSource::Create(slabs, std::move(proxy), depth_options));
     out.source = std::shared_ptr<const RadianceSource>(std::move(src));
     out.resample = "depth";
     out.metadata.emplace_back("resample", "depth (" + std::to_string(o.depth.cameras) + " cameras per ray" +

@@ -29,11 +29,12 @@ enum class ResampleMode : uint8_t {
   kDepth,         // through the proxy (ULR blending), quadrilinear where a ray misses it
 };
 
-// Depth resampling as slf convert does it: with 8 photo-consistency steps, which take x
-// from the inflated hull to the surface (spec/converters.md section 4).
+// Depth resampling as slf convert does it: 16 photo-consistency depths per ray, over the
+// ray's chord through a carved hull (which only bounds the object) or just behind a given
+// proxy (spec/converters.md section 4).
 inline DepthResampleOptions conversion_depth_defaults() {
   DepthResampleOptions d;
-  d.refine_steps = 8;
+  d.refine_steps = 16;
   return d;
 }
 

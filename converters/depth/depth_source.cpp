@@ -264,8 +264,19 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
     // camera at a time (its image stays in cache along the ray), each depth's sums still
     // taken in camera order; the first depth of every camera before the rest, so that their
     // images' first reads miss the cache together rather than one after another.
-    const double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
+    double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
+    if (options_.search_chord) {
+      // The last exit is the first hit of the ray walked back from beyond the grid.
+      const auto& size = proxy_.size();
+      const double beyond = lambda + proxy_.voxel() * (double(size[0]) + size[1] + size[2] + 2);
+      double back;
+      if (proxy_.first_hit(ray.origin + d * beyond, -d, 0.0, beyond - lambda, &back))
+        range = std::max(range, beyond - back - lambda);
+    }
     const int m = std::min(n, k), steps = options_.refine_steps;
+    // A small pull towards the proxy's surface decides flat (textureless) stretches: 1e-5
+    // per half voxel of depth (per step of the 8 over 4 voxels that were once the only search).
+    const double pull = 1e-5 * (8.0 / steps) * (range / (4 * proxy_.voxel()));
     double sum[257][3], sq[257], depth[257];
     int seen[257];
     for (int step = 0; step <= steps; ++step) {
@@ -314,8 +325,7 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
       if (seen[step] < 2) continue;
       double var = sq[step] / seen[step];
       for (double s : sum[step]) var -= (s / seen[step]) * (s / seen[step]);
-      // A small pull towards the proxy's surface decides flat (textureless) stretches.
-      double cost = var + 1e-5 * step;
+      double cost = var + pull * step;
       if (cost < best_cost) {
         best_cost = cost;
         best_lambda = depth[step];

@@ -24,6 +24,11 @@ struct DepthResampleOptions {
   // proxy's own depth). The depth whose cameras agree best on the colour wins.
   int refine_steps = 0;
   double refine_depth = 0;       // how far behind the surface to search (0: 4 proxy voxels)
+  // The proxy only bounds the object (a carved visual hull): search the ray's whole chord
+  // through it, from its first hit to its last exit, not just behind the surface. What a
+  // translucent volume shows lies anywhere inside its hull, and an opaque object's surface
+  // inside a concavity lies deeper than 4 voxels.
+  bool search_chord = false;
   uint64_t max_shadow_texels = uint64_t(1) << 24;  // occlusion maps, over all cameras
   int threads = 0;
   Progress::Mode progress = Progress::Mode::kAuto;

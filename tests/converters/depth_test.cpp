@@ -409,6 +409,27 @@ TEST(DepthSource, BeatsQuadrilinearBetweenSparseCameras) {
   EXPECT_GT(dep, 16.5);
 }
 
+// A carved hull only bounds the object: inside a loose one (a ball of radius 0.9 around
+// the textured ball of radius 0.5, its surface 6 to 13 voxels deep) photo-consistency must
+// search the ray's whole chord, as it must for what a translucent volume shows anywhere inside.
+TEST(DepthSource, ALooseHullIsSearchedThroughItsWholeChord) {
+  Ball ball;
+  ball.checks = 4;
+  auto slabs = ball_cube(ball, 4, 64, true);
+  const VoxelGrid loose = ball_grid(64, 0.9);
+  DepthResampleOptions o;
+  o.progress = Progress::Mode::kQuiet;
+  o.refine_steps = 16;
+  auto near = DepthSource::Create(slabs, loose, o);
+  o.search_chord = true;
+  auto chord = DepthSource::Create(slabs, loose, o);
+  ASSERT_TRUE(near.ok() && chord.ok());
+  auto psnr = psnr_against_truth({near->get(), chord->get()}, ball);
+  // Measured: 4 voxels behind the loose surface 12.1 dB, its whole chord 17.5 dB.
+  EXPECT_GT(psnr[1], psnr[0] + 4) << "near " << psnr[0] << " dB, chord " << psnr[1] << " dB";
+  EXPECT_GT(psnr[1], 16.0);
+}
+
 TEST(DepthSource, OrthographicCamerasWithTheUvPlaneAtInfinity) {
   Ball ball;
   ball.checks = 4;
