@@ -154,8 +154,9 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
     if (miss > 0.02) {
       char buf[200];
       std::snprintf(buf, sizeof buf,
-                    "the proxy misses %.1f %% of the rays that see the object: they are resampled "
-                    "quadrilinearly (does the proxy enclose the object?)",
+                    "the proxy misses %.1f %% of the rays that see the object: they are blended at "
+                    "their closest approach to it, or resampled quadrilinearly farther out (does the "
+                    "proxy enclose the object?)",
                     100 * miss);
       out.warnings.push_back(buf);
     }

@@ -69,6 +69,7 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
   if (!(o.refine_depth >= 0) || !std::isfinite(o.refine_depth))
     return InvalidArgument("depth resampling: refine depth must be finite and >= 0");
   std::unique_ptr<DepthSource> src(new DepthSource(std::move(slabs), std::move(proxy), o));
+  src->proxy_.prepare();  // its bounding sphere, whether or not the caller prepared it
   for (const SourceCamera& c : src->rig_.cameras()) {
     const SlabDescription& d = src->slabs_->pack().slabs[size_t(c.slab)].description();
     src->image_size_.push_back({d.ns, d.nt});
@@ -251,8 +252,23 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
   if (!is_direction(ray.direction)) return slabs_->sample_one(ray);
   d = unit_direction(ray.direction);
   double lambda;
-  if (!proxy_.first_hit(ray.origin, d, 0.0, std::numeric_limits<double>::infinity(), &lambda))
-    return slabs_->sample_one(ray);
+  const bool hit = proxy_.first_hit(ray.origin, d, 0.0, std::numeric_limits<double>::infinity(), &lambda);
+  // A ray that misses the proxy but passes through the sphere about its voxels grazes the
+  // object (a translucent rim the silhouettes cut away, a hull carved too tight): it is
+  // blended too, at its closest approach to the sphere's centre and then at the depth along
+  // the sphere's chord that its cameras agree on. Quadrilinear resampling, which focuses on
+  // the st plane, doubled such rims; it stays for the rays that pass the object by.
+  double miss_half_chord = 0;
+  if (!hit) {
+    glm::dvec3 centre;
+    double radius;
+    if (!proxy_.bounding_sphere(&centre, &radius)) return slabs_->sample_one(ray);
+    lambda = glm::dot(centre - ray.origin, d);
+    const glm::dvec3 off = ray.origin + d * lambda - centre;
+    const double off2 = glm::dot(off, off);
+    if (!(lambda > 0) || !(off2 <= radius * radius)) return slabs_->sample_one(ray);
+    miss_half_chord = std::sqrt(radius * radius - off2);
+  }
   glm::dvec3 x = ray.origin + d * lambda;
   Candidate cand[17];
   const int k = options_.cameras;
@@ -260,12 +276,16 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
   if (n == 0) return slabs_->sample_one(ray);
 
   if (options_.refine_steps > 0 && std::min(n, k) >= 2) {
-    // Photo-consistency along the ray, with the cameras chosen at the proxy's surface. One
+    // Photo-consistency along the ray, with the cameras chosen at x. One
     // camera at a time (its image stays in cache along the ray), each depth's sums still
     // taken in camera order; the first depth of every camera before the rest, so that their
     // images' first reads miss the cache together rather than one after another.
     double range = options_.refine_depth > 0 ? options_.refine_depth : 4 * proxy_.voxel();
-    if (options_.search_chord) {
+    if (!hit) {
+      const double last = lambda + miss_half_chord;
+      lambda = std::max(0.0, lambda - miss_half_chord);
+      range = last - lambda;
+    } else if (options_.search_chord) {
       // The last exit is the first hit of the ray walked back from beyond the grid.
       const auto& size = proxy_.size();
       const double beyond = lambda + proxy_.voxel() * (double(size[0]) + size[1] + size[2] + 2);
@@ -331,7 +351,7 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
         best_lambda = depth[step];
       }
     }
-    if (best_lambda != lambda) {
+    if (best_lambda != lambda || !hit) {  // a miss chose its cameras at the closest approach
       x = ray.origin + d * best_lambda;
       for (int i = 0; i < n; ++i) {
         CameraRig::Seen seen_x;

@@ -49,6 +49,14 @@ class VoxelGrid {
   bool first_hit(const glm::dvec3& origin, const glm::dvec3& direction, double lambda_min, double lambda_max,
                  double* lambda) const;
 
+  // A sphere around the occupied voxels, a voxel wider (after prepare(); false before or when
+  // none is occupied).
+  bool bounding_sphere(glm::dvec3* centre, double* radius) const {
+    *centre = sphere_centre_;
+    *radius = sphere_radius_;
+    return has_box_;
+  }
+
   // The surface of the occupied voxels (faces between occupied and free cells), as a closed
   // triangle mesh, counter-clockwise seen from outside, vertices welded.
   TriangleMesh surface() const;

@@ -362,7 +362,8 @@ TEST(SilhouetteFit, NoBackgroundFoundIsReported) {
 // ray) from a sphere of radius 2 towards the ball, counting only the rays that every
 // source covers (quadrilinear sees only rays within 45 degrees of a face's normal).
 std::vector<double> psnr_against_truth(const std::vector<const RadianceSource*>& sources, const Ball& ball,
-                                       double origin_radius = 2.0) {
+                                       double origin_radius = 2.0,
+                                       const std::function<bool(const Ray&)>& keep = nullptr) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0, 1);
   std::vector<Ray> rays;
@@ -370,7 +371,7 @@ std::vector<double> psnr_against_truth(const std::vector<const RadianceSource*>&
     glm::dvec3 p = glm::normalize(glm::dvec3(n(rng), n(rng), n(rng))) * origin_radius;
     glm::dvec3 aim = ball.centre + glm::dvec3(n(rng), n(rng), n(rng)) * 0.2;
     Ray r{p, glm::normalize(aim - p)};
-    if (ball.hit(r.origin, r.direction) >= 0) rays.push_back(r);
+    if (ball.hit(r.origin, r.direction) >= 0 && (!keep || keep(r))) rays.push_back(r);
   }
   std::vector<std::vector<RaySample>> out(sources.size(), std::vector<RaySample>(rays.size()));
   for (size_t k = 0; k < sources.size(); ++k) sources[k]->sample(rays, out[k]);
@@ -428,6 +429,31 @@ TEST(DepthSource, ALooseHullIsSearchedThroughItsWholeChord) {
   // Measured: 4 voxels behind the loose surface 12.1 dB, its whole chord 17.5 dB.
   EXPECT_GT(psnr[1], psnr[0] + 4) << "near " << psnr[0] << " dB, chord " << psnr[1] << " dB";
   EXPECT_GT(psnr[1], 16.0);
+}
+
+// Rays that miss a proxy carved too tight (a ball of radius 0.3 inside the textured ball of
+// radius 0.5; a translucent rim that the silhouettes cut away) but pass through the sphere
+// about its voxels are blended at the depth their cameras agree on, not resampled
+// quadrilinearly (which focuses on the cube's st planes through the centre: a doubled rim).
+TEST(DepthSource, RaysThatGrazeATightProxyAreStillBlended) {
+  Ball ball;
+  ball.checks = 4;
+  auto slabs = ball_cube(ball, 4, 64, true);
+  DepthResampleOptions o;
+  o.progress = Progress::Mode::kQuiet;
+  o.refine_steps = 16;
+  const VoxelGrid proxy = ball_grid(64, 0.3);
+  auto tight = DepthSource::Create(slabs, proxy, o);
+  ASSERT_TRUE(tight.ok());
+  auto misses = [&](const Ray& r) {
+    double l;
+    return !proxy.first_hit(r.origin, r.direction, 0.0, kInf, &l);
+  };
+  auto psnr = psnr_against_truth({slabs.get(), tight->get()}, ball, 2.0, misses);
+  // Measured, over the rays that see the ball but miss the proxy: quadrilinear 7.5 dB,
+  // blended 8.7 dB (those farther out than the sphere about the proxy's voxels stay
+  // quadrilinear); over every ray that sees the ball, 11.1 dB before this fallback, 12.0 after.
+  EXPECT_GT(psnr[1], psnr[0] + 0.8) << "quadrilinear " << psnr[0] << " dB, tight proxy " << psnr[1] << " dB";
 }
 
 TEST(DepthSource, OrthographicCamerasWithTheUvPlaneAtInfinity) {
