@@ -191,7 +191,8 @@ def open(path, mode="mmap", verify_checksums=True, eager=False, **limits) -> "Fi
       max_chunk_bytes, max_vertices, max_units, max_triangles, max_chunks, max_metadata_entries,
       max_proxy_vertices, max_proxy_triangles (defaults: the C API's slf_open_options_init;
       meanings: include/slf/limits.h). max_memory_bytes also bounds the decoding cursors, one
-      per thread that looks up (vertex_count x 152 bytes each).
+      per thread that looks up (vertex_count x 152 bytes each; x 428 once a cursor has served
+      an interpolated lookup and its block memo fitted).
     """
     options = _capi.OpenOptions()
     _capi.lib.slf_open_options_init(ctypes.byref(options))
