@@ -84,7 +84,7 @@ StatusOr<Camera> make_camera(const RenderSceneOptions& o, const RadianceSource& 
   c.azimuth_deg = o.azimuth;
   c.elevation_deg = o.elevation;
   c.fov_y_deg = o.fov;
-  CameraPlacement placement{.distance = o.distance, .ortho_height = o.ortho_height};
+  CameraPlacement placement{.target = std::nullopt, .distance = o.distance, .ortho_height = o.ortho_height};
   if (!o.target.empty()) placement.target = glm::dvec3(o.target[0], o.target[1], o.target[2]);
   SLF_RETURN_IF_ERROR(place_camera(c, placement, [&] { return field_sphere(scene, o); }));
   return c;
@@ -264,7 +264,9 @@ std::function<int()> setup_render_scene(CLI::App& sub) {
   sub.add_option("--size", o->size, "Image size WxH, at most " + std::to_string(CameraDefaults::kMaxSide) +
                                      " a side (as 'slf view')")->capture_default_str();
   sub.add_option("--up", o->up, "Up axis: z or y (spec/scene.md, camera model)")->capture_default_str();
-  sub.add_option("--target", o->target, "Orbit centre x y z (default: the centre of that sphere)")->expected(3);
+  sub.add_option("--target", o->target, "Orbit centre X,Y,Z (or x y z; default: the centre of that sphere)")
+      ->delimiter(',')
+      ->expected(3);
   sub.add_option("--cube", o->cube_dir, "Write a lumigraph cube (6 slabs, cube.lid + images) into this folder");
   sub.add_option("--slab", o->slab_dir, "Write one slab (slab.lid + images), the cube face --face");
   sub.add_option("--face", o->slab_face, "With --slab: px, nx, py, ny, pz or nz")->capture_default_str();

@@ -316,7 +316,7 @@ StatusOr<int> run_view(const Options& o) {
   camera.azimuth_deg = o.azimuth;
   camera.elevation_deg = o.elevation;
   camera.fov_y_deg = o.fov;
-  CameraPlacement placement{.distance = o.distance, .ortho_height = o.ortho_height};
+  CameraPlacement placement{.target = std::nullopt, .distance = o.distance, .ortho_height = o.ortho_height};
   if (!o.target.empty()) {
     SLF_ASSIGN_OR_RETURN(auto t, parse_numbers("--target", o.target, 3, 3));
     placement.target = glm::dvec3(t[0], t[1], t[2]);

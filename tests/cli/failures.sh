@@ -107,6 +107,11 @@ cmp -s "$work/q.slf" "$work/old_filter.slf" || fail "convert --filter linear dif
 "$slf" bench --help >"$work/help.txt"
 grep -q -- "-o,--output,--out" "$work/help.txt" || fail "bench has no -o/--output"
 # Camera numbers must be finite (CLI11 reads "nan" as a number; a NaN distance meant "fit").
+# One spelling of a point for view and render-scene: X,Y,Z (render-scene still takes X Y Z).
+"$slf" render-scene --phantom --size 16x16 --image "$work/tc.png" --target 0.1,0,0 >/dev/null 2>&1 || fail "--target X,Y,Z"
+"$slf" render-scene --phantom --size 16x16 --image "$work/ts.png" --target 0.1 0 0 >/dev/null 2>&1 || fail "--target X Y Z"
+cmp -s "$work/tc.png" "$work/ts.png" || fail "--target 0.1,0,0 and 0.1 0 0 differ"
+expect 1 "--target: At least 3 required but received 2" "$slf" render-scene --phantom --size 16x16 --image "$work/t2.png" --target 0,0
 expect 1 "--distance: must be finite, got nan" "$slf" render-scene --phantom --distance nan --image "$work/nan.png"
 [ ! -e "$work/nan.png" ] || fail "a refused render-scene --distance nan wrote an image"
 expect 1 "--distance: must be finite, got inf" "$slf" view --demo --distance inf -o "$work/inf.png"

@@ -24,8 +24,14 @@ struct Case {
 };
 
 std::string name(const Case& c) {
-  return "o" + std::to_string(c.positional_level) + " d" + std::to_string(c.directional_level) +
-         (c.rgba ? " rgba" : " rgb") + (c.vq ? " vq" : " raw");
+  // Appended, not "o" + to_string(...): GCC 12 warns (-Wrestrict) on the inlined insert.
+  std::string n = "o";
+  n += std::to_string(c.positional_level);
+  n += " d";
+  n += std::to_string(c.directional_level);
+  n += c.rgba ? " rgba" : " rgb";
+  n += c.vq ? " vq" : " raw";
+  return n;
 }
 
 void compare_paths(const Case& c) {
