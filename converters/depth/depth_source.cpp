@@ -69,7 +69,11 @@ StatusOr<std::unique_ptr<DepthSource>> DepthSource::Create(std::shared_ptr<const
   if (!(o.refine_depth >= 0) || !std::isfinite(o.refine_depth))
     return InvalidArgument("depth resampling: refine depth must be finite and >= 0");
   std::unique_ptr<DepthSource> src(new DepthSource(std::move(slabs), std::move(proxy), o));
-  src->proxy_.prepare();  // its bounding sphere, whether or not the caller prepared it
+  // The grazing-ray blend needs the bounding sphere prepare() makes; the carved hull and
+  // voxelise_mesh() come prepared, a caller's own grid may not.
+  glm::dvec3 centre;
+  double radius;
+  if (!src->proxy_.bounding_sphere(&centre, &radius)) src->proxy_.prepare();
   for (const SourceCamera& c : src->rig_.cameras()) {
     const SlabDescription& d = src->slabs_->pack().slabs[size_t(c.slab)].description();
     src->image_size_.push_back({d.ns, d.nt});
