@@ -244,10 +244,10 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
                             report.first_group * plan.group_size;
   Progress progress(o.shard_count > 1 ? "converting shard" : "converting", units_in_range, "units", o.progress);
 
+  const std::unique_ptr<const DirectionSet> direction_set = source.prepare_directions(directions);
   auto build_group = [&](uint64_t g, Slot& slot) {
     slot.rays = slot.covered = 0;
     slot.part_covered.assign(parts, 0);
-    std::vector<Ray> rays(directions.size());
     std::vector<RaySample> samples(directions.size());
     std::vector<uint8_t> sphere(directions.size() * channels);
     int64_t cached_vertex = -1;
@@ -256,8 +256,7 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
       if (v == cached_vertex) return sphere.data();
       cached_vertex = v;
       glm::dvec3 p = centre + radius * mesh.vertices[size_t(v)];
-      for (size_t i = 0; i < directions.size(); ++i) rays[i] = Ray{p, directions[i]};
-      source.sample(rays, samples);
+      source.sample_directions(p, *direction_set, samples);
       bool count = ups == 1 || current_unit % ups == 0;
       for (size_t i = 0; i < samples.size(); ++i) {
         const RaySample& s = samples[i];

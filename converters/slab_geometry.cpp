@@ -263,9 +263,8 @@ Ray SlabGeometry::sample_ray(int iu, int iv, int is, int it, int nu, int nv, int
 
 namespace {
 // The ray parameter where it meets a finite plane, from its numerator
-// dot(normal, anchor - origin); false if (nearly) parallel.
-bool plane_parameter(const SlabPlaneMap& plane, double numerator, const glm::dvec3& d, double* lambda) {
-  double denom = glm::dot(plane.normal(), d);
+// dot(normal, anchor - origin) and denominator dot(normal, d); false if (nearly) parallel.
+bool plane_parameter(double numerator, double denom, double* lambda) {
   if (!(std::fabs(denom) > 1e-12)) return false;
   double l = numerator / denom;
   if (!std::isfinite(l)) return false;
@@ -291,8 +290,21 @@ bool SlabGeometry::intersect(const Ray& ray, SlabHit* hit, double tolerance) con
   return intersect_from(ray.origin, origin_terms(ray.origin), d, hit, tolerance);
 }
 
+SlabGeometry::DirectionTerms SlabGeometry::direction_terms(const glm::dvec3& d) const {
+  DirectionTerms t;
+  if (!uv_.at_infinity()) t.uv = glm::dot(uv_.normal(), d);
+  if (!st_.at_infinity()) t.st = glm::dot(st_.normal(), d);
+  t.alignment = glm::dot(d, axis_);
+  return t;
+}
+
 bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms, const glm::dvec3& d,
                                   SlabHit* hit, double tolerance) const {
+  return intersect_from(o, terms, d, direction_terms(d), hit, tolerance);
+}
+
+bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms, const glm::dvec3& d,
+                                  const DirectionTerms& dterms, SlabHit* hit, double tolerance) const {
   // Every test below only rejects, so their order does not change a hit: the st side goes
   // first, as most rays of a sphere miss most slabs there.
   double lu = 0, ls = 0;
@@ -304,9 +316,9 @@ bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms,
     // plane) no longer sees what the slab's cameras saw.
     // Opposite signs give ls < 0 without the division (or -0.0 where the quotient
     // underflows: the bound on the numerator leaves it none, as |denominator| <= ~1).
-    const double num = terms.st, denom = glm::dot(st_.normal(), d);
+    const double num = terms.st, denom = dterms.st;
     if (num != 0 && (num < 0) != (denom < 0) && std::fabs(num) > 1e-290 && std::fabs(denom) > 1e-12) return false;
-    if (!plane_parameter(st_, num, d, &ls) || ls < 0) return false;
+    if (!plane_parameter(num, denom, &ls) || ls < 0) return false;
     ps = o + d * ls;
   }
   SlabHit h;
@@ -314,12 +326,12 @@ bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms,
   if (uv_.at_infinity()) {
     pu = conventions_.infinite_uv == InfiniteUv::kCameraDirection ? -d : d;
   } else {
-    if (!plane_parameter(uv_, terms.uv, d, &lu)) return false;
+    if (!plane_parameter(terms.uv, dterms.uv, &lu)) return false;
     pu = o + d * lu;
   }
   if (!uv_.at_infinity() && !st_.at_infinity() && !(ls > lu)) return false;
   if (!uv_.coordinates_within(pu, tolerance, &h.u, &h.v)) return false;
-  h.alignment = glm::dot(d, axis_);
+  h.alignment = dterms.alignment;
   *hit = h;
   return true;
 }

@@ -107,6 +107,15 @@ class SlabGeometry {
   static bool unit_ray_direction(const glm::dvec3& direction, glm::dvec3* unit);
   bool intersect_from(const glm::dvec3& origin, const OriginTerms& terms, const glm::dvec3& unit_direction,
                       SlabHit* hit, double tolerance = 1e-9) const;
+  // The terms of a unit direction alone (the same for every origin): the denominators
+  // dot(normal, d) of each finite quad and the alignment dot(d, axis).
+  struct DirectionTerms {
+    double uv = 0, st = 0, alignment = 0;
+  };
+  DirectionTerms direction_terms(const glm::dvec3& unit_direction) const;
+  // intersect_from() with direction_terms(unit_direction) given: the same hit bit for bit.
+  bool intersect_from(const glm::dvec3& origin, const OriginTerms& terms, const glm::dvec3& unit_direction,
+                      const DirectionTerms& dterms, SlabHit* hit, double tolerance = 1e-9) const;
 
  private:
   SlabPlaneMap uv_, st_;

@@ -265,6 +265,86 @@ void SlabSource::sample(std::span<const Ray> rays, std::span<RaySample> out) con
   }
 }
 
+namespace {
+class SlabDirections final : public DirectionSet {
+ public:
+  using DirectionSet::DirectionSet;
+  const SlabSource* owner = nullptr;
+  std::vector<uint8_t> ok;                           // unit_ray_direction succeeded
+  std::vector<glm::dvec3> unit;                      // per direction
+  std::vector<SlabGeometry::DirectionTerms> terms;   // per direction x slab
+  std::vector<uint32_t> order;                       // per direction: slabs, most aligned first
+};
+
+// Beyond this many (direction, slab) pairs the set keeps only the directions (memory).
+constexpr size_t kMaxDirectionTerms = size_t(1) << 21;
+}  // namespace
+
+std::unique_ptr<const DirectionSet> SlabSource::prepare_directions(std::span<const glm::dvec3> directions) const {
+  const size_t slabs = geometry_.size();
+  std::vector<glm::dvec3> copy(directions.begin(), directions.end());
+  if (directions.size() > kMaxDirectionTerms / slabs) return std::make_unique<DirectionSet>(std::move(copy));
+  auto set = std::make_unique<SlabDirections>(std::move(copy));
+  set->owner = this;
+  const size_t n = directions.size();
+  set->ok.assign(n, 0);
+  set->unit.assign(n, glm::dvec3(0.0));
+  set->terms.resize(n * slabs);
+  set->order.resize(n * slabs);
+  for (size_t i = 0; i < n; ++i) {
+    set->ok[i] = SlabGeometry::unit_ray_direction(directions[i], &set->unit[i]);
+    if (!set->ok[i]) continue;
+    SlabGeometry::DirectionTerms* t = &set->terms[i * slabs];
+    uint32_t* order = &set->order[i * slabs];
+    for (size_t s = 0; s < slabs; ++s) {
+      t[s] = geometry_[s].direction_terms(set->unit[i]);
+      order[s] = uint32_t(s);
+    }
+    // blend_slabs keeps the first slab of the largest alignment: stable, descending.
+    std::stable_sort(order, order + slabs, [t](uint32_t a, uint32_t b) { return t[a].alignment > t[b].alignment; });
+  }
+  return set;
+}
+
+void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet& base, std::span<RaySample> out) const {
+  const auto* set = dynamic_cast<const SlabDirections*>(&base);
+  if (!set || set->owner != this) return RadianceSource::sample_directions(origin, base, out);
+  const size_t n = std::min(set->directions().size(), out.size()), slabs = geometry_.size();
+  if (!finite_point(origin)) {
+    std::fill(out.begin(), out.begin() + ptrdiff_t(n), RaySample{});
+    return;
+  }
+  std::vector<SlabGeometry::OriginTerms> terms(slabs);
+  for (size_t s = 0; s < slabs; ++s) terms[s] = geometry_[s].origin_terms(origin);
+  for (size_t i = 0; i < n; ++i) {
+    if (!set->ok[i]) {
+      out[i] = RaySample{};
+      continue;
+    }
+    const glm::dvec3& d = set->unit[i];
+    const SlabGeometry::DirectionTerms* t = &set->terms[i * slabs];
+    if (options_.blend == SlabBlend::kMostAligned) {
+      out[i] = RaySample{};
+      const uint32_t* order = &set->order[i * slabs];
+      for (size_t k = 0; k < slabs; ++k) {
+        const size_t s = order[k];
+        SlabHit hit;
+        if (geometry_[s].intersect_from(origin, terms[s], d, t[s], &hit, options_.tolerance)) {
+          out[i] = fetch(s, hit);
+          break;
+        }
+      }
+      continue;
+    }
+    out[i] = blend_slabs(
+        slabs, options_.blend,
+        [&](size_t s, SlabHit* hit) {
+          return geometry_[s].intersect_from(origin, terms[s], d, t[s], hit, options_.tolerance);
+        },
+        [&](size_t s, const SlabHit& hit) { return fetch(s, hit); });
+  }
+}
+
 std::vector<std::string> SlabSource::part_names() const {
   std::vector<std::string> names;
   for (const auto& s : pack_->slabs)

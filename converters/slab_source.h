@@ -38,6 +38,11 @@ class SlabSource final : public RadianceSource {
   // Runs of rays from one origin (as the converter casts them) share the per-origin terms.
   void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
   RaySample sample_one(const Ray& ray) const;
+  // Keeps each direction's unit vector, the slabs' denominators and alignments, and the
+  // slabs in order of alignment: with the most-aligned blend the first slab that sees a ray
+  // in that order is the answer, and the rest go untested.
+  std::unique_ptr<const DirectionSet> prepare_directions(std::span<const glm::dvec3> directions) const override;
+  void sample_directions(const glm::dvec3& origin, const DirectionSet& set, std::span<RaySample> out) const override;
   // The straightforward path (SlabGeometry::intersect per slab, LightSlab::sample per
   // texel): the same samples as sample() and sample_one() bit for bit, kept as the
   // reference for tests and for bench_convert's baseline.

@@ -2,6 +2,8 @@
 // Slabs, lumigraph cubes, camera grids and the scene renderer all implement it.
 #pragma once
 
+#include <algorithm>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -25,11 +27,35 @@ struct RaySample {
   int source = -1;  // which slab/part produced it (coverage statistics); -1 if none
 };
 
+// Directions cast from many origins (the converter casts the same directional sphere from
+// every vertex): a source may keep what depends on the directions alone here.
+class DirectionSet {
+ public:
+  explicit DirectionSet(std::vector<glm::dvec3> directions) : directions_(std::move(directions)) {}
+  virtual ~DirectionSet() = default;
+  const std::vector<glm::dvec3>& directions() const { return directions_; }
+
+ private:
+  std::vector<glm::dvec3> directions_;
+};
+
 class RadianceSource {
  public:
   virtual ~RadianceSource() = default;
   // Fills out[i] for rays[i]. Must be thread-safe (called concurrently on distinct spans).
   virtual void sample(std::span<const Ray> rays, std::span<RaySample> out) const = 0;
+  // For sample_directions(); the default keeps only the directions.
+  virtual std::unique_ptr<const DirectionSet> prepare_directions(std::span<const glm::dvec3> directions) const {
+    return std::make_unique<DirectionSet>(std::vector<glm::dvec3>(directions.begin(), directions.end()));
+  }
+  // out[i] (i < the set's size) = what sample() gives for Ray{origin, set.directions()[i]},
+  // bit for bit; `set` comes from this source's prepare_directions(). Thread-safe as sample().
+  virtual void sample_directions(const glm::dvec3& origin, const DirectionSet& set, std::span<RaySample> out) const {
+    const std::vector<glm::dvec3>& d = set.directions();
+    std::vector<Ray> rays(std::min(d.size(), out.size()));
+    for (size_t i = 0; i < rays.size(); ++i) rays[i] = Ray{origin, d[i]};
+    sample(rays, out.first(rays.size()));
+  }
   // Names of the parts that `RaySample::source` indexes (e.g. one per slab).
   virtual std::vector<std::string> part_names() const { return {"source"}; }
   // An axis-aligned box that bounds the object the source shows, if known (for deriving

@@ -239,6 +239,27 @@ TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
     rays.push_back(Ray{glm::dvec3(origin.x, std::numeric_limits<double>::quiet_NaN(), 0.0), glm::dvec3(0, 0, 1)});
     rays.push_back(Ray{origin * 4.0, glm::dvec3(0, 0, -1)});
   }
+  // sample_directions(): one set of directions cast from every origin above, with the odd
+  // directions and ones halfway between two or three slab axes (equal alignments: the
+  // lower slab index must win, as in blend_slabs).
+  std::vector<glm::dvec3> directions;
+  std::vector<glm::dvec3> origins;
+  for (const Ray& r : rays) {
+    if (origins.empty() || std::memcmp(&origins.back(), &r.origin, sizeof r.origin) != 0) origins.push_back(r.origin);
+    if (directions.size() < 304) directions.push_back(r.direction);
+  }
+  for (glm::dvec3 d : {glm::dvec3(1, 1, 0), glm::dvec3(-1, 0, 1), glm::dvec3(1, -1, 1), glm::dvec3(0, -1, -1),
+                       glm::dvec3(-1, -1, -1)}) {
+    for (glm::dvec3 u : {glm::normalize(d), -glm::normalize(d)}) {
+      directions.push_back(u);
+      // Through the edge or corner of the cube's st faces that the tied slabs share, so
+      // that both see the ray.
+      glm::dvec3 e;
+      for (int k = 0; k < 3; ++k) e[k] = u[k] > 0 ? -1.0 : u[k] < 0 ? 1.0 : 0.2;
+      origins.push_back(e - 2.5 * u);
+    }
+  }
+  ASSERT_GE(origins.size(), 80u);
   for (const LightPack& base : packs) {
     for (SlabFilter filter : {SlabFilter::kLinear, SlabFilter::kNearest}) {
       for (SlabBlend blend : {SlabBlend::kMostAligned, SlabBlend::kWeighted}) {
@@ -254,6 +275,13 @@ TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
           covered += ref.covered;
           ASSERT_TRUE(same_bits(batch[i], ref)) << "ray " << i;
           ASSERT_TRUE(same_bits(src->sample_one(rays[i]), ref)) << "ray " << i;
+        }
+        auto set = src->prepare_directions(directions);
+        std::vector<RaySample> fan(directions.size());
+        for (const glm::dvec3& origin : origins) {
+          src->sample_directions(origin, *set, fan);
+          for (size_t i = 0; i < directions.size(); ++i)
+            ASSERT_TRUE(same_bits(fan[i], src->sample_reference(Ray{origin, directions[i]}))) << "direction " << i;
         }
         EXPECT_GT(covered, int(rays.size()) / 20);  // the cube: ~1/3, planes at infinity: ~1/13
       }
