@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <mutex>
 
 #include <glm/geometric.hpp>
 
@@ -294,22 +296,64 @@ StatusOr<BuildReport> build_field(const RadianceSource& source, const BuildOptio
     slot.group = encode_group(units, enc);
   };
 
-  for (uint64_t b = report.first_group; b < report.end_group; b += uint64_t(in_flight)) {
-    uint64_t e = std::min(report.end_group, b + uint64_t(in_flight));
-    parallel_for(int64_t(b), int64_t(e), [&](int64_t g) {
-      build_group(uint64_t(g), slots[size_t(uint64_t(g) - b)]);
-    }, threads);
-    for (uint64_t g = b; g < e; ++g) {
-      Slot& slot = slots[size_t(g - b)];
-      if (!slot.group.ok()) return slot.group.status().with_context("group " + std::to_string(g));
-      SLF_RETURN_IF_ERROR(sink->add(*slot.group));
+  // Groups are handed out in order and written in order as soon as each is the next one,
+  // so a slow group holds back only the writing, never the other threads, while at most
+  // `in_flight` groups are built and not yet written (group g uses slot g % in_flight,
+  // free once group g - in_flight is written). Whichever thread completes the next group
+  // writes it and those after it that are ready, under the lock.
+  std::mutex mutex;
+  std::condition_variable slot_freed;
+  uint64_t next_group = report.first_group, next_write = report.first_group;
+  std::vector<uint8_t> ready(slots.size(), 0);
+  Status failure = Status::Ok();
+  bool stop = false;
+  auto write_ready = [&]() {  // with the lock held
+    while (!stop && next_write < report.end_group && ready[size_t(next_write % uint64_t(in_flight))]) {
+      const uint64_t g = next_write;
+      Slot& slot = slots[size_t(g % uint64_t(in_flight))];
+      ready[size_t(g % uint64_t(in_flight))] = 0;
+      Status st = slot.group.ok() ? sink->add(*slot.group) : slot.group.status().with_context("group " + std::to_string(g));
+      if (!st.ok()) {
+        failure = st;
+        stop = true;
+        break;
+      }
       progress.advance(slot.group->units.size());
       slot.group = Status(ErrorCode::kInternal, "consumed");
       report.rays += slot.rays;
       report.covered += slot.covered;
       for (size_t i = 0; i < parts; ++i) report.part_covered[i] += slot.part_covered[i];
+      ++next_write;
     }
-  }
+    slot_freed.notify_all();
+  };
+  auto worker = [&](int64_t) {
+    for (;;) {
+      uint64_t g;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        if (stop || next_group >= report.end_group) return;
+        g = next_group++;
+        slot_freed.wait(lock, [&] { return stop || g < next_write + uint64_t(in_flight); });
+        if (stop) return;
+      }
+      try {
+        build_group(g, slots[size_t(g % uint64_t(in_flight))]);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        stop = true;
+        slot_freed.notify_all();
+        throw;
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      ready[size_t(g % uint64_t(in_flight))] = 1;
+      write_ready();
+    }
+  };
+  // One long-running worker per thread; parallel_for marks them as workers, so the
+  // encoder's own parallel loops run serially inside them.
+  parallel_for(0, threads, worker, threads);
+  if (!failure.ok()) return failure;
   SLF_RETURN_IF_ERROR(sink->finish(report));
   progress.finish();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

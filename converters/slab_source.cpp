@@ -18,6 +18,24 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     if (!g.ok()) return g.status().with_context("slab " + std::to_string(slab.description().id));
     src->geometry_.push_back(std::move(*g));
   }
+  for (const auto& slab : pack->slabs) {
+    const SlabDescription& d = slab.description();
+    Layout l;
+    l.n[0] = d.nu;
+    l.n[1] = d.nv;
+    l.n[2] = d.ns;
+    l.n[3] = d.nt;
+    l.channels = d.channels();
+    // LightSlab's index order: u, v, t, s, channel.
+    const size_t c = size_t(l.channels);
+    l.stride[0] = size_t(d.nv) * size_t(d.nt) * size_t(d.ns) * c;
+    l.stride[1] = size_t(d.nt) * size_t(d.ns) * c;
+    l.stride[2] = c;
+    l.stride[3] = size_t(d.ns) * c;
+    l.uv_edges = pack->conventions.uv == UvSampling::kEdges;
+    l.st_edges = pack->conventions.st == StSampling::kEdges;
+    src->layout_.push_back(l);
+  }
   src->pack_ = std::move(pack);
   src->options_ = options;
   return src;
@@ -98,15 +116,19 @@ void linear_sum(const T* data, const size_t stride[4], const int i0[4], const in
     off[k][0] = size_t(i0[k]) * stride[k];
     off[k][1] = size_t(std::min(i0[k] + 1, n[k] - 1)) * stride[k];
   }
+  // The corner weights ((w_u * w_v) * w_s) * w_t, their partial products shared.
+  double w01[2][2], w012[2][2][2];
+  for (int b1 = 0; b1 < 2; ++b1)
+    for (int b0 = 0; b0 < 2; ++b0) w01[b1][b0] = wk[0][b0] * wk[1][b1];
+  for (int b2 = 0; b2 < 2; ++b2)
+    for (int b1 = 0; b1 < 2; ++b1)
+      for (int b0 = 0; b0 < 2; ++b0) w012[b2][b1][b0] = w01[b1][b0] * wk[2][b2];
   float a0 = 0, a1 = 0, a2 = 0, a3 = 0;
   for (int b3 = 0; b3 < 2; ++b3) {
     for (int b2 = 0; b2 < 2; ++b2) {
       for (int b1 = 0; b1 < 2; ++b1) {
         for (int b0 = 0; b0 < 2; ++b0) {
-          double w = wk[0][b0];
-          w *= wk[1][b1];
-          w *= wk[2][b2];
-          w *= wk[3][b3];
+          const double w = w012[b2][b1][b0] * wk[3][b3];
           if (w == 0) continue;
           const T* p = data + (off[0][b0] + off[1][b1] + off[2][b2] + off[3][b3]);
           const float fw = float(w);
@@ -133,11 +155,8 @@ void nearest_sample(const T* data, const size_t stride[4], const double x[4], co
 }
 
 template <typename T>
-void fetch_texels(const T* data, SlabFilter filter, const double x[4], const int n[4], int channels, float acc[4]) {
-  // LightSlab's index order: u, v, t, s, channel.
-  const size_t stride[4] = {size_t(n[1]) * size_t(n[3]) * size_t(n[2]) * size_t(channels),
-                            size_t(n[3]) * size_t(n[2]) * size_t(channels), size_t(channels),
-                            size_t(n[2]) * size_t(channels)};
+void fetch_texels(const T* data, SlabFilter filter, const double x[4], const int n[4], const size_t stride[4],
+                  int channels, float acc[4]) {
   if (filter == SlabFilter::kNearest) {
     nearest_sample(data, stride, x, n, channels, acc);
     return;
@@ -151,6 +170,12 @@ void fetch_texels(const T* data, SlabFilter filter, const double x[4], const int
     case 3: linear_sum<T, 3>(data, stride, i0, n, f, acc); break;
     default: linear_sum<T, 4>(data, stride, i0, n, f, acc); break;
   }
+}
+
+// SlabGeometry::uv_index / st_index, inline here (the same expressions).
+inline double sample_index(bool edges, double a, int n) {
+  if (edges) return n <= 1 ? 0.0 : a * (n - 1);
+  return a * n - 0.5;
 }
 
 // The slab choice and blending of sample_reference and sample_from: hit(i, &h) intersects
@@ -203,20 +228,17 @@ bool finite_point(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfin
 }  // namespace
 
 RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
-  const LightSlab& slab = pack_->slabs[index];
-  const SlabGeometry& g = geometry_[index];
-  const SlabDescription& d = slab.description();
-  const double x[4] = {g.uv_index(hit.u, d.nu), g.uv_index(hit.v, d.nv), g.st_index(hit.s, d.ns),
-                       g.st_index(hit.t, d.nt)};
-  const int n[4] = {d.nu, d.nv, d.ns, d.nt};
-  const int channels = d.channels();
+  const Layout& l = layout_[index];
+  const double x[4] = {sample_index(l.uv_edges, hit.u, l.n[0]), sample_index(l.uv_edges, hit.v, l.n[1]),
+                       sample_index(l.st_edges, hit.s, l.n[2]), sample_index(l.st_edges, hit.t, l.n[3])};
   float acc[4] = {0, 0, 0, 0};
+  const LightSlab& slab = pack_->slabs[index];
   switch (slab.storage()) {
-    case SampleStorage::kU8: fetch_texels(slab.u8_data(), options_.filter, x, n, channels, acc); break;
-    case SampleStorage::kU16: fetch_texels(slab.u16_data(), options_.filter, x, n, channels, acc); break;
-    default: fetch_texels(slab.f32_data(), options_.filter, x, n, channels, acc); break;
+    case SampleStorage::kU8: fetch_texels(slab.u8_data(), options_.filter, x, l.n, l.stride, l.channels, acc); break;
+    case SampleStorage::kU16: fetch_texels(slab.u16_data(), options_.filter, x, l.n, l.stride, l.channels, acc); break;
+    default: fetch_texels(slab.f32_data(), options_.filter, x, l.n, l.stride, l.channels, acc); break;
   }
-  return covered_sample(acc, channels, index);
+  return covered_sample(acc, l.channels, index);
 }
 
 RaySample SlabSource::sample_reference(const Ray& ray) const {

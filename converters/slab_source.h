@@ -64,8 +64,17 @@ class SlabSource final : public RadianceSource {
   RaySample fetch(size_t slab, const SlabHit& hit) const;
   RaySample fetch_reference(size_t slab, const SlabHit& hit) const;
 
+  // Per slab, for fetch(): sample counts (u, v, s, t), strides, channels, conventions.
+  struct Layout {
+    int n[4] = {1, 1, 1, 1};
+    size_t stride[4] = {0, 0, 0, 0};
+    int channels = 3;
+    bool uv_edges = false, st_edges = false;
+  };
+
   std::shared_ptr<const LightPack> pack_;
   std::vector<SlabGeometry> geometry_;
+  std::vector<Layout> layout_;
   SlabSourceOptions options_;
 };
 

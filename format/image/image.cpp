@@ -51,12 +51,6 @@ Status check_writable(const std::string& path, const Image& image) {
 
 using namespace image_detail;
 
-uint8_t to_u8(float v) {
-  if (!(v > 0.f)) return 0;  // also NaN
-  if (v >= 1.f) return 255;
-  return uint8_t(std::lround(v * 255.f));
-}
-
 ImageFileType image_type_from_path(const std::string& path) {
   const std::string ext = lower_extension(path);
   if (ext == "png") return ImageFileType::kPng;

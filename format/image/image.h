@@ -54,7 +54,15 @@ struct ImageWriteOptions {
 // Writes by extension; atomically (no partial file on failure).
 Status write_image(const std::string& path, const Image& image, const ImageWriteOptions& options = {});
 
-// 8-bit helpers: v in [0,1] -> round(v * 255), clamped.
-uint8_t to_u8(float v);
+// 8-bit helpers: v in [0,1] -> round(v * 255) (halves away from zero, as std::lround),
+// clamped. Inline, without the libm call: the converter rounds every sample through it.
+// x - i is exact (i is x's integer part), so the test is lround's.
+inline uint8_t to_u8(float v) {
+  if (!(v > 0.f)) return 0;  // also NaN
+  if (v >= 1.f) return 255;
+  const float x = v * 255.f;
+  const int i = int(x);
+  return uint8_t(i + (x - float(i) >= 0.5f));
+}
 
 }  // namespace slf

@@ -212,10 +212,12 @@ TEST(BuildField, OutputIsIndependentOfTheThreadCount) {
   TempDir dir;
   auto cube = sky_cube(6);
   std::vector<std::vector<uint8_t>> files;
-  for (int threads : {1, 2, 3}) {
+  for (int threads : {1, 2, 3, 4}) {
     BuildOptions o = small_options();
     o.threads = threads;
-    o.groups_in_flight = threads == 3 ? 1 : 0;
+    // The window of groups built ahead of the writer: narrower than the threads, and not a
+    // multiple of them.
+    o.groups_in_flight = threads == 3 ? 1 : threads == 4 ? 3 : 0;
     std::string p = dir.file(std::string("t").append(std::to_string(threads)).append(".slf"));
     auto r = build_field(*cube, o, p);
     ASSERT_TRUE(r.ok()) << r.status().to_string();
@@ -223,6 +225,7 @@ TEST(BuildField, OutputIsIndependentOfTheThreadCount) {
   }
   EXPECT_EQ(files[0], files[1]);
   EXPECT_EQ(files[0], files[2]);
+  EXPECT_EQ(files[0], files[3]);
 }
 
 TEST(BuildField, ShardsMergeIntoTheOnePassFile) {

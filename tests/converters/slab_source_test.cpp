@@ -222,6 +222,12 @@ TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
     packs.push_back(restored(cube(6, 4, 5, 12), storage));
     packs.push_back(restored(infinite, storage));
   }
+  for (LightPack pack : {restored(cube(6, 4, 5, 12), SampleStorage::kU8), restored(infinite, SampleStorage::kU8)}) {
+    // The other sampling conventions (fetch's index arithmetic has both).
+    pack.conventions.uv = UvSampling::kEdges;
+    pack.conventions.st = StSampling::kEdges;
+    packs.push_back(std::move(pack));
+  }
   std::mt19937 rng(17);
   std::normal_distribution<double> n(0, 1);
   std::vector<Ray> rays;

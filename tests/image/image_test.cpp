@@ -100,6 +100,25 @@ TEST(Image, ToU8RoundsAndClamps) {
   EXPECT_EQ(to_u8(1.f / 255.f), 1);
 }
 
+TEST(Image, ToU8IsLroundOfTheScaledValue) {
+  // to_u8 rounds without libm; it must be std::lround(v * 255) bit for bit (checked over all
+  // 2^32 floats once; here every float within 4,096 steps of each half-way point and a
+  // sweep over [0, 1]).
+  auto ref = [](float v) { return !(v > 0.f) ? 0 : v >= 1.f ? 255 : int(std::lround(v * 255.f)); };
+  auto check = [&](uint32_t bits) {
+    float v;
+    std::memcpy(&v, &bits, sizeof v);
+    ASSERT_EQ(int(to_u8(v)), ref(v)) << v;
+  };
+  for (int k = 0; k < 255; ++k) {
+    float half = (float(k) + 0.5f) / 255.f;
+    uint32_t bits;
+    std::memcpy(&bits, &half, sizeof bits);
+    for (uint32_t b = bits - 4096; b <= bits + 4096; ++b) check(b);
+  }
+  for (uint32_t b = 0; b <= 0x3F800000u + 64; b += 997) check(b);
+}
+
 TEST(Image, TypeFromPath) {
   EXPECT_EQ(image_type_from_path("a/b.PNG"), ImageFileType::kPng);
   EXPECT_EQ(image_type_from_path("x.tif"), ImageFileType::kTiff);
