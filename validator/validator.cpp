@@ -321,7 +321,7 @@ class UnitStream {
 // The generated sphere built on a thread of its own (Checker::check_contents).
 struct SphereJob {
   std::thread* thread = nullptr;
-  std::optional<StatusOr<TriangleMesh>> mesh;
+  std::optional<StatusOr<std::vector<glm::dvec3>>> vertices;
   std::exception_ptr error;
 };
 
@@ -792,7 +792,7 @@ class Checker {
       sphere_.emplace();
       sphere_thread = std::thread([this, &d] {
         try {
-          sphere_->mesh.emplace(make_positional_sphere(PositionalBase(d.base), d.level));
+          sphere_->vertices.emplace(positional_sphere_vertices(PositionalBase(d.base), d.level));
         } catch (...) {
           sphere_->error = std::current_exception();
         }
@@ -1645,11 +1645,11 @@ class Checker {
   }
 
   // The sphere built beside (check_contents), or built here.
-  StatusOr<TriangleMesh> generated_sphere(const Description& d) {
-    if (!sphere_) return make_positional_sphere(PositionalBase(d.base), d.level);
+  StatusOr<std::vector<glm::dvec3>> generated_sphere(const Description& d) {
+    if (!sphere_) return positional_sphere_vertices(PositionalBase(d.base), d.level);
     if (sphere_->thread->joinable()) sphere_->thread->join();
     if (sphere_->error) std::rethrow_exception(std::exchange(sphere_->error, nullptr));
-    return std::move(*sphere_->mesh);
+    return std::move(*sphere_->vertices);
   }
 
   void check_mesh_geometry(const Entry& e, const Description& d, bool raw, const std::vector<std::array<float, 3>>& vs,
@@ -1668,10 +1668,10 @@ class Checker {
     }
     const bool indices_ok = check_indices(e, c::kMeshIndex, raw, v, ts);
     if (d.generated_valid && vertices_ok) {
-      StatusOr<TriangleMesh> generated = generated_sphere(d);
-      if (generated.ok() && generated->vertices.size() == v) {
+      StatusOr<std::vector<glm::dvec3>> generated = generated_sphere(d);
+      if (generated.ok() && generated->size() == v) {
         for (uint64_t i = 0; i < v; ++i) {
-          const glm::dvec3& g = generated->vertices[i];
+          const glm::dvec3& g = (*generated)[i];
           if (vs[i][0] != float(g.x) || vs[i][1] != float(g.y) || vs[i][2] != float(g.z)) {
             add(c::kMeshNotGenerated, vertex_at(i),
                 "PMSH vertex " + to_string(i) + " is not the generated sphere's vertex rounded to f32");

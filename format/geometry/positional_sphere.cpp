@@ -82,31 +82,34 @@ TriangleMesh base_mesh(PositionalBase base) {
   return m;
 }
 
-// One 4-way subdivision: one midpoint per edge, shared by the two triangles on it.
+// One 4-way subdivision: one midpoint per edge, shared by the two triangles on it. The
+// midpoints are made in the order of the edges (min, max) and, for one edge, of its sides
+// (triangle * 3 + side): the uses grouped by min (a counting sort), each group sorted by
+// (max, side), which is that order without a sort of all 3T uses.
 void subdivide(TriangleMesh& m) {
-  const size_t nt = m.triangles.size();
-  // Every edge once per triangle side, keyed (min, max); sorting pairs the two sides.
-  struct EdgeUse {
-    uint64_t key;
-    uint32_t slot;  // triangle * 3 + side
-  };
-  std::vector<EdgeUse> uses(nt * 3);
-  for (size_t t = 0; t < nt; ++t)
-    for (int e = 0; e < 3; ++e) {
-      const uint32_t a = m.triangles[t][e], b = m.triangles[t][(e + 1) % 3];
-      uses[t * 3 + e] = {(uint64_t(std::min(a, b)) << 32) | std::max(a, b), uint32_t(t * 3 + e)};
-    }
-  std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
-    return x.key != y.key ? x.key < y.key : x.slot < y.slot;
-  });
+  const size_t nt = m.triangles.size(), nv = m.vertices.size();
+  std::vector<size_t> start(nv + 1, 0);
+  for (const Tri& t : m.triangles)
+    for (int e = 0; e < 3; ++e) ++start[size_t(std::min(t[e], t[(e + 1) % 3])) + 1];
+  for (size_t a = 0; a < nv; ++a) start[a + 1] += start[a];
+  std::vector<uint64_t> uses(nt * 3);  // (max << 32) | slot, slot = triangle * 3 + side
+  {
+    std::vector<size_t> next(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < nt; ++t)
+      for (int e = 0; e < 3; ++e) {
+        const uint32_t a = m.triangles[t][e], b = m.triangles[t][(e + 1) % 3];
+        uses[next[std::min(a, b)]++] = (uint64_t(std::max(a, b)) << 32) | uint64_t(t * 3 + e);
+      }
+  }
   std::vector<uint32_t> midpoint(nt * 3);
-  m.vertices.reserve(m.vertices.size() + nt * 3 / 2);
-  for (size_t u = 0; u < uses.size(); ++u) {
-    if (u == 0 || uses[u].key != uses[u - 1].key) {
-      const uint32_t a = uint32_t(uses[u].key >> 32), b = uint32_t(uses[u].key);
-      m.vertices.push_back(glm::normalize(m.vertices[a] + m.vertices[b]));
+  m.vertices.reserve(nv + nt * 3 / 2);
+  for (size_t a = 0; a < nv; ++a) {
+    std::sort(uses.begin() + std::ptrdiff_t(start[a]), uses.begin() + std::ptrdiff_t(start[a + 1]));
+    for (size_t u = start[a]; u < start[a + 1]; ++u) {
+      const uint32_t b = uint32_t(uses[u] >> 32);
+      if (u == start[a] || b != uint32_t(uses[u - 1] >> 32)) m.vertices.push_back(glm::normalize(m.vertices[a] + m.vertices[b]));
+      midpoint[uint32_t(uses[u])] = uint32_t(m.vertices.size() - 1);
     }
-    midpoint[uses[u].slot] = uint32_t(m.vertices.size() - 1);
   }
   std::vector<Tri> out;
   out.reserve(nt * 4);
@@ -121,33 +124,46 @@ void subdivide(TriangleMesh& m) {
   m.triangles = std::move(out);
 }
 
-// Index along a Hilbert curve of order `bits` in the cube [0, 2^bits)^3 (Skilling 2004).
+// Bits 0..20 of x moved to bits 0, 3, 6, ..., 60.
+uint64_t spread3(uint32_t x) {
+  uint64_t v = x & 0x1fffffu;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+// Index along a Hilbert curve of order `bits` (<= 21) in the cube [0, 2^bits)^3 (Skilling
+// 2004), computed without branches (they mispredicted on half the bits).
 uint64_t hilbert_index(std::array<uint32_t, 3> x, int bits) {
   const uint32_t top = 1u << (bits - 1);
   for (uint32_t q = top; q > 1; q >>= 1) {
     const uint32_t p = q - 1;
+    // Bit q of x[i] set: x[0] ^= p; clear: the low bits of x[0] and x[i] exchanged.
     for (int i = 0; i < 3; ++i) {
-      if (x[i] & q) {
-        x[0] ^= p;
-      } else {
-        const uint32_t t = (x[0] ^ x[i]) & p;
-        x[0] ^= t;
-        x[i] ^= t;
-      }
+      const uint32_t set = 0u - uint32_t((x[i] & q) != 0);
+      const uint32_t t = (x[0] ^ x[i]) & p & ~set;
+      x[0] ^= (p & set) | t;
+      x[i] ^= t;
     }
   }
   for (int i = 1; i < 3; ++i) x[i] ^= x[i - 1];
-  uint32_t t = 0;
-  for (uint32_t q = top; q > 1; q >>= 1)
-    if (x[2] & q) t ^= q - 1;
+  // t ^= q - 1 for each set bit q > 1 of x[2]: bit j of t is the parity of x[2]'s bits above j.
+  uint32_t t = (x[2] & (2 * top - 1)) >> 1;
+  t ^= t >> 1;
+  t ^= t >> 2;
+  t ^= t >> 4;
+  t ^= t >> 8;
+  t ^= t >> 16;
   for (int i = 0; i < 3; ++i) x[i] ^= t;
-  uint64_t key = 0;
-  for (int b = bits - 1; b >= 0; --b)
-    for (int i = 0; i < 3; ++i) key = (key << 1) | ((x[i] >> b) & 1);
-  return key;
+  // Bit b of x[0], x[1], x[2] to bits 3b + 2, 3b + 1, 3b of the key.
+  return spread3(x[0]) << 2 | spread3(x[1]) << 1 | spread3(x[2]);
 }
 
-void sort_coherently(TriangleMesh& m) {
+// The triangles renumbered and ordered too unless only the vertices are wanted.
+void sort_coherently(TriangleMesh& m, bool triangles) {
   constexpr int kBits = 21;
   const double scale = double((1u << kBits) - 1) / 2.0;
   const size_t nv = m.vertices.size();
@@ -166,6 +182,7 @@ void sort_coherently(TriangleMesh& m) {
     vertices[r] = m.vertices[order[r].second];
   }
   m.vertices = std::move(vertices);
+  if (!triangles) return;
   for (Tri& t : m.triangles) {
     for (uint32_t& v : t) v = new_index[v];
     // Rotate (keeps the orientation) so the smallest index leads; then order the triangles.
@@ -196,7 +213,9 @@ const char* positional_base_name(PositionalBase base) {
   return "unknown";
 }
 
-StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level) {
+namespace {
+
+StatusOr<TriangleMesh> build_positional_sphere(PositionalBase base, int level, bool triangles) {
   if (!valid_base(base))
     return InvalidArgument("unknown positional base " + std::to_string(int(base)));
   if (level < 0 || level > kMaxPositionalLevel)
@@ -204,11 +223,23 @@ StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level) {
                            " is outside [0, " + std::to_string(kMaxPositionalLevel) + "]");
   TriangleMesh m = base_mesh(base);
   for (int l = 0; l < level; ++l) subdivide(m);
-  sort_coherently(m);
+  sort_coherently(m, triangles);
   if (int64_t(m.vertices.size()) != positional_vertex_count(base, level) ||
       int64_t(m.triangles.size()) != positional_triangle_count(base, level))
     return Internal("positional sphere counts do not match Euler's formula");
   return m;
+}
+
+}  // namespace
+
+StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level) {
+  return build_positional_sphere(base, level, true);
+}
+
+StatusOr<std::vector<glm::dvec3>> positional_sphere_vertices(PositionalBase base, int level) {
+  StatusOr<TriangleMesh> m = build_positional_sphere(base, level, false);
+  if (!m.ok()) return m.status();
+  return std::move(m->vertices);
 }
 
 double mean_consecutive_angle(const std::vector<glm::dvec3>& vertices) {
@@ -238,21 +269,47 @@ MeshShapeFault find_mesh_shape_fault(const std::vector<glm::dvec3>& vs,
                                      const std::vector<std::array<uint32_t, 3>>& ts) {
   MeshShapeFault fault;
   const uint64_t v = vs.size();
-  std::vector<uint64_t> edges;
-  edges.reserve(3 * ts.size());
+  // The directed edges in the order of their keys from * V + to, the first fault found in that
+  // order: grouped by `from` (a counting sort), each group sorted by `to`, the reverse of an
+  // edge searched in its own short group. (A sort of all 3T keys and binary searches over them
+  // took 40 ms at 131,072 triangles.) An index >= V, outside the domain, is an open edge.
   for (const auto& tri : ts)
-    for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(tri[size_t(k)]) * v + tri[size_t((k + 1) % 3)]);
-  std::sort(edges.begin(), edges.end());
-  for (size_t i = 0; i < edges.size(); ++i) {
-    const uint64_t a = edges[i] / v, b = edges[i] % v;
-    const bool repeated = i + 1 < edges.size() && edges[i + 1] == edges[i];
-    if (repeated || !std::binary_search(edges.begin(), edges.end(), b * v + a)) {
-      fault.kind = repeated ? MeshShapeFault::kRepeatedEdge : MeshShapeFault::kOpenEdge;
-      fault.from = uint32_t(a);
-      fault.to = uint32_t(b);
-      return fault;
-    }
+    for (int k = 0; k < 3; ++k)
+      if (tri[size_t(k)] >= v || tri[size_t((k + 1) % 3)] >= v) {
+        fault.kind = MeshShapeFault::kOpenEdge;
+        fault.from = tri[size_t(k)];
+        fault.to = tri[size_t((k + 1) % 3)];
+        return fault;
+      }
+  std::vector<size_t> start(size_t(v) + 1, 0);
+  for (const auto& tri : ts)
+    for (uint32_t a : tri) ++start[size_t(a) + 1];
+  for (size_t a = 0; a < v; ++a) start[a + 1] += start[a];
+  std::vector<uint32_t> to(3 * ts.size());
+  {
+    std::vector<size_t> next(start.begin(), start.end() - 1);
+    for (const auto& tri : ts)
+      for (int k = 0; k < 3; ++k) to[next[tri[size_t(k)]]++] = tri[size_t((k + 1) % 3)];
   }
+  const auto group = [&](size_t a) {
+    return std::pair{to.begin() + std::ptrdiff_t(start[a]), to.begin() + std::ptrdiff_t(start[a + 1])};
+  };
+  for (size_t a = 0; a < v; ++a) {
+    const auto [first, last] = group(a);
+    std::sort(first, last);
+  }
+  for (size_t a = 0; a < v; ++a)
+    for (size_t i = start[a]; i < start[a + 1]; ++i) {
+      const uint32_t b = to[i];
+      const bool repeated = i + 1 < start[a + 1] && to[i + 1] == b;
+      const auto [first, last] = group(b);
+      if (repeated || !std::binary_search(first, last, uint32_t(a))) {
+        fault.kind = repeated ? MeshShapeFault::kRepeatedEdge : MeshShapeFault::kOpenEdge;
+        fault.from = uint32_t(a);
+        fault.to = b;
+        return fault;
+      }
+    }
   // Van Oosterom and Strackee, in the order of spec/slf.md section 6.
   double total = 0;
   for (uint64_t i = 0; i < ts.size(); ++i) {

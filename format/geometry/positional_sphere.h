@@ -18,6 +18,8 @@ constexpr int kMaxPositionalLevel = 10;
 // Base subdivided `level` times, projected to the unit sphere, vertices in the documented
 // spatially coherent order. level in [0, kMaxPositionalLevel].
 StatusOr<TriangleMesh> make_positional_sphere(PositionalBase base, int level);
+// Its vertices alone, in the same order (cheaper: the triangles are not renumbered or sorted).
+StatusOr<std::vector<glm::dvec3>> positional_sphere_vertices(PositionalBase base, int level);
 
 // Vertex/triangle counts without building the mesh.
 int64_t positional_vertex_count(PositionalBase base, int level);
@@ -34,7 +36,8 @@ double mean_random_order_angle(const std::vector<glm::dvec3>& vertices, uint64_t
 // edge in one triangle, its reverse in one other: validator 6011), every triangle faces
 // outward (det(p0, p1, p2) > 0) and the solid angles seen from the origin cover the sphere
 // once (6012). The first fault found, in this order; kind kNone for a good mesh. Indices
-// must already be < V and distinct per triangle, vertices finite and non-zero.
+// must already be < V (one that is not is reported as an open edge) and distinct per
+// triangle, vertices finite and non-zero.
 struct MeshShapeFault {
   enum Kind { kNone, kRepeatedEdge, kOpenEdge, kInward, kNotStarShaped } kind = kNone;
   uint32_t from = 0, to = 0;  // the edge (kRepeatedEdge, kOpenEdge)
