@@ -785,20 +785,7 @@ class Checker {
       SinkScope scope(&proxy_issues);
       proxy_bytes = admit(*prxy);
     }
-    // The generated sphere PMSH is compared with, built beside the Draco decoding; within the
-    // limits FDSC passed (usable: vertex_count is the sphere's and within max_vertices).
-    std::thread sphere_thread;
-    if (threads_ > 1 && with_mesh && d.usable && d.generated_valid) {
-      sphere_.emplace();
-      sphere_thread = std::thread([this, &d] {
-        try {
-          sphere_->vertices.emplace(positional_sphere_vertices(PositionalBase(d.base), d.level));
-        } catch (...) {
-          sphere_->error = std::current_exception();
-        }
-      });
-      sphere_->thread = &sphere_thread;
-    }
+    std::thread sphere_thread, mesh_thread;
     std::exception_ptr mesh_error;
     const auto meshes = [&] {
       try {
@@ -814,9 +801,28 @@ class Checker {
         mesh_error = std::current_exception();
       }
     };
-    std::thread mesh_thread;
-    if (threads_ > 1 && d.usable && (with_mesh || prxy))
+    // On threads the meshes start once UDAT's decoding, the longest piece of work, is under way
+    // (check_tables_and_units calls start_beside_units), so that it does not wait for a core
+    // behind them. The generated sphere PMSH is compared with is built beside the Draco
+    // decoding; within the limits FDSC passed (usable: vertex_count is the sphere's and within
+    // max_vertices).
+    const bool beside = threads_ > 1 && d.usable && (with_mesh || prxy);
+    std::function<void()> start = [&] {
+      if (with_mesh && d.generated_valid) {
+        sphere_.emplace();
+        sphere_thread = std::thread([this, &d] {
+          try {
+            sphere_->vertices.emplace(positional_sphere_vertices(PositionalBase(d.base), d.level));
+          } catch (...) {
+            sphere_->error = std::current_exception();
+          }
+        });
+        sphere_->thread = &sphere_thread;
+      }
       mesh_thread = std::thread(meshes);
+    };
+    if (beside)
+      beside_units_ = &start;
     else
       meshes();
     std::exception_ptr rest_error;
@@ -828,6 +834,7 @@ class Checker {
         rest_error = std::current_exception();
       }
     }
+    start_beside_units();  // when check_tables_and_units did not (it threw)
     if (mesh_thread.joinable()) mesh_thread.join();
     if (sphere_thread.joinable()) sphere_thread.join();
     sphere_.reset();
@@ -865,6 +872,7 @@ class Checker {
     if (index_bytes) index = check_index(*uidx, *index_bytes, d, udat);
     std::optional<UnitData> unit_data;
     if (index.usable && udat && !framed_units_) unit_data.emplace(admit_unit_data(*udat));
+    start_beside_units();
     std::vector<int> table_entries;  // per group; 0 = unusable table
     uint64_t colour_bytes = 0;
     bool tables_ok = !d.vq;
@@ -1814,6 +1822,10 @@ class Checker {
   std::mutex buffers_mutex_;
   int threads_ = 1;
   std::optional<SphereJob> sphere_;
+  std::function<void()>* beside_units_ = nullptr;  // check_contents's threads, not yet started
+  void start_beside_units() {
+    if (std::function<void()>* f = std::exchange(beside_units_, nullptr)) (*f)();
+  }
 };
 
 }  // namespace

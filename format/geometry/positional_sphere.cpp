@@ -136,7 +136,7 @@ uint64_t spread3(uint32_t x) {
 }
 
 // Index along a Hilbert curve of order `bits` (<= 21) in the cube [0, 2^bits)^3 (Skilling
-// 2004), computed without branches (they mispredicted on half the bits).
+// 2004), computed without a data-dependent branch per bit.
 uint64_t hilbert_index(std::array<uint32_t, 3> x, int bits) {
   const uint32_t top = 1u << (bits - 1);
   for (uint32_t q = top; q > 1; q >>= 1) {
