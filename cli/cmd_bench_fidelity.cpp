@@ -40,6 +40,8 @@ constexpr Variant kVariants[] = {
     {"box, quadrilinear", FitMode::kBox, ResampleMode::kQuadrilinear},
     {"silhouette, quadrilinear", FitMode::kSilhouette, ResampleMode::kQuadrilinear},
     {"silhouette, depth", FitMode::kSilhouette, ResampleMode::kDepth},
+    // Only where the depth row found the hull not photo-consistent: what slf convert then does.
+    {"silhouette, volume", FitMode::kSilhouette, ResampleMode::kVolume},
 };
 
 struct Score {
@@ -214,7 +216,10 @@ std::string markdown(const json& report) {
      << "caster (PSNR over the pixels whose ray meets the scene's box). *exact* is the field sampled from the "
      << "scene's exact rays at the silhouette-fitted sphere: what the representation can hold there. Every "
      << "conversion leaves camera (n/2 - 1, n/2) of each slab out; *held-out* is the PSNR of the field "
-     << "exported into those cameras against their own images (photographs the conversion never saw).\n\n"
+     << "exported into those cameras against their own images (photographs the conversion never saw). "
+     << "*silhouette, volume* (only where the depth row's hull was not photo-consistent: a translucent object) "
+     << "fits an emission-absorption volume to the source images inside the hull, as `slf convert` then does "
+     << "by default.\n\n"
      << "| scene | cameras | fit, resampling | radius | mean PSNR | worst | vs exact | held-out PSNR | convert s | M rays/s |\n"
      << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& r : report["rows"]) {
@@ -271,8 +276,9 @@ std::string markdown(const json& report) {
       if (r.contains("depth_correct"))
         dc_row("textured-mesh", "8x8", r["variant"].get<std::string>(), r["positional_level"].get<int>(),
                r["directional_level"].get<int>(), r["depth_correct"]);
-  md << "\nTargets (issue 12): silhouette + depth within 1 dB of the exact-ray field from 8x8 cameras and "
-        "within 3 dB from 4x4; held-out PSNR with depth at least 3 dB above quadrilinear at 4x4. Issue 13: "
+  md << "\nTargets (issue 12), for slf convert's default (silhouette + volume where it was fitted, else + depth): "
+        "within 1 dB of the exact-ray field from 8x8 cameras and within 3 dB from 4x4; held-out PSNR at least "
+        "3 dB above quadrilinear at 4x4. Issue 13: "
         "depth-corrected at least 4 dB above plain on exact-ray fields at levels 6 / 4, 3 dB on converted ones, "
         "frame time at most 3x plain (checked at the report's levels; the --small report's level 5 is marked).\n\n";
   for (const json& t : report["targets"])
@@ -306,20 +312,25 @@ json targets(const json& rows, const std::string& levels) {
       out.push_back({{"what", what + ": depth-corrected frame time over plain"}, {"value_x", ratio},
                      {"met", ratio <= 3.0}});
     }
-    if (r["variant"] != "silhouette, depth") continue;
+    // slf convert's default: the volume where one was fitted, else depth.
     const std::string scene = r["scene"];
     const int n = r["cameras"];
+    const std::string variant = r["variant"];
+    if (variant != "silhouette, volume" &&
+        (variant != "silhouette, depth" || find_row(rows, scene, n, "silhouette, volume")))
+      continue;
+    const std::string method = variant == "silhouette, volume" ? "volume" : "depth";
     const std::string grid = std::to_string(n) + "x" + std::to_string(n);
     if (n == 8 || n == 4) {
       double gap = -r["vs_exact_db"].get<double>();
-      out.push_back({{"what", scene + " " + grid + ": depth below exact rays"}, {"value_db", gap},
+      out.push_back({{"what", scene + " " + grid + ": " + method + " below exact rays"}, {"value_db", gap},
                      {"met", gap <= (n == 8 ? 1.0 : 3.0)}});
     }
     if (n == 4) {
       const json* q = find_row(rows, scene, n, "silhouette, quadrilinear");
       if (q) {
         double gain = r["held_out_psnr_db"].get<double>() - (*q)["held_out_psnr_db"].get<double>();
-        out.push_back({{"what", scene + " " + grid + ": held-out gain of depth over quadrilinear"},
+        out.push_back({{"what", scene + " " + grid + ": held-out gain of " + method + " over quadrilinear"},
                        {"value_db", gain}, {"met", gain >= 3.0}});
       }
     }
@@ -419,7 +430,9 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         return images ? fs::path(o.images_dir) / (name + "-" + std::to_string(n) + "-" + field) : fs::path();
       };
       std::vector<json> scene_rows;
+      bool translucent = false;
       for (const Variant& v : kVariants) {
+        if (v.resample == ResampleMode::kVolume && !translucent) continue;
         auto t0 = std::chrono::steady_clock::now();
         ConversionOptions co;
         co.fit = v.fit;
@@ -447,7 +460,10 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
           fitted_centre = prep.centre;
           fitted_radius = prep.radius;
         }
-        if (v.resample == ResampleMode::kDepth) depth_source = prep.source;
+        if (v.resample == ResampleMode::kDepth) {
+          depth_source = prep.source;
+          translucent = prep.translucent;
+        }
         // The conversion's time: the fit and the proxy's occlusion maps, then the field.
         const double seconds = prepare_s + m.seconds;
         json row = {{"scene", scene_name},          {"cameras", n},         {"variant", v.name},

@@ -36,7 +36,7 @@ struct ConvertArgs {
   bool flip_y = false, lawnmower = false;
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
-  int cameras_per_ray = 4, refine_steps = 16, hull_resolution = 96;
+  int cameras_per_ray = 4, refine_steps = 16, hull_resolution = 96, volume_resolution = 0, volume_epochs = 8;
   bool no_occlusion = false, no_proxy_chunk = false, no_depth_maps = false;
   MeshStorageArgs mesh_storage;
   std::vector<std::string> hold_out;
@@ -124,7 +124,8 @@ int run_convert(const ConvertArgs& a) {
   static const std::map<std::string, FitMode> fits = {
       {"auto", FitMode::kAuto}, {"box", FitMode::kBox}, {"silhouette", FitMode::kSilhouette}};
   static const std::map<std::string, ResampleMode> resamples = {
-      {"auto", ResampleMode::kAuto}, {"quadrilinear", ResampleMode::kQuadrilinear}, {"depth", ResampleMode::kDepth}};
+      {"auto", ResampleMode::kAuto}, {"quadrilinear", ResampleMode::kQuadrilinear}, {"depth", ResampleMode::kDepth},
+      {"volume", ResampleMode::kVolume}};
   co.fit = fits.at(a.fit);
   co.resample = resamples.at(a.resample);
   co.centre = o.centre;
@@ -142,6 +143,8 @@ int run_convert(const ConvertArgs& a) {
   co.depth.cameras = a.cameras_per_ray;
   co.depth.occlusion = !a.no_occlusion;
   co.depth.refine_steps = a.refine_steps;
+  co.volume.resolution = a.volume_resolution;
+  co.volume.epochs = a.volume_epochs;
   co.depth.threads = a.threads;
   co.depth.progress = o.progress;
   if (!a.proxy.empty()) {
@@ -263,9 +266,12 @@ std::function<int()> setup_convert(CLI::App& sub) {
                                                     "that still counts as background")
       ->check(CLI::Range(0.0, 0.99))->capture_default_str();
   s.add_option("--resample", a->resample, "Through a depth proxy (depth: blends the cameras nearest in angle where "
-                                          "they see the ray's surface point), in (u, v, s, t) (quadrilinear), or "
-                                          "depth whenever there is a proxy (auto)")
-      ->check(CLI::IsMember({"auto", "quadrilinear", "depth"}))->capture_default_str();
+                                          "they see the ray's surface point), through a volume fitted to every "
+                                          "source image inside the proxy (volume: for translucent objects), in "
+                                          "(u, v, s, t) (quadrilinear), or auto: volume where the carved hull is "
+                                          "not photo-consistent (a translucent object), else depth whenever there "
+                                          "is a proxy")
+      ->check(CLI::IsMember({"auto", "quadrilinear", "depth", "volume"}))->capture_default_str();
   s.add_option("--proxy", a->proxy, "Depth proxy mesh (.ply, .obj, .drc) in the source's frame, instead of the "
                                     "carved hull");
   s.add_flag("--no-depth-maps", a->no_depth_maps,
@@ -281,6 +287,13 @@ std::function<int()> setup_convert(CLI::App& sub) {
                                                   "along its whole chord through the carved hull, or just "
                                                   "behind a given proxy's surface (0: the proxy's depth)")
       ->check(CLI::Range(0, 256))->capture_default_str();
+  s.add_option("--volume-resolution", a->volume_resolution, "Volume resampling: voxels along the fitted grid's "
+                                                          "side (0: 1.25 per source pixel across the hull, at "
+                                                          "most 128)")
+      ->check(CLI::Range(0, 128))->capture_default_str();
+  s.add_option("--volume-epochs", a->volume_epochs, "Volume resampling: passes over the source rays (at most "
+                                                  "1.25 M rays each)")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
   s.add_option("--hold-out", a->hold_out, "Leave camera U,V of every slab out (repeatable), to score the field "
                                           "against it with 'slf export --slab ... --only U,V'");
   s.add_option("--centre", a->centre, "Positional sphere centre x,y,z (default: from --fit)");

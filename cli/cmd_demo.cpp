@@ -205,7 +205,7 @@ std::function<int()> setup_demo(CLI::App& sub) {
       ->check(CLI::Range(2, 64))->capture_default_str();
   sub.add_option("--pixels", o->cube_pixels, "Pixels per side of each cube image")
       ->check(CLI::Range(8, 1024))->capture_default_str();
-  sub.add_flag("--quadrilinear", o->quadrilinear, "Resample quadrilinearly instead of through the depth proxy");
+  sub.add_flag("--quadrilinear", o->quadrilinear, "Resample quadrilinearly instead of through the depth proxy (or fitted volume)");
   sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   sub.add_option("--positional-level", o->positional_level, "Octahedral positional sphere level")
       ->check(CLI::Range(0, 8))->capture_default_str();
@@ -222,5 +222,5 @@ std::function<int()> setup_demo(CLI::App& sub) {
 }  // namespace slf::cli
 
 SLF_REGISTER_COMMAND(demo, "demo",
-                     "Run the main job on a built-in scene: cube -> fitted, depth-resampled .slf -> validate -> view -> PSNR",
+                     "Run the main job on a built-in scene: cube -> fitted, resampled (depth proxy; a fitted volume for a translucent scene) .slf -> validate -> view -> PSNR",
                      slf::cli::setup_demo)

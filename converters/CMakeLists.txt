@@ -12,6 +12,7 @@ add_library(slf_converters STATIC
   depth/camera_rig.cpp
   depth/visual_hull.cpp
   depth/depth_source.cpp
+  depth/volume_fit.cpp
   depth/proxy_refine.cpp
   depth/conversion.cpp
   depth/depth_maps.cpp

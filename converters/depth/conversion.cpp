@@ -56,6 +56,11 @@ double proxy_miss_share(const CameraRig& rig, const VoxelGrid& proxy) {
   }
   return seen ? double(missed) / double(seen) : 0.0;
 }
+bool all_rgba(const SlabSource& slabs) {
+  for (const auto& s : slabs.pack().slabs)
+    if (s.description().channels() != 4) return false;
+  return true;
+}
 }  // namespace
 
 StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource> slabs, const ConversionOptions& o,
@@ -118,9 +123,13 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
   } else if (out.hull.fitted) {
     proxy = out.hull.proxy;
   }
-  bool depth = o.resample == ResampleMode::kDepth || (o.resample == ResampleMode::kAuto && !proxy.empty());
+  bool depth = o.resample == ResampleMode::kDepth || o.resample == ResampleMode::kVolume ||
+               (o.resample == ResampleMode::kAuto && !proxy.empty());
   if (depth && proxy.empty())
     return InvalidArgument("depth resampling needs a proxy: the silhouette fit gave none (" + out.hull.reason +
+                           ") and no --proxy mesh was given");
+  if (o.resample == ResampleMode::kVolume && proxy.empty())
+    return InvalidArgument("volume resampling needs a proxy: the silhouette fit gave none (" + out.hull.reason +
                            ") and no --proxy mesh was given");
   if (depth) {
     if (!out.proxy) {
@@ -148,6 +157,7 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
           out.proxy = std::move(refined);
           out.proxy_origin = ProxyOrigin::kPhotoConsistentHull;
         }
+        out.translucent = !surface;
       }
     }
     double miss = proxy_miss_share(rig, proxy);
@@ -160,13 +170,38 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
                     100 * miss);
       out.warnings.push_back(buf);
     }
+    const VoxelGrid volume_hull = proxy;  // DepthSource takes the proxy
     DepthResampleOptions depth_options = o.depth;
     depth_options.search_chord = !o.proxy_mesh;  // the carved hull
     SLF_ASSIGN_OR_RETURN(auto src, DepthSource::Create(slabs, std::move(proxy), depth_options));
     out.source = std::shared_ptr<const RadianceSource>(std::move(src));
-    out.resample = "depth";
-    out.metadata.emplace_back("resample", "depth (" + std::to_string(o.depth.cameras) + " cameras per ray" +
-                                              (o.depth.occlusion ? ", occlusion" : "") + ")");
+    const std::string depth_text = "depth (" + std::to_string(o.depth.cameras) + " cameras per ray" +
+                                   (o.depth.occlusion ? ", occlusion" : "") + ")";
+    if (o.resample == ResampleMode::kVolume || (o.resample == ResampleMode::kAuto && out.translucent)) {
+      VolumeBackground bg;
+      if (out.hull.fitted) {
+        bg.alpha = out.hull.background_alpha;
+        bg.colour = out.hull.background_colour;
+      } else {
+        bg.alpha = all_rgba(*slabs);
+      }
+      VolumeFitOptions vo = o.volume;
+      vo.threads = o.depth.threads;
+      vo.progress = o.depth.progress;
+      SLF_ASSIGN_OR_RETURN(EmissionVolume volume, fit_emission_volume(rig, volume_hull, bg, vo, &out.volume));
+      out.source = std::make_shared<VolumeSource>(std::move(volume), bg, out.source);
+      out.resample = "volume";
+      char buf[240];
+      std::snprintf(buf, sizeof buf,
+                    "volume (emission-absorption fit: %d voxels a side, %llu active, %d epochs, RMS %.4f over "
+                    "%llu source rays; rays that miss it: %s)",
+                    out.volume.resolution, (unsigned long long)out.volume.active_voxels, out.volume.epochs,
+                    out.volume.rms_last, (unsigned long long)out.volume.rays, depth_text.c_str());
+      out.metadata.emplace_back("resample", buf);
+    } else {
+      out.resample = "depth";
+      out.metadata.emplace_back("resample", depth_text);
+    }
   } else {
     out.source = slabs;
     out.resample = "quadrilinear";

@@ -12,6 +12,7 @@
 
 #include "converters/depth/depth_source.h"
 #include "converters/depth/proxy_refine.h"
+#include "converters/depth/volume_fit.h"
 #include "converters/depth/visual_hull.h"
 #include "converters/slab_source.h"
 #include "format/container/proxy.h"
@@ -24,9 +25,12 @@ enum class FitMode : uint8_t {
   kSilhouette,  // silhouette, or fail
 };
 enum class ResampleMode : uint8_t {
-  kAuto,          // depth when there is a proxy (a fitted hull or a given mesh), else quadrilinear
+  kAuto,          // volume for a translucent object, else depth when there is a proxy (a fitted
+                  // hull or a given mesh), else quadrilinear
   kQuadrilinear,  // (u, v, s, t) interpolation: every surface assumed on the st plane
   kDepth,         // through the proxy (ULR blending), quadrilinear where a ray misses it
+  kVolume,        // through an emission-absorption volume fitted inside the proxy, depth where a
+                  // ray misses it
 };
 
 // Depth resampling as slf convert does it: 16 photo-consistency depths per ray, over the
@@ -47,6 +51,7 @@ struct ConversionOptions {
   // the resampling's; false: the hull itself.
   bool refine_proxy = true;
   ProxyRefineOptions refine;
+  VolumeFitOptions volume;
   std::optional<TriangleMesh> proxy_mesh;  // --proxy: in the slabs' frame
   // Given by the user: they win over the fit.
   std::optional<glm::dvec3> centre;
@@ -58,7 +63,11 @@ struct PreparedConversion {
   glm::dvec3 centre{0.0};
   double radius = 0;
   std::string fit;       // "silhouette", "box" or "given"
-  std::string resample;  // "depth" or "quadrilinear"
+  std::string resample;  // "volume", "depth" or "quadrilinear"
+  // The refined hull was not photo-consistent (a translucent object): auto resampling fits a
+  // volume.
+  bool translucent = false;
+  VolumeFitStats volume;  // what the volume fit did (resolution 0 if not run)
   HullFit hull;          // what the carve found (hull.fitted false if not run or failed)
   ProxyRefineStats refine;  // what refining the hull did (vertices 0 if not run)
   std::vector<std::string> warnings;

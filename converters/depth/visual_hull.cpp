@@ -820,6 +820,14 @@ StatusOr<HullFit> fit_visual_hull(const CameraRig& rig, const glm::dvec3& box_lo
     return fit;
   }
   fit.background = bg.description;
+  fit.background_alpha = bg.key == BackgroundKey::kAlpha;
+  if (!fit.background_alpha) {
+    for (int k = 0; k < 3; ++k) {
+      std::vector<float> v;
+      for (const auto& c : bg.colour) v.push_back(c[size_t(k)]);
+      fit.background_colour[size_t(k)] = channel_median(v);
+    }
+  }
   std::vector<Silhouette> sil(cams.size());
   parallel_for(0, int64_t(cams.size()), [&](int64_t i) {
     sil[size_t(i)] = make_silhouette(rig, *cams[size_t(i)], bg, size_t(i), o.threshold);

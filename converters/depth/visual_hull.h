@@ -104,6 +104,8 @@ struct HullFit {
   bool fitted = false;       // false: the caller keeps the box rule; `reason` says why
   std::string reason;
   std::string background;    // how the background was known ("alpha", "colour 0,0,0", ...)
+  bool background_alpha = false;                // known by alpha
+  std::array<float, 3> background_colour{};     // else its colour (the cameras' median)
   glm::dvec3 centre{0.0};
   double radius = 0;
   int cameras_used = 0;      // cameras whose silhouettes carved

@@ -99,6 +99,7 @@ small=(--positional-level 3 --directional-level 3)
 "$slf" convert "$work/cube/cube.lid" -o "$work/fit.slf" "${small[@]}" --hold-out 1,2 >"$work/fit.txt" \
   || fail "convert with the default fit"
 grep -q "^fit: silhouette hull (background detected" "$work/fit.txt" || fail "convert prints no silhouette fit"
+# At 32 px from 4 x 4 cameras more than half of the phantom's hull is photo-consistent: depth.
 grep -q "^sphere: silhouette, resampling: depth" "$work/fit.txt" || fail "default is not silhouette + depth"
 "$slf" info "$work/fit.slf" >"$work/fit_info.txt" || fail "info of a fitted field"
 grep -Eq "^proxy: (photo-consistent hull|visual hull)," "$work/fit_info.txt" || fail "the fitted field stores no proxy"
@@ -111,6 +112,13 @@ grep -q "PSNR against" "$work/held.txt" || fail "the held-out export prints no P
 "$slf" convert "$work/cube/cube.lid" -o "$work/box.slf" "${small[@]}" --fit box --resample quadrilinear \
   >"$work/box.txt" || fail "convert --fit box --resample quadrilinear"
 grep -q "^sphere: box, resampling: quadrilinear" "$work/box.txt" || fail "--fit box --resample quadrilinear ignored"
+"$slf" convert "$work/cube/cube.lid" -o "$work/volume.slf" "${small[@]}" --resample volume --volume-epochs 2 \
+  >"$work/volume.txt" || fail "convert --resample volume"
+grep -q "^sphere: silhouette, resampling: volume" "$work/volume.txt" || fail "--resample volume ignored"
+grep -q "^  volume fit: " "$work/volume.txt" || fail "the coverage does not count the rays the volume answered"
+"$slf" info "$work/volume.slf" | grep -q "resample = volume (emission-absorption fit: " \
+  || fail "the volume fit is not in the metadata"
+"$slf" validate "$work/volume.slf" >/dev/null || fail "validate rejects a volume-resampled field"
 "$slf" info "$work/box.slf" | grep -q "proxy: none" || fail "a quadrilinear field stores a proxy"
 set +e
 # Everything differs from a white key: no silhouette bounds anything.

@@ -9,7 +9,7 @@ slf_add_gtest(converters_memory_test
   SOURCES memory_test.cpp test_util.cpp
   LIBS slf_converters)
 slf_add_gtest(converters_depth_test
-  SOURCES depth_test.cpp test_util.cpp
+  SOURCES depth_test.cpp volume_fit_test.cpp test_util.cpp
   LIBS slf_converters)
 # slf export --only: the chosen cameras' images and their PSNR.
 slf_add_gtest(converters_export_cameras_test

@@ -1,0 +1,119 @@
+// Resampling a translucent object: an emission-absorption volume fitted to the source
+// images (the way Plenoxels fits a voxel grid, without view dependence), then ray-cast for
+// every field ray. What a translucent volume shows along a ray comes from every depth at
+// once, so no single depth (DepthSource's photo-consistency) can say which pixels of the
+// neighbouring cameras belong to it; a volume that reproduces every camera's image can.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "converters/depth/camera_rig.h"
+#include "converters/depth/visual_hull.h"
+#include "format/core/progress.h"
+#include "format/core/status.h"
+#include "format/rays/radiance_source.h"
+
+namespace slf {
+
+struct VolumeFitOptions {
+  // Voxels along the fitted grid's side (0: 1.25 voxels per source pixel across the hull's
+  // box, 8 to 128).
+  int resolution = 0;
+  int epochs = 8;                           // passes of max_rays_per_epoch source rays
+  int max_rays_per_epoch = 1250000;         // (each epoch takes the next ones of a shuffled list)
+  int batch_rays = 8192;                    // rays per optimiser step, at most
+  int min_steps = 1000;                     // optimiser steps, at least (smaller batches)
+  double colour_rate = 0.02;                // Adam step sizes, falling tenfold over the fit
+  double density_rate = 0.05;               // (optical depth per voxel length)
+  int threads = 0;
+  Progress::Mode progress = Progress::Mode::kAuto;
+};
+
+// What the background of the source images is: rays that leave the volume see it.
+struct VolumeBackground {
+  bool alpha = false;                  // RGBA sources: colour premultiplied, alpha fitted too
+  std::array<float, 3> colour{0, 0, 0};  // RGB sources: the key colour behind the object
+};
+
+struct VolumeFitStats {
+  int resolution = 0;
+  uint64_t active_voxels = 0;
+  uint64_t rays = 0;  // source rays that cross the volume
+  int epochs = 0;
+  double rms_first = 0, rms_last = 0;  // colour RMS error over the source rays, first and last epoch
+};
+
+// A grid of voxels, each an emitted colour (premultiplied by nothing: the colour a sample
+// adds where it is opaque) and an optical depth per voxel length; trilinear between
+// voxel centres. Only voxels near the carved hull may be non-zero.
+class EmissionVolume {
+ public:
+  EmissionVolume() = default;
+  EmissionVolume(const glm::dvec3& lo, double voxel, std::array<int, 3> size);
+
+  const glm::dvec3& lo() const { return lo_; }
+  double voxel() const { return voxel_; }
+  const std::array<int, 3>& size() const { return n_; }
+  // r, g, b, tau of voxel (x, y, z).
+  float* at(int x, int y, int z) { return &values_[4 * offset(x, y, z)]; }
+  const float* at(int x, int y, int z) const { return &values_[4 * offset(x, y, z)]; }
+  std::vector<float>& values() { return values_; }
+  const std::vector<float>& values() const { return values_; }
+  std::vector<uint8_t>& active() { return active_; }
+  const std::vector<uint8_t>& active() const { return active_; }
+  // Per cell (indexed by its lowest corner): some corner active (after set_active_box()).
+  const std::vector<uint8_t>& live() const { return live_; }
+  // The box of the active voxels' reach (world), after set_active_box().
+  void set_active_box();
+  // The chord of a ray through the active voxels' box: false if it misses.
+  bool chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const;
+  // Composites front to back: premultiplied colour and opacity of the volume along the
+  // chord (sampled every half voxel, at fixed positions along the ray).
+  void composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1, float rgba[4]) const;
+  // The squared error of composite() (plus the background, as `background` says) against
+  // `target` (RGBA, premultiplied), and its gradient added into `grad` (4 floats per voxel:
+  // colour, optical depth; active voxels only). `scratch` is reused between calls.
+  double add_gradient(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
+                      const float target[4], const VolumeBackground& background, float* grad,
+                      std::vector<float>* scratch) const;
+
+  size_t offset(int x, int y, int z) const { return (size_t(z) * n_[1] + y) * n_[0] + x; }
+
+ private:
+  glm::dvec3 lo_{0.0};
+  double voxel_ = 1;
+  std::array<int, 3> n_{0, 0, 0};
+  std::vector<float> values_;
+  std::vector<uint8_t> active_;
+  std::vector<uint8_t> live_;
+  glm::dvec3 box_lo_{0.0}, box_hi_{0.0};
+  bool has_box_ = false;
+};
+
+// Fits a volume to every camera of `rig` inside `hull` (its occupied voxels, dilated).
+StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGrid& hull,
+                                             const VolumeBackground& background, const VolumeFitOptions& options,
+                                             VolumeFitStats* stats);
+
+// Field rays through the fitted volume; rays that miss it go to `fallback`.
+class VolumeSource final : public RadianceSource {
+ public:
+  VolumeSource(EmissionVolume volume, VolumeBackground background, std::shared_ptr<const RadianceSource> fallback);
+  void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
+  // The fallback's parts, then "volume fit" (the rays the volume answered).
+  std::vector<std::string> part_names() const override;
+  bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override { return fallback_->bounds(lo, hi); }
+  const EmissionVolume& volume() const { return volume_; }
+
+ private:
+  EmissionVolume volume_;
+  VolumeBackground background_;
+  std::shared_ptr<const RadianceSource> fallback_;
+  int part_ = 0;
+};
+
+}  // namespace slf

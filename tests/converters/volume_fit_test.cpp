@@ -1,0 +1,303 @@
+// Volume resampling: the emission-absorption fit's gradient against finite differences,
+// hard rays, independence of the thread count, and the fit against depth resampling on an
+// analytic translucent object (two overlapping glowing fog balls).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include "converters/depth/conversion.h"
+#include "converters/depth/volume_fit.h"
+#include "converters/inputs.h"
+#include "tests/converters/test_util.h"
+
+namespace slf {
+namespace {
+
+// Two balls of constant density and colour; where they overlap the densities add and the
+// emission is their density-weighted mix. Composited exactly, interval by interval.
+struct Fog {
+  struct Ball {
+    glm::dvec3 centre;
+    double radius, density;
+    glm::vec3 colour;
+  };
+  Ball balls[2] = {{{-0.22, 0.05, 0.0}, 0.42, 2.5, {0.9f, 0.3f, 0.15f}},
+                   {{0.25, -0.08, 0.1}, 0.33, 4.0, {0.15f, 0.45f, 0.95f}}};
+
+  // Premultiplied colour, alpha = 1 - transmittance.
+  glm::vec4 colour(const glm::dvec3& o, const glm::dvec3& d) const {
+    double in[2], out[2];
+    std::vector<double> cuts;
+    for (int k = 0; k < 2; ++k) {
+      const glm::dvec3 oc = o - balls[k].centre;
+      const double b = glm::dot(oc, d), c = glm::dot(oc, oc) - balls[k].radius * balls[k].radius;
+      const double disc = b * b - c;
+      in[k] = out[k] = 0;
+      if (disc <= 0) continue;
+      in[k] = std::max(0.0, -b - std::sqrt(disc));
+      out[k] = std::max(0.0, -b + std::sqrt(disc));
+      cuts.push_back(in[k]);
+      cuts.push_back(out[k]);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    glm::dvec3 c(0.0);
+    double through = 1;
+    for (size_t i = 0; i + 1 < cuts.size(); ++i) {
+      const double a = cuts[i], b = cuts[i + 1], mid = 0.5 * (a + b);
+      double sigma = 0;
+      glm::dvec3 emit(0.0);
+      for (int k = 0; k < 2; ++k)
+        if (mid > in[k] && mid < out[k]) {
+          sigma += balls[k].density;
+          emit += balls[k].density * glm::dvec3(balls[k].colour);
+        }
+      if (sigma <= 0 || b <= a) continue;
+      const double absorbed = 1 - std::exp(-sigma * (b - a));
+      c += through * absorbed * emit / sigma;
+      through *= 1 - absorbed;
+    }
+    return glm::vec4(glm::vec3(c), float(1 - through));
+  }
+  bool hit(const glm::dvec3& o, const glm::dvec3& d) const { return colour(o, d).a > 0.02f; }
+};
+
+std::shared_ptr<const SlabSource> fog_cube(const Fog& fog, int cameras, int pixels) {
+  auto pack = std::make_shared<LightPack>();
+  int id = 0;
+  for (const char* face : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
+    SlabDescription d = cube_face_slab(face, id, glm::dvec3(0.0), 1.0, 3.0, 3.0);
+    d.basename = std::string("face") + std::to_string(id);
+    d.nu = d.nv = cameras;
+    d.ns = d.nt = pixels;
+    d.format = SlabFormat::kRgba;
+    pack->slabs.push_back(testing::synthetic_slab(
+        d, pack->conventions, SampleStorage::kF32,
+        [&](const glm::dvec3& o, const glm::dvec3& dir) { return fog.colour(o, dir); }));
+    ++id;
+  }
+  auto src = SlabSource::Create(pack);
+  EXPECT_TRUE(src.ok()) << src.status().message();
+  return std::shared_ptr<const SlabSource>(std::move(*src));
+}
+
+// PSNR (RGB and alpha) of each source against the fog over novel rays that see it.
+std::vector<double> psnr_against_fog(const std::vector<const RadianceSource*>& sources, const Fog& fog) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<Ray> rays;
+  while (rays.size() < 3000) {
+    const glm::dvec3 p = glm::normalize(glm::dvec3(n(rng), n(rng), n(rng))) * 2.0;
+    const glm::dvec3 aim = glm::dvec3(n(rng), n(rng), n(rng)) * 0.25;
+    const Ray r{p, glm::normalize(aim - p)};
+    if (fog.hit(r.origin, r.direction)) rays.push_back(r);
+  }
+  std::vector<double> psnr;
+  for (const RadianceSource* s : sources) {
+    std::vector<RaySample> out(rays.size());
+    s->sample(rays, out);
+    double se = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const glm::vec4 t = fog.colour(rays[i].origin, rays[i].direction);
+      se += std::pow(out[i].r - t.r, 2) + std::pow(out[i].g - t.g, 2) + std::pow(out[i].b - t.b, 2) +
+            std::pow(out[i].a - t.a, 2);
+    }
+    psnr.push_back(10 * std::log10(1.0 / (se / (4.0 * double(rays.size())))));
+  }
+  return psnr;
+}
+
+SilhouetteOptions quiet_silhouettes() {
+  SilhouetteOptions o;
+  o.progress = Progress::Mode::kQuiet;
+  o.resolution = 48;
+  o.proxy_resolution = 64;
+  return o;
+}
+
+HullFit fog_hull(const SlabSource& slabs) {
+  CameraRig rig(slabs);
+  auto f = fit_visual_hull(rig, glm::dvec3(-2.0), glm::dvec3(2.0), quiet_silhouettes());
+  EXPECT_TRUE(f.ok() && f->fitted);
+  return f.ok() ? *f : HullFit{};
+}
+
+VolumeFitOptions quiet_fit(int threads = 0) {
+  VolumeFitOptions o;
+  o.progress = Progress::Mode::kQuiet;
+  o.threads = threads;
+  return o;
+}
+
+// A small volume with every voxel active and smooth random contents.
+EmissionVolume random_volume(int n, uint64_t seed) {
+  EmissionVolume v(glm::dvec3(-1.0), 2.0 / n, {n, n, n});
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> colour(0.2f, 0.8f), tau(0.1f, 0.6f);
+  for (size_t i = 0; i < v.active().size(); ++i) {
+    v.active()[i] = 1;
+    float* q = &v.values()[4 * i];
+    q[0] = colour(rng), q[1] = colour(rng), q[2] = colour(rng), q[3] = tau(rng);
+  }
+  v.set_active_box();
+  return v;
+}
+
+TEST(VolumeFit, GradientMatchesFiniteDifferences) {
+  EmissionVolume v = random_volume(6, 3);
+  const glm::dvec3 o(-2.0, -0.3, 0.45);
+  const glm::dvec3 d = glm::normalize(glm::dvec3(1.0, 0.21, -0.13));
+  double t0, t1;
+  ASSERT_TRUE(v.chord(o, d, &t0, &t1));
+  for (bool alpha : {false, true}) {
+    VolumeBackground bg;
+    bg.alpha = alpha;
+    bg.colour = {0.1f, 0.7f, 0.3f};
+    const float target[4] = {0.35f, 0.5f, 0.2f, 0.6f};
+    std::vector<float> grad(v.values().size(), 0.0f), scratch, unused(v.values().size());
+    v.add_gradient(o, d, t0, t1, target, bg, grad.data(), &scratch);
+    int checked = 0;
+    for (size_t p = 0; p < v.values().size(); ++p) {
+      if (grad[p] == 0.0f) continue;  // voxels the ray's samples do not reach
+      const float keep = v.values()[p];
+      const float h = 1e-2f;
+      v.values()[p] = keep + h;
+      const double up = v.add_gradient(o, d, t0, t1, target, bg, unused.data(), &scratch);
+      v.values()[p] = keep - h;
+      const double down = v.add_gradient(o, d, t0, t1, target, bg, unused.data(), &scratch);
+      v.values()[p] = keep;
+      const double fd = (up - down) / (2.0 * h);
+      EXPECT_NEAR(grad[p], fd, 2e-4 + 0.02 * std::fabs(fd)) << "parameter " << p << " (channel " << p % 4 << ")";
+      ++checked;
+    }
+    EXPECT_GT(checked, 40);
+  }
+}
+
+TEST(VolumeFit, HardRaysNeverGiveNaN) {
+  EmissionVolume v = random_volume(5, 8);
+  struct Flat final : RadianceSource {
+    void sample(std::span<const Ray> rays, std::span<RaySample> out) const override {
+      for (size_t i = 0; i < rays.size(); ++i) out[i] = RaySample{0.25f, 0.25f, 0.25f, 1.0f, true, 0};
+    }
+  };
+  VolumeSource src(std::move(v), VolumeBackground{}, std::make_shared<Flat>());
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  const std::vector<Ray> rays = {
+      {{-3, 0, 0}, {1, 0, 0}},             // along an axis, through voxel centres
+      {{-3, 1.0, 1.0}, {1, 0, 0}},         // along an edge of the box
+      {{-3, 0.2, 0.2}, {5, 0, 0}},         // not unit length
+      {{0.1, 0.1, 0.1}, {0, 0, 1}},        // starting inside
+      {{0, 0, -3}, {tiny, 0, 1}},          // a denormal component
+      {{0, 0, -3}, {tiny, tiny, tiny}},    // a denormal direction (its length underflows)
+      {{0, 0, 0}, {0, 0, 0}},              // no direction
+      {{0, 0, -3}, {nan, 0, 1}},           // not a number
+      {{inf, 0, 0}, {-1, 0, 0}},           // from infinity
+      {{-3, 3, 0}, {1, 0, 0}},             // parallel to the box, outside it
+  };
+  std::vector<RaySample> out(rays.size());
+  src.sample(rays, out);
+  for (size_t i = 0; i < rays.size(); ++i) {
+    for (float c : {out[i].r, out[i].g, out[i].b, out[i].a}) {
+      EXPECT_TRUE(std::isfinite(c)) << "ray " << i;
+      EXPECT_GE(c, 0.0f) << "ray " << i;
+      EXPECT_LE(c, 1.0f) << "ray " << i;
+    }
+  }
+  // Through the volume: answered by it; outside, by the fallback.
+  EXPECT_EQ(out[0].source, 1);
+  EXPECT_EQ(out[9].source, 0);
+  EXPECT_EQ(out[6].source, 0);
+  EXPECT_EQ(out[7].source, 0);
+  // Length does not matter.
+  const std::vector<Ray> unit = {{{-3, 0.2, 0.2}, {1, 0, 0}}};
+  std::vector<RaySample> one(1);
+  src.sample(unit, one);
+  EXPECT_EQ(one[0].r, out[2].r);
+  EXPECT_EQ(one[0].a, out[2].a);
+}
+
+TEST(VolumeFit, AnEmptyHullIsAnError) {
+  auto slabs = fog_cube(Fog{}, 2, 8);
+  CameraRig rig(*slabs);
+  VoxelGrid empty(glm::dvec3(-1.0), 0.25, {8, 8, 8});
+  empty.prepare();
+  VolumeFitStats st;
+  auto v = fit_emission_volume(rig, empty, VolumeBackground{}, quiet_fit(), &st);
+  EXPECT_FALSE(v.ok());
+}
+
+TEST(VolumeFit, DoesNotDependOnTheThreadCount) {
+  auto slabs = fog_cube(Fog{}, 3, 24);
+  const HullFit hull = fog_hull(*slabs);
+  CameraRig rig(*slabs);
+  VolumeBackground bg;
+  bg.alpha = true;
+  std::vector<std::vector<float>> values;
+  for (int threads : {1, 3}) {
+    VolumeFitOptions o = quiet_fit(threads);
+    o.epochs = 2;
+    VolumeFitStats st;
+    auto v = fit_emission_volume(rig, hull.proxy, bg, o, &st);
+    ASSERT_TRUE(v.ok()) << v.status().message();
+    values.push_back(v->values());
+  }
+  EXPECT_TRUE(values[0] == values[1]);
+}
+
+// What a translucent object shows comes from every depth along a ray: no single depth lets
+// sparse cameras' pixels be blended right, a volume that reproduces their images does.
+TEST(VolumeFit, BeatsDepthResamplingOnATranslucentObject) {
+  const Fog fog;
+  auto slabs = fog_cube(fog, 4, 32);
+  const HullFit hull = fog_hull(*slabs);
+  ASSERT_TRUE(hull.fitted);
+  DepthResampleOptions d = conversion_depth_defaults();
+  d.search_chord = true;
+  d.progress = Progress::Mode::kQuiet;
+  auto depth = DepthSource::Create(slabs, hull.proxy, d);
+  ASSERT_TRUE(depth.ok());
+  CameraRig rig(*slabs);
+  VolumeBackground bg;
+  bg.alpha = true;
+  VolumeFitStats st;
+  auto v = fit_emission_volume(rig, hull.proxy, bg, quiet_fit(), &st);
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  EXPECT_LT(st.rms_last, 0.5 * st.rms_first);
+  std::shared_ptr<const RadianceSource> fallback(std::move(*depth));
+  VolumeSource volume(std::move(*v), bg, fallback);
+  const auto psnr = psnr_against_fog({slabs.get(), fallback.get(), &volume}, fog);
+  // Measured: quadrilinear 8.0 dB, depth through the carved hull 27.7 dB, the volume 31.1 dB.
+  EXPECT_GT(psnr[2], psnr[1] + 2.5) << "quadrilinear " << psnr[0] << " dB, depth " << psnr[1] << " dB, volume "
+                                  << psnr[2] << " dB";
+}
+
+TEST(Conversion, ATranslucentObjectIsResampledThroughAVolume) {
+  auto slabs = fog_cube(Fog{}, 3, 24);
+  ConversionOptions co;
+  co.silhouette = quiet_silhouettes();
+  co.depth.progress = co.refine.progress = co.volume.progress = Progress::Mode::kQuiet;
+  co.volume.epochs = 2;
+  auto p = prepare_conversion(slabs, co);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  EXPECT_TRUE(p->translucent);
+  EXPECT_EQ(p->resample, "volume");
+  EXPECT_GT(p->volume.resolution, 0);
+  bool noted = false;
+  for (const auto& [k, v] : p->metadata) noted = noted || (k == "resample" && v.rfind("volume (", 0) == 0);
+  EXPECT_TRUE(noted);
+  // Depth when asked.
+  co.resample = ResampleMode::kDepth;
+  p = prepare_conversion(slabs, co);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->resample, "depth");
+  EXPECT_EQ(p->volume.resolution, 0);
+}
+
+}  // namespace
+}  // namespace slf
