@@ -3,14 +3,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <sstream>
+#include <vector>
 
 #include "cli/bench_truth.h"
 #include "cli/command.h"
@@ -71,38 +75,65 @@ StatusOr<Score> score_field(const std::string& path, RenderBackend* backend, con
 }
 
 // The per-pixel CPU renderer over every view: plain (proxy null: each pixel's own ray,
-// Field::ray) or depth-corrected through the proxy (Field::ray_through). Both run the same
-// loop on the same threads, so their frame times compare.
+// Field::ray), depth-corrected through the proxy by ray selection, and by vertex directions
+// (Field::ray_through). Each pass renders the turntable with fresh renderers of the three
+// kinds, kept from view to view as the viewer keeps one (their lookup cursors warm up over
+// the views as they do there), the kinds interleaved view by view on the same threads; a
+// view's frame time is its least over kFramePasses passes. So no kind is timed under a
+// different load than the others, and a busy moment inflates one pass, not the ratio (the
+// report's first versions ran each kind's turntable once, one after another, and read
+// 2.6-3.2x for the same exact-ray row). Rendering one view again with the same renderer
+// would not do: its cursors then hold every decoded path, which halves the plain frame and
+// measures a still picture, not a turntable.
+constexpr int kFramePasses = 3;
+
 struct PixelScore {
-  Score score;
-  double frame_s = 0;             // mean wall time of one frame
+  Score score{0, kPsnrCapDb};
+  double frame_s = 0;             // mean over the views of the least wall time of a frame
   double corrected_share = 0;     // of the pixels in the sphere, those the proxy corrected
 };
 
-StatusOr<PixelScore> score_per_pixel(const Field& field, const MeshIntersector* proxy, DepthCorrectMode mode,
-                                     const Views& views, int threads, const fs::path& first_view_png) {
-  DepthCorrectedRenderer renderer(field, proxy, threads);
-  DepthCorrectOptions options;
-  options.filter = ColourFilter::kInterpolated;
-  options.mode = mode;
-  PixelScore out;
-  out.score = {0, kPsnrCapDb};
-  int64_t sphere = 0, corrected = 0;
-  const double n = double(views.cameras.size());
-  for (size_t k = 0; k < views.cameras.size(); ++k) {
-    DepthCorrectStats stats;
-    SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(views.cameras[k], options, &stats));
-    const double p = masked_psnr(image, views.truth[k], views.mask[k]);
-    out.score.mean += p / n;
-    out.score.worst = std::min(out.score.worst, p);
-    out.frame_s += stats.seconds / n;
-    sphere += stats.sphere_pixels;
-    corrected += stats.corrected_pixels;
-    if (k == 0 && !first_view_png.empty())
-      SLF_RETURN_IF_ERROR(write_rgba_image(first_view_png.string(), image, {}));
+struct PixelScores {
+  PixelScore plain, corrected, vertex;
+};
+
+StatusOr<PixelScores> score_per_pixel(const Field& field, const MeshIntersector* proxy, const Views& views,
+                                      int threads, const fs::path& images) {
+  PixelScores scores;
+  PixelScore* out[3] = {&scores.plain, &scores.corrected, &scores.vertex};
+  const char* png[3] = {"-plain.png", "-corrected.png", "-vertex.png"};
+  const size_t n_views = views.cameras.size();
+  const double n = double(n_views);
+  std::vector<std::array<double, 3>> least(n_views, {std::numeric_limits<double>::infinity(),
+                                                     std::numeric_limits<double>::infinity(),
+                                                     std::numeric_limits<double>::infinity()});
+  int64_t sphere[3] = {0, 0, 0}, corrected[3] = {0, 0, 0};
+  for (int pass = 0; pass < kFramePasses; ++pass) {
+    DepthCorrectedRenderer renderers[3] = {DepthCorrectedRenderer(field, nullptr, threads),
+                                           DepthCorrectedRenderer(field, proxy, threads),
+                                           DepthCorrectedRenderer(field, proxy, threads)};
+    for (size_t k = 0; k < n_views; ++k)
+      for (int i = 0; i < 3; ++i) {
+        DepthCorrectOptions options;
+        options.filter = ColourFilter::kInterpolated;
+        options.mode = i == 2 ? DepthCorrectMode::kVertexDirections : DepthCorrectMode::kNearestRays;
+        DepthCorrectStats stats;
+        SLF_ASSIGN_OR_RETURN(RgbaImage image, renderers[i].render(views.cameras[k], options, &stats));
+        least[k][size_t(i)] = std::min(least[k][size_t(i)], stats.seconds);
+        if (pass > 0) continue;  // the same picture every pass
+        const double p = masked_psnr(image, views.truth[k], views.mask[k]);
+        out[i]->score.mean += p / n;
+        out[i]->score.worst = std::min(out[i]->score.worst, p);
+        sphere[i] += stats.sphere_pixels;
+        corrected[i] += stats.corrected_pixels;
+        if (k == 0 && !images.empty()) SLF_RETURN_IF_ERROR(write_rgba_image(images.string() + png[i], image, {}));
+      }
   }
-  out.corrected_share = sphere > 0 ? double(corrected) / double(sphere) : 0.0;
-  return out;
+  for (int i = 0; i < 3; ++i) {
+    for (size_t k = 0; k < n_views; ++k) out[i]->frame_s += least[k][size_t(i)] / n;
+    out[i]->corrected_share = sphere[i] > 0 ? double(corrected[i]) / double(sphere[i]) : 0.0;
+  }
+  return scores;
 }
 
 // Plain and depth-corrected per-pixel rendering of one field with its own proxy chunk, as
@@ -112,13 +143,8 @@ StatusOr<json> depth_correct_scores(const std::string& path, const Views& views,
   SLF_ASSIGN_OR_RETURN(std::unique_ptr<Field> field, Field::Open(path));
   SLF_ASSIGN_OR_RETURN(const MeshIntersector* proxy, field->proxy_intersector());
   if (!proxy) return InvalidArgument("'" + path + "' has no depth proxy");
-  auto png = [&](const char* what) { return images.empty() ? fs::path() : fs::path(images.string() + what); };
-  SLF_ASSIGN_OR_RETURN(PixelScore plain, score_per_pixel(*field, nullptr, DepthCorrectMode::kNearestRays, views,
-                                                         threads, png("-plain.png")));
-  SLF_ASSIGN_OR_RETURN(PixelScore corrected, score_per_pixel(*field, proxy, DepthCorrectMode::kNearestRays, views,
-                                                             threads, png("-corrected.png")));
-  SLF_ASSIGN_OR_RETURN(PixelScore vertex, score_per_pixel(*field, proxy, DepthCorrectMode::kVertexDirections, views,
-                                                          threads, png("-vertex.png")));
+  SLF_ASSIGN_OR_RETURN(PixelScores s, score_per_pixel(*field, proxy, views, threads, images));
+  const PixelScore &plain = s.plain, &corrected = s.corrected, &vertex = s.vertex;
   return json{{"plain_psnr_db", plain.score.mean},          {"plain_psnr_min_db", plain.score.worst},
               {"vertex_psnr_db", vertex.score.mean},        {"vertex_frame_ms", 1e3 * vertex.frame_s},
               {"corrected_psnr_db", corrected.score.mean},  {"corrected_psnr_min_db", corrected.score.worst},

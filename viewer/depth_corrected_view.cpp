@@ -28,9 +28,10 @@ uint8_t code(double v) { return uint8_t(std::clamp(std::lround(v), 0l, 255l)); }
 // kNearestRays (Buehler et al. 2001's ray selection over the field's stored rays).
 struct RaySelection {
   const std::vector<glm::dvec3>& unit_vertices;
-  const std::vector<std::vector<uint32_t>>& neighbours;
+  const DepthCorrectedRenderer::Ring& ring;
   double cell_angle = 0;     // of the directional sphere, radians (its mean)
   double angle_penalty = 0;  // see kAnglePenalty
+  bool warm_starts = true;   // false: DepthCorrectOptions::reference
 };
 
 // The vertex nearest the unit direction u, by a greedy walk over the positional mesh from
@@ -40,10 +41,14 @@ struct RaySelection {
 uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t start) {
   uint32_t at = start;
   double best = glm::dot(sel.unit_vertices[at], u);
+  const auto& ring = sel.ring;
   for (;;) {
     uint32_t next = at;
-    for (uint32_t nb : sel.neighbours[at]) {
-      const double dn = glm::dot(sel.unit_vertices[nb], u);
+    // at's mesh neighbours, their directions beside them: one pass over contiguous memory
+    // per step.
+    for (uint32_t k = ring.first[at], end = ring.first[at + 1]; k < end; ++k) {
+      const double dn = glm::dot(ring.unit[k], u);
+      const uint32_t nb = ring.vertex[k];
       if (dn > best || (dn == best && nb < next)) {
         best = dn;
         next = nb;
@@ -63,6 +68,10 @@ struct DepthCorrectedRenderer::Scratch {
   struct Neighbourhood {
     std::vector<Cell> cells;
     std::vector<glm::dvec3> centres;
+    // Per cell, the vertex the last walk for it found: the next pixel with this neighbourhood
+    // starts its walk there (its x lies a pixel away, so the walk mostly takes no step).
+    // The walk's result does not depend on its start, so neither does the picture.
+    std::vector<uint32_t> last;
   };
   std::unordered_map<int64_t, Neighbourhood> around;  // by row * width + col of the pixel's cell
   struct Candidate {
@@ -77,11 +86,12 @@ struct DepthCorrectedRenderer::Scratch {
 namespace {
 
 using Scratch = DepthCorrectedRenderer::Scratch;
+constexpr uint32_t kNoVertex = std::numeric_limits<uint32_t>::max();
 
 // The cells whose sample directions lie within kSelectionRadius cell angles of cell c0's:
 // found by locating a grid of directions finer than the cells over the disc around c0's
 // centre, sorted by (row, col).
-const Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, double cell_angle,
+Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, double cell_angle,
                                             double radius_cells, Scratch& scratch) {
   const int64_t key = (int64_t(c0.row) * sphere.width() + c0.col) * 2 + (radius_cells == kSelectionRadius ? 0 : 1);
   if (auto it = scratch.around.find(key); it != scratch.around.end()) return it->second;
@@ -128,6 +138,7 @@ const Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cel
     n.centres.push_back(centres[best]);
     at = centres[best];
   }
+  n.last.assign(n.cells.size(), kNoVertex);
   return n;
 }
 
@@ -143,7 +154,7 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
                                            const MeshIntersector* occluder, Scratch& scratch, int64_t& dropped) {
   const FieldDescription& d = field.description();
   const DirectionalSphere& sphere = slf::advanced::directional_sphere(field);
-  const Scratch::Neighbourhood& around = neighbourhood(sphere, sphere.locate_unchecked(omega), sel.cell_angle,
+  Scratch::Neighbourhood& around = neighbourhood(sphere, sphere.locate_unchecked(omega), sel.cell_angle,
                                                        glm::dot(normal, normal) > 0.5 ? kSelectionRadius : kMissSelectionRadius, scratch);
   auto& candidates = scratch.candidates;
   candidates.clear();
@@ -157,7 +168,8 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
     if (!(disc > 0)) continue;
     const double s = b + std::sqrt(disc);
     const glm::dvec3 q = rel_x - s * c;  // entry point, centre-relative
-    scratch.walk = nearest_vertex(sel, q / d.radius, scratch.walk);
+    const uint32_t start = sel.warm_starts && around.last[i] != kNoVertex ? around.last[i] : scratch.walk;
+    scratch.walk = around.last[i] = nearest_vertex(sel, q / d.radius, start);
     const double angle_cost =
         sel.angle_penalty > 0 ? sel.angle_penalty * std::fabs(s) * std::acos(std::clamp(glm::dot(c, omega), -1.0, 1.0))
                               : 0.0;
@@ -171,25 +183,26 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
     }
     candidates.push_back({dist + angle_cost, scratch.walk, around.cells[i]});
   }
-  // A total order, so the result does not depend on the sort. Only the best few are needed
-  // unless many are occluded: order the first kSortedFirst, and the rest only if the walk
-  // below gets there.
+  // A total order (no two candidates share a cell), so any sort gives the same order. About
+  // 15 candidates: an insertion sort costs a third of the partial heap sort it replaced.
   auto before = [](const Scratch::Candidate& a, const Scratch::Candidate& b) {
     if (a.penalty != b.penalty) return a.penalty < b.penalty;
     if (a.vertex != b.vertex) return a.vertex < b.vertex;
     return a.cell.row != b.cell.row ? a.cell.row < b.cell.row : a.cell.col < b.cell.col;
   };
   const int count = int(candidates.size());
-  constexpr int kSortedFirst = 2 * (kSelectedRays + 1);
-  const int sorted = std::min(count, kSortedFirst);
-  std::partial_sort(candidates.begin(), candidates.begin() + sorted, candidates.begin() + count, before);
+  for (int i = 1; i < count; ++i) {
+    const Scratch::Candidate c = candidates[size_t(i)];
+    int j = i;
+    for (; j > 0 && before(c, candidates[size_t(j - 1)]); --j) candidates[size_t(j)] = candidates[size_t(j - 1)];
+    candidates[size_t(j)] = c;
+  }
   // The kSelectedRays best unoccluded rays; the next candidate's penalty (occluded or not:
   // it only sets where the weights reach zero) is the ULR threshold.
   const double tolerance = occluder ? kOcclusionTolerance * occluder->scale() : 0.0;
   std::array<const Scratch::Candidate*, kSelectedRays> chosen{};
   int kept = 0, next = 0;
   for (; next < count && kept < kSelectedRays; ++next) {
-    if (next == sorted) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
     const Scratch::Candidate& cand = candidates[size_t(next)];
     if (occluder) {
       const glm::dvec3 p = d.centre + d.radius * sel.unit_vertices[cand.vertex];
@@ -203,7 +216,6 @@ StatusOr<std::optional<Rgba>> nearest_rays(const Field& field, const RaySelectio
     chosen[size_t(kept++)] = &cand;
   }
   if (kept == 0) return std::optional<Rgba>();
-  if (next == sorted && next < count) std::sort(candidates.begin() + sorted, candidates.begin() + count, before);
   const double threshold = next < count ? candidates[size_t(next)].penalty : chosen[size_t(kept - 1)]->penalty * 1.5;
   const double eps = 1e-9 * d.radius;
   const bool straight = d.alpha_mode == AlphaMode::kStraight;
@@ -281,20 +293,29 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
   if (options.mode == DepthCorrectMode::kNearestRays && proxy && unit_vertices_.empty()) {
     SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field_.mesh());
     unit_vertices_ = mesh->vertices;
-    neighbours_.assign(unit_vertices_.size(), {});
+    std::vector<std::vector<uint32_t>> neighbours(unit_vertices_.size());
     for (const auto& t : mesh->triangles)
       for (int a = 0; a < 3; ++a) {
-        auto& list = neighbours_[t[size_t(a)]];
+        auto& list = neighbours[t[size_t(a)]];
         for (int b = 1; b <= 2; ++b) {
           const uint32_t nb = t[size_t((a + b) % 3)];
           if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
         }
       }
+    ring_.first.assign(1, 0);
+    for (const auto& list : neighbours) {
+      for (uint32_t nb : list) {
+        ring_.vertex.push_back(nb);
+        ring_.unit.push_back(unit_vertices_[nb]);
+      }
+      ring_.first.push_back(uint32_t(ring_.vertex.size()));
+    }
   }
-  const RaySelection selection{unit_vertices_, neighbours_,
+  const RaySelection selection{unit_vertices_, ring_,
                                std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count())),
                                options.angle_penalty ? *options.angle_penalty
-                                                     : (exact_proxy_ ? 0.0 : kAnglePenalty)};
+                                                     : (exact_proxy_ ? 0.0 : kAnglePenalty),
+                               !options.reference};
   const bool select = options.mode == DepthCorrectMode::kNearestRays && proxy;
   const bool select_misses = select && options.occlusion && options.select_misses.value_or(exact_proxy_);
   const bool opaque = d.channels == 3;

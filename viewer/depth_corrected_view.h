@@ -69,6 +69,10 @@ struct DepthCorrectOptions {
   // A file's own proxy that slf convert tested and found not photo-consistent (proxy_rejected
   // below) is not used: every pixel gets the plain lookup. true: correct through it anyway.
   bool use_rejected_proxy = false;
+  // kNearestRays' nearest-vertex walks each start where the previous candidate's ended, as
+  // before the per-cell warm starts (the same picture, slower): the reference the tests
+  // compare the fast path with.
+  bool reference = false;
 };
 
 struct DepthCorrectStats {
@@ -102,10 +106,20 @@ class DepthCorrectedRenderer {
   const MeshIntersector* proxy_;
   int workers_ = 1;
   std::vector<std::unique_ptr<LookupCursor>> cursors_;
-  // kNearestRays: the unit vertices and their neighbours, built on the first such frame;
-  // whether the proxy is the file's own scene surface; per worker, scratch space.
+  // kNearestRays: the unit vertices and their neighbours (ring_), built on the first such
+  // frame; whether the proxy is the file's own scene surface; per worker, scratch space.
   std::vector<glm::dvec3> unit_vertices_;
-  std::vector<std::vector<uint32_t>> neighbours_;
+
+ public:
+  // The positional mesh's neighbours, flattened: vertex v's are vertex[first[v] ..
+  // first[v + 1]), in the order the triangles name them, their unit positions beside them.
+  struct Ring {
+    std::vector<uint32_t> first, vertex;
+    std::vector<glm::dvec3> unit;
+  };
+
+ private:
+  Ring ring_;
   bool exact_proxy_ = false;
   bool trust_known_ = false;  // exact_proxy_ and rejected_ are set (on the first frame)
   bool rejected_ = false;

@@ -376,6 +376,26 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
               plain, corrected, (long long)stats.occluded_vertices);
   EXPECT_GT(corrected, plain);
   EXPECT_GT(stats.occluded_vertices, 0);  // the torus hides the post and itself
+  // The nearest-vertex walks' per-cell warm starts (the fast path) give the reference's
+  // pixels, byte for byte: an exact proxy (no angle penalty, rays that miss it selected too)
+  // and a proxy that is not (angle penalty, plain lookups for misses), several views, one
+  // renderer kept across them as the viewer keeps it.
+  for (const bool exact : {true, false}) {
+    DepthCorrectedRenderer fast(**field, proxy, 2), reference(**field, proxy, 1);
+    DepthCorrectOptions fo, ro;
+    fo.filter = ro.filter = ColourFilter::kInterpolated;
+    if (!exact) fo.angle_penalty = ro.angle_penalty = kAnglePenalty;
+    fo.select_misses = ro.select_misses = exact;
+    ro.reference = true;
+    for (double azimuth : {30.0, 75.0, 200.0}) {
+      Camera c = cam;
+      c.azimuth_deg = azimuth;
+      auto a = fast.render(c, fo);
+      auto b = reference.render(c, ro);
+      ASSERT_TRUE(a.ok() && b.ok());
+      EXPECT_EQ(a->rgba, b->rgba) << "azimuth " << azimuth << (exact ? ", exact" : ", angle penalty");
+    }
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -54,11 +54,16 @@ class SLF_API MeshIntersector {
   };
   template <bool kAny>
   bool traverse(const glm::dvec3& o, const glm::dvec3& d, double t_min, double t_max, SurfaceHit* hit) const;
-  uint32_t build(uint32_t begin, uint32_t end, const std::vector<glm::dvec3>& centroids);
+  uint32_t build(uint32_t begin, uint32_t end, const std::vector<glm::dvec3>& centroids, int depth);
 
   std::vector<glm::dvec3> vertices_;
   std::vector<std::array<uint32_t, 3>> triangles_;
   std::vector<uint32_t> order_;  // triangle indices, leaves' ranges
+  // order_[i]'s first vertex and edges, in order_'s order: a leaf's triangles lie together.
+  struct LeafTriangle {
+    glm::dvec3 a, e1, e2;
+  };
+  std::vector<LeafTriangle> leaf_triangles_;
   std::vector<Node> nodes_;
   glm::dvec3 lo_{0.0}, hi_{0.0};
   double scale_ = 0;

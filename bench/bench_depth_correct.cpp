@@ -1,0 +1,138 @@
+// Depth-corrected rendering's frame time against plain per-pixel rendering (spec/viewer.md
+// section 8, issue 13's "at most 3x plain"), on the fidelity benchmark's exact-ray phantom
+// field: the built-in phantom sampled from exact rays at positional level 5 or 6, directional
+// level 4, 15 % of the coefficients, its first-hit iso-surface stored as the proxy (what
+// `slf render-scene --builtin phantom --slf` writes), 128 x 128 views as --small's.
+//
+// Baseline in the same run: BM_DepthCorrectFrame/mode:0 is the plain per-pixel frame (no
+// proxy) over the same views and thread count, so `x_plain` of mode:1 (rays, the default) and
+// mode:2 (vertex directions) is the ratio the fidelity report checks. One thread by default
+// (SLF_THREADS sets it), so instruction counts under callgrind or perf compare.
+// SLF_BENCH_FIELD_DIR: keep the sampled fields there (phantom-L-4.slf) and reuse them, so
+// a profiler run need not sample them again.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "converters/field_builder.h"
+#include "format/rays/camera.h"
+#include "scene/scene.h"
+#include "slf/field.h"
+#include "viewer/depth_corrected_view.h"
+
+namespace slf {
+namespace {
+
+constexpr int kSide = 128;
+constexpr int kViews = 12;
+
+struct Fixture {
+  std::unique_ptr<Field> field;
+  const MeshIntersector* proxy = nullptr;
+};
+
+Fixture& fixture(int positional_level) {
+  static std::map<int, Fixture> fields;
+  Fixture& f = fields[positional_level];
+  if (f.field) return f;
+  const char* keep = std::getenv("SLF_BENCH_FIELD_DIR");
+  const std::string path =
+      ((keep ? std::filesystem::path(keep) : std::filesystem::temp_directory_path()) /
+       ((keep ? "phantom-" : "slf_bench_depth_correct_") + std::to_string(positional_level) + (keep ? "-4" : "") + ".slf"))
+          .string();
+  auto open = [&] {
+    auto field = Field::Open(path);
+    if (!field.ok()) std::abort();
+    f.field = std::move(field).value();
+    auto proxy = f.field->proxy_intersector();
+    if (!proxy.ok() || !*proxy) std::abort();
+    f.proxy = *proxy;
+  };
+  if (keep && std::filesystem::exists(path)) {
+    open();
+    return f;
+  }
+  std::unique_ptr<Scene> scene = make_phantom_scene();
+  BuildOptions bo;
+  bo.positional_level = positional_level;
+  bo.directional_level = 4;
+  bo.alpha = 0.15;
+  bo.progress = Progress::Mode::kQuiet;
+  auto surface = scene->surface(SurfaceOptions{});
+  if (!surface.ok()) std::abort();
+  bo.proxy = std::move(surface).value();
+  bo.proxy_origin = ProxyOrigin::kSceneSurface;
+  bo.metadata.push_back({kProxySurfaceKey, scene->is_surface() ? kProxySurfaceExact : "first-hit iso-surface"});
+  std::fprintf(stderr, "bench_depth_correct: sampling the phantom at level %d/4 into %s ...\n", positional_level,
+               path.c_str());
+  auto built = build_field(*scene, bo, path);
+  if (!built.ok()) {
+    std::fprintf(stderr, "%s\n", built.status().to_string().c_str());
+    std::abort();
+  }
+  open();
+  if (!keep) std::filesystem::remove(path);  // the mapping stays valid while the field is open
+  return f;
+}
+
+Camera view(int k) {
+  Camera c;
+  c.projection = Projection::kPerspective;
+  c.elevation_deg = 20;
+  c.distance = 4.0;
+  c.fov_y_deg = 40;
+  c.width = c.height = kSide;
+  c.azimuth_deg = 360.0 * k / kViews;
+  return c;
+}
+
+int threads() {
+  const char* env = std::getenv("SLF_THREADS");
+  return env ? std::atoi(env) : 1;
+}
+
+void BM_DepthCorrectFrame(benchmark::State& state) {
+  const int level = int(state.range(0));
+  const int mode = int(state.range(1));
+  Fixture& f = fixture(level);
+  DepthCorrectOptions options;
+  options.filter = ColourFilter::kInterpolated;
+  options.mode = mode == 2 ? DepthCorrectMode::kVertexDirections : DepthCorrectMode::kNearestRays;
+  DepthCorrectedRenderer renderer(*f.field, mode == 0 ? nullptr : f.proxy, threads());
+  int frame = 0;
+  double seconds = 0;
+  DepthCorrectStats stats;
+  for (auto _ : state) {
+    auto image = renderer.render(view(frame++ % kViews), options, &stats);
+    if (!image.ok()) {
+      state.SkipWithError(image.status().to_string().c_str());
+      return;
+    }
+    seconds += stats.seconds;
+  }
+  static std::map<int, double> plain_seconds;  // by level: mode 0 runs first
+  const double mean = seconds / frame;
+  if (mode == 0) plain_seconds[level] = mean;
+  state.counters["frame_ms"] = benchmark::Counter(1e3 * mean);
+  if (mode != 0 && plain_seconds.count(level)) state.counters["x_plain"] = benchmark::Counter(mean / plain_seconds[level]);
+  state.SetLabel(mode == 0 ? "plain" : mode == 1 ? "rays" : "vertices");
+}
+// SLF_BENCH_FRAMES=N: exactly N frames per row (instruction counts per frame under callgrind).
+void fixed_frames(benchmark::internal::Benchmark* b) {
+  if (const char* n = std::getenv("SLF_BENCH_FRAMES")) b->Iterations(std::max(1, std::atoi(n)));
+}
+BENCHMARK(BM_DepthCorrectFrame)
+    ->ArgNames({"level", "mode"})
+    ->ArgsProduct({{5, 6}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Apply(fixed_frames);
+
+}  // namespace
+}  // namespace slf
+
+BENCHMARK_MAIN();
