@@ -784,7 +784,8 @@ std::function<int()> setup_bench(CLI::App& sub) {
                "levels 5/4, 6/4, 6/5 and 7/4; minutes)");
   sub.add_option("--images", o->images_dir,
                  "With --fidelity: write view 0 of each scene as DIR/SCENE-truth.png and, at the first grid of 8 "
-                 "cameras or more, DIR/SCENE-N-{exact,depth}-{plain,corrected}.png (per-pixel rendering)");
+                 "cameras or more, DIR/SCENE-N-{exact,depth,volume}-{plain,corrected}.png (per-pixel rendering; volume where "
+                 "that row runs)");
   return [o]() -> int {
     auto rc = run_bench(*o);
     if (!rc.ok()) return report_error("bench", rc.status());

@@ -471,12 +471,13 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
         BuildOptions bo = field_options(o, o.positional_level, o.directional_level, alpha, prep.centre, prep.radius,
                                         threads);
         const bool depth = v.resample == ResampleMode::kDepth && prep.proxy.has_value();
-        // What slf convert records (the viewer reads the proxy's photo-consistency test there).
+        // What slf convert records and stores (the viewer reads the proxy's photo-consistency
+        // test in the metadata).
         bo.metadata = prep.metadata;
+        bo.proxy = prep.proxy;
+        bo.proxy_origin = prep.proxy_origin;
         if (depth) {
           depth_metadata = prep.metadata;
-          bo.proxy = prep.proxy;
-          bo.proxy_origin = prep.proxy_origin;
           depth_proxy = prep.proxy;
           depth_proxy_origin = prep.proxy_origin;
         }
@@ -503,6 +504,9 @@ StatusOr<int> run_fidelity_bench(const FidelityBenchOptions& o) {
           log_depth_correct(scene_name, n, v.name, dc);
           row["depth_correct"] = dc;
         }
+        // The volume's views as images too (its hull is not used for correction: plain).
+        if (v.resample == ResampleMode::kVolume && images)
+          SLF_RETURN_IF_ERROR(depth_correct_scores(field.string(), views, threads, image_prefix("volume")).status());
         scene_rows.push_back(row);
       }
       // The bound: exact rays at the fitted sphere.
