@@ -288,9 +288,9 @@ std::function<int()> setup_convert(CLI::App& sub) {
                                                   "behind a given proxy's surface (0: the proxy's depth)")
       ->check(CLI::Range(0, 256))->capture_default_str();
   s.add_option("--volume-resolution", a->volume_resolution, "Volume resampling: voxels along the fitted grid's "
-                                                          "side (0: 1.25 per source pixel across the hull, at "
-                                                          "most 128)")
-      ->check(CLI::Range(0, 128))->capture_default_str();
+                                                          "side, 8 to 128 (0: 1.25 per source pixel across the "
+                                                          "hull, within those bounds)")
+      ->check(CLI::IsMember({0}) | CLI::Range(8, 128))->capture_default_str();
   s.add_option("--volume-epochs", a->volume_epochs, "Volume resampling: passes over the source rays (at most "
                                                   "1.25 M rays each)")
       ->check(CLI::Range(1, 1000))->capture_default_str();

@@ -42,6 +42,7 @@ expect 1 "1 <= W, H <= 16384" "$slf" render-scene --phantom --image "$work/a.png
 expect 1 "1 <= W, H <= 16384" "$slf" view --demo -o "$work/a.png" --size 16385x16
 expect 1 "not in range 1 to 32768" "$slf" render-scene --phantom --cube "$work/c" --cube-st 100000
 expect 1 "not in range 1 to 4096" "$slf" render-scene --phantom --cube "$work/c" --cube-uv 5000
+expect 1 "not in range 8 to 128" "$slf" convert "$work/none.lid" -o "$work/v.slf" --volume-resolution 5
 [ ! -e "$work/c" ] || fail "a refused --cube-st left a folder"
 
 # A mesh with no triangles is named, not rendered black.
