@@ -85,10 +85,13 @@ void VoxelGrid::prepare() {
   }
 }
 
-namespace {
-// Narrows [t0, t1] to where origin + t * direction lies in the box [lo, hi]; false if that
-// leaves nothing. `inv` holds the direction's inverses, 0 where a component is 0 or so
-// small that its inverse overflows (the ray never leaves that slab).
+void ray_inverse(const glm::dvec3& direction, double (&inv)[3]) {
+  for (int a = 0; a < 3; ++a) {
+    inv[a] = direction[a] != 0 ? 1.0 / direction[a] : 0.0;
+    if (!std::isfinite(inv[a])) inv[a] = 0;
+  }
+}
+
 bool clip_to_box(const glm::dvec3& origin, const double (&inv)[3], const glm::dvec3& lo, const glm::dvec3& hi,
                  double* t0, double* t1) {
   for (int a = 0; a < 3; ++a) {
@@ -103,7 +106,6 @@ bool clip_to_box(const glm::dvec3& origin, const double (&inv)[3], const glm::dv
   }
   return *t0 <= *t1;
 }
-}  // namespace
 
 bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction, double lambda_min, double lambda_max,
                           double* lambda) const {
@@ -112,10 +114,7 @@ bool VoxelGrid::first_hit(const glm::dvec3& origin, const glm::dvec3& direction,
     if (!std::isfinite(origin[a]) || !std::isfinite(direction[a])) return false;
   if (direction == glm::dvec3(0.0) || !(lambda_min <= lambda_max)) return false;
   double inv[3];
-  for (int a = 0; a < 3; ++a) {
-    inv[a] = direction[a] != 0 ? 1.0 / direction[a] : 0.0;
-    if (!std::isfinite(inv[a])) inv[a] = 0;
-  }
+  ray_inverse(direction, inv);
   if (inv[0] == 0 && inv[1] == 0 && inv[2] == 0) return false;  // denormals alone: no direction
   const glm::dvec3 hi = lo_ + voxel_ * glm::dvec3(n_[0], n_[1], n_[2]);
   double t0 = lambda_min, t1 = lambda_max;

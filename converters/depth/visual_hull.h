@@ -80,6 +80,14 @@ class VoxelGrid {
   double sphere_radius_ = 0;
 };
 
+// A ray's direction inverses for clip_to_box(): 0 where a component is 0 or so small that its
+// inverse overflows (the ray never leaves that slab).
+void ray_inverse(const glm::dvec3& direction, double (&inv)[3]);
+// Narrows [t0, t1] to where origin + t * direction lies in the box [lo, hi], `inv` from
+// ray_inverse(); false if that leaves nothing.
+bool clip_to_box(const glm::dvec3& origin, const double (&inv)[3], const glm::dvec3& lo, const glm::dvec3& hi,
+                 double* t0, double* t1);
+
 // How the background (what silhouettes are cut from) is known.
 enum class BackgroundKey : uint8_t {
   kAuto,    // alpha in RGBA slabs; else a colour given; else one detected at the image borders

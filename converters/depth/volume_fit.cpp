@@ -8,6 +8,7 @@
 #include <glm/geometric.hpp>
 
 #include "format/core/parallel.h"
+#include "format/core/random.h"
 
 namespace slf {
 
@@ -21,33 +22,6 @@ constexpr float kOpaque = 1e-4f;
 // gradient, summed in lane order, so the result never depends on the thread count.
 constexpr int kLanes = 4;
 constexpr int kMaxResolution = 128;
-
-uint64_t splitmix(uint64_t& x) {
-  uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-bool ray_box(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo, const glm::dvec3& hi, double* t0,
-             double* t1) {
-  double a = 0.0, b = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    if (d[k] == 0.0) {
-      if (o[k] < lo[k] || o[k] > hi[k]) return false;
-      continue;
-    }
-    const double inv = 1.0 / d[k];
-    double n = (lo[k] - o[k]) * inv, f = (hi[k] - o[k]) * inv;
-    if (n > f) std::swap(n, f);
-    a = std::max(a, n);
-    b = std::min(b, f);
-    if (!(a <= b)) return false;
-  }
-  *t0 = a;
-  *t1 = b;
-  return std::isfinite(b);
-}
 
 // One sample of the volume: where it is (the base voxel and the fractions) and what it holds.
 struct Tap {
@@ -173,7 +147,12 @@ void EmissionVolume::set_active_box() {
 }
 
 bool EmissionVolume::chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const {
-  return has_box_ && ray_box(origin, direction, box_lo_, box_hi_, t0, t1);
+  if (!has_box_) return false;
+  double inv[3];
+  ray_inverse(direction, inv);
+  *t0 = 0.0;
+  *t1 = std::numeric_limits<double>::infinity();
+  return clip_to_box(origin, inv, box_lo_, box_hi_, t0, t1) && std::isfinite(*t1);
 }
 
 void EmissionVolume::composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
@@ -315,7 +294,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   if (obs.empty()) return InvalidArgument("volume fit: no source ray crosses the hull");
   {
     uint64_t seed = 0x5EEDu;
-    for (size_t i = obs.size() - 1; i > 0; --i) std::swap(obs[i], obs[size_t(splitmix(seed) % (i + 1))]);
+    for (size_t i = obs.size() - 1; i > 0; --i) std::swap(obs[i], obs[size_t(splitmix64(seed) % (i + 1))]);
   }
 
   const int epochs = o.epochs;
