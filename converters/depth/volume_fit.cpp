@@ -148,6 +148,9 @@ void EmissionVolume::set_active_box() {
 
 bool EmissionVolume::chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const {
   if (!has_box_) return false;
+  // A non-finite origin would march NaN positions into the grid's indices.
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]) || !std::isfinite(direction[a])) return false;
   double inv[3];
   ray_inverse(direction, inv);
   *t0 = 0.0;

@@ -69,7 +69,8 @@ class EmissionVolume {
   const std::vector<uint8_t>& live() const { return live_; }
   // The box of the active voxels' reach (world), after set_active_box().
   void set_active_box();
-  // The chord of a ray through the active voxels' box: false if it misses.
+  // The chord of a ray through the active voxels' box: false if it misses, or if its origin or
+  // direction is not finite.
   bool chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const;
   // Composites front to back: premultiplied colour and opacity of the volume along the
   // chord (sampled every half voxel, at fixed positions along the ray).

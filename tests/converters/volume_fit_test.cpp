@@ -199,6 +199,8 @@ TEST(VolumeFit, HardRaysNeverGiveNaN) {
       {{0, 0, -3}, {nan, 0, 1}},           // not a number
       {{inf, 0, 0}, {-1, 0, 0}},           // from infinity
       {{-3, 3, 0}, {1, 0, 0}},             // parallel to the box, outside it
+      {{0.2, nan, 0.1}, {1, 0, 0}},        // an origin not a number
+      {{0.2, 0.1, -inf}, {0, 0, 1}},       // an origin at infinity, along the ray
   };
   std::vector<RaySample> out(rays.size());
   src.sample(rays, out);
@@ -214,6 +216,8 @@ TEST(VolumeFit, HardRaysNeverGiveNaN) {
   EXPECT_EQ(out[9].source, 0);
   EXPECT_EQ(out[6].source, 0);
   EXPECT_EQ(out[7].source, 0);
+  EXPECT_EQ(out[10].source, 0);
+  EXPECT_EQ(out[11].source, 0);
   // Length does not matter.
   const std::vector<Ray> unit = {{{-3, 0.2, 0.2}, {1, 0, 0}}};
   std::vector<RaySample> one(1);
