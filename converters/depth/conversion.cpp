@@ -170,10 +170,10 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
                     100 * miss);
       out.warnings.push_back(buf);
     }
-    const VoxelGrid volume_hull = proxy;  // DepthSource takes the proxy
     DepthResampleOptions depth_options = o.depth;
     depth_options.search_chord = !o.proxy_mesh;  // the carved hull
     SLF_ASSIGN_OR_RETURN(auto src, DepthSource::Create(slabs, std::move(proxy), depth_options));
+    const DepthSource& depth_source = *src;  // owns the proxy from here on
     out.source = std::shared_ptr<const RadianceSource>(std::move(src));
     const std::string depth_text = "depth (" + std::to_string(o.depth.cameras) + " cameras per ray" +
                                    (o.depth.occlusion ? ", occlusion" : "") + ")";
@@ -188,7 +188,7 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
       VolumeFitOptions vo = o.volume;
       vo.threads = o.depth.threads;
       vo.progress = o.depth.progress;
-      SLF_ASSIGN_OR_RETURN(EmissionVolume volume, fit_emission_volume(rig, volume_hull, bg, vo, &out.volume));
+      SLF_ASSIGN_OR_RETURN(EmissionVolume volume, fit_emission_volume(rig, depth_source.proxy(), bg, vo, &out.volume));
       out.source = std::make_shared<VolumeSource>(std::move(volume), bg, out.source);
       out.resample = "volume";
       char buf[240];

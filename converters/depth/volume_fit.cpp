@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include <glm/geometric.hpp>
@@ -23,16 +22,6 @@ constexpr float kOpaque = 1e-4f;
 constexpr int kLanes = 4;
 constexpr int kMaxResolution = 128;
 
-// One sample of the volume: where it is (the base voxel and the fractions) and what it holds.
-struct Tap {
-  size_t base;
-  float fx, fy, fz;
-  float c[3];
-  float tau;
-  float alpha;
-  float through;  // light that reaches this sample from the eye's side
-};
-
 struct Grid {
   const float* v;
   const uint8_t* live;  // per cell (its base voxel): some corner active
@@ -43,7 +32,7 @@ struct Grid {
 };
 
 // Trilinear taps along the chord [t0, t1] at t = (k + 0.5) * step, front to back, until
-// the volume is opaque; returns the count and the transmittance after the last.
+// the volume is opaque; returns the transmittance after the last.
 template <class F>
 float march(const Grid& g, const glm::dvec3& o, const glm::dvec3& d, double t0, double t1, double step, F&& visit) {
   const double k0 = std::ceil(t0 / step - 0.5), k1 = std::floor(t1 / step - 0.5);
@@ -54,7 +43,7 @@ float march(const Grid& g, const glm::dvec3& o, const glm::dvec3& d, double t0, 
     const double px = std::clamp(p.x, 0.0, double(g.nx - 1)), py = std::clamp(p.y, 0.0, double(g.ny - 1)),
                  pz = std::clamp(p.z, 0.0, double(g.nz - 1));
     const int i = std::min(int(px), g.nx - 2), j = std::min(int(py), g.ny - 2), l = std::min(int(pz), g.nz - 2);
-    Tap t;
+    VolumeTap t;
     t.base = size_t(l) * g.sz + size_t(j) * g.sy + size_t(i);
     if (!g.live[t.base]) continue;  // nothing there, and nothing to learn
     t.fx = float(px - i);
@@ -161,7 +150,7 @@ bool EmissionVolume::chord(const glm::dvec3& origin, const glm::dvec3& direction
 void EmissionVolume::composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
                                float rgba[4]) const {
   float c[3] = {0, 0, 0};
-  const float through = march(grid_of(*this), origin, direction, t0, t1, kStepVoxels * voxel_, [&](const Tap& t) {
+  const float through = march(grid_of(*this), origin, direction, t0, t1, kStepVoxels * voxel_, [&](const VolumeTap& t) {
     const float w = t.through * t.alpha;
     for (int k = 0; k < 3; ++k) c[k] += w * std::clamp(t.c[k], 0.0f, 1.0f);
   });
@@ -173,19 +162,14 @@ void EmissionVolume::composite(const glm::dvec3& origin, const glm::dvec3& direc
 
 double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
                                    const float target[4], const VolumeBackground& background, float* grad,
-                                   std::vector<float>* scratch) const {
-  static_assert(sizeof(Tap) % sizeof(float) == 0);
-  constexpr size_t kTapFloats = sizeof(Tap) / sizeof(float);
+                                   std::vector<VolumeTap>* scratch) const {
   const Grid g = grid_of(*this);
   const float bg[3] = {background.alpha ? 0.0f : background.colour[0], background.alpha ? 0.0f : background.colour[1],
                        background.alpha ? 0.0f : background.colour[2]};
   scratch->clear();
   float col[3] = {0, 0, 0};
-  size_t count = 0;
-  const float through = march(g, origin, direction, t0, t1, kStepVoxels * voxel_, [&](const Tap& t) {
-    scratch->resize((count + 1) * kTapFloats);
-    std::memcpy(scratch->data() + count * kTapFloats, &t, sizeof t);
-    ++count;
+  const float through = march(g, origin, direction, t0, t1, kStepVoxels * voxel_, [&](const VolumeTap& t) {
+    scratch->push_back(t);
     const float w = t.through * t.alpha;
     for (int k = 0; k < 3; ++k) col[k] += w * t.c[k];
   });
@@ -207,9 +191,8 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
   const float s = float(kStepVoxels);
   float rest[3] = {through * bg[0], through * bg[1], through * bg[2]};
   const size_t corner[8] = {0, 1, g.sy, g.sy + 1, g.sz, g.sz + 1, g.sz + g.sy, g.sz + g.sy + 1};
-  for (size_t ti = count; ti-- > 0;) {
-    Tap t;
-    std::memcpy(&t, scratch->data() + ti * kTapFloats, sizeof t);
+  for (size_t ti = scratch->size(); ti-- > 0;) {
+    const VolumeTap& t = (*scratch)[ti];
     const float w = t.through * t.alpha;
     const float next = t.through * (1.0f - t.alpha);
     float dc[3], dtau = 0;
@@ -326,7 +309,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
             float* gl = &grad[size_t(lane) * 4 * cells];
             const size_t n_rays = b1 - b0;
             const size_t r0 = b0 + n_rays * size_t(lane) / kLanes, r1 = b0 + n_rays * size_t(lane + 1) / kLanes;
-            std::vector<float> taps;
+            std::vector<VolumeTap> taps;
             double sq = 0;
             for (size_t ri = r0; ri < r1; ++ri) {
               const ObservedRay r = observe(rig, obs[(first + ri) % obs.size()]);

@@ -47,6 +47,16 @@ struct VolumeFitStats {
   double rms_first = 0, rms_last = 0;  // colour RMS error over the source rays, first and last epoch
 };
 
+// One sample along a ray: its cell (the base voxel and the fractions) and what it holds there.
+struct VolumeTap {
+  size_t base;
+  float fx, fy, fz;
+  float c[3];
+  float tau;
+  float alpha;
+  float through;  // light that reaches this sample from the eye's side
+};
+
 // A grid of voxels, each an emitted colour (premultiplied by nothing: the colour a sample
 // adds where it is opaque) and an optical depth per voxel length; trilinear between
 // voxel centres. Only voxels near the carved hull may be non-zero.
@@ -80,7 +90,7 @@ class EmissionVolume {
   // colour, optical depth; active voxels only). `scratch` is reused between calls.
   double add_gradient(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
                       const float target[4], const VolumeBackground& background, float* grad,
-                      std::vector<float>* scratch) const;
+                      std::vector<VolumeTap>* scratch) const;
 
   size_t offset(int x, int y, int z) const { return (size_t(z) * n_[1] + y) * n_[0] + x; }
 

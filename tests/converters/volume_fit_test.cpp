@@ -158,7 +158,8 @@ TEST(VolumeFit, GradientMatchesFiniteDifferences) {
     bg.alpha = alpha;
     bg.colour = {0.1f, 0.7f, 0.3f};
     const float target[4] = {0.35f, 0.5f, 0.2f, 0.6f};
-    std::vector<float> grad(v.values().size(), 0.0f), scratch, unused(v.values().size());
+    std::vector<float> grad(v.values().size(), 0.0f), unused(v.values().size());
+    std::vector<VolumeTap> scratch;
     v.add_gradient(o, d, t0, t1, target, bg, grad.data(), &scratch);
     int checked = 0;
     for (size_t p = 0; p < v.values().size(); ++p) {
