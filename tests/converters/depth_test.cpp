@@ -197,20 +197,9 @@ struct Ball {
 
 std::shared_ptr<const SlabSource> ball_cube(const Ball& ball, int cameras, int pixels, bool rgba,
                                             const std::function<void(LightSlab&, int)>& edit = nullptr) {
-  auto pack = std::make_shared<LightPack>();
-  int id = 0;
-  for (const char* face : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
-    SlabDescription d = cube_face_slab(face, id, glm::dvec3(0.0), 1.0, 3.0, 3.0);
-    d.basename = std::string("face") + std::to_string(id);
-    d.nu = d.nv = cameras;
-    d.ns = d.nt = pixels;
-    d.format = rgba ? SlabFormat::kRgba : SlabFormat::kRgb;
-    LightSlab slab = synthetic_slab(d, pack->conventions, SampleStorage::kF32,
-                                    [&](const glm::dvec3& o, const glm::dvec3& dir) { return ball.colour(o, dir); });
-    if (edit) edit(slab, id);
-    pack->slabs.push_back(std::move(slab));
-    ++id;
-  }
+  auto pack = testing::synthetic_cube(
+      cameras, pixels, rgba ? SlabFormat::kRgba : SlabFormat::kRgb,
+      [&](const glm::dvec3& o, const glm::dvec3& dir) { return ball.colour(o, dir); }, edit);
   auto src = SlabSource::Create(pack);
   EXPECT_TRUE(src.ok()) << src.status().message();
   return std::shared_ptr<const SlabSource>(std::move(*src));

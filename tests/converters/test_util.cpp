@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include "converters/inputs.h"
 #include "converters/slab_geometry.h"
 
 namespace slf::testing {
@@ -49,6 +50,26 @@ LightSlab synthetic_slab(const SlabDescription& d, const SlabConventions& conv, 
           slab->set_sample(u, v, s, t, px);
         }
   return std::move(*slab);
+}
+
+std::shared_ptr<LightPack> synthetic_cube(
+    int cameras, int pixels, SlabFormat format,
+    const std::function<glm::vec4(const glm::dvec3& origin, const glm::dvec3& dir)>& colour,
+    const std::function<void(LightSlab&, int)>& edit) {
+  auto pack = std::make_shared<LightPack>();
+  int id = 0;
+  for (const char* face : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
+    SlabDescription d = cube_face_slab(face, id, glm::dvec3(0.0), 1.0, 3.0, 3.0);
+    d.basename = std::string("face") + std::to_string(id);
+    d.nu = d.nv = cameras;
+    d.ns = d.nt = pixels;
+    d.format = format;
+    LightSlab slab = synthetic_slab(d, pack->conventions, SampleStorage::kF32, colour);
+    if (edit) edit(slab, id);
+    pack->slabs.push_back(std::move(slab));
+    ++id;
+  }
+  return pack;
 }
 
 }  // namespace slf::testing

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include <glm/vec3.hpp>
@@ -33,5 +34,13 @@ SlabQuad quad(const glm::dvec3& c0, const glm::dvec3& c1, const glm::dvec3& c2, 
 // A slab whose every sample is colour(ray) of its sample ray (conventions as given).
 LightSlab synthetic_slab(const SlabDescription& d, const SlabConventions& conv, SampleStorage storage,
                          const std::function<glm::vec4(const glm::dvec3& origin, const glm::dvec3& dir)>& colour);
+
+// A lumigraph cube around the origin (st quads of half size 1, cameras at distance 3 on uv
+// quads of half size 3), every sample colour(ray) as synthetic_slab makes it, float storage;
+// edit(slab, id) may change a slab before it is added.
+std::shared_ptr<LightPack> synthetic_cube(
+    int cameras, int pixels, SlabFormat format,
+    const std::function<glm::vec4(const glm::dvec3& origin, const glm::dvec3& dir)>& colour,
+    const std::function<void(LightSlab&, int)>& edit = nullptr);
 
 }  // namespace slf::testing

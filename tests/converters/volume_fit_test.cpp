@@ -12,7 +12,6 @@
 
 #include "converters/depth/conversion.h"
 #include "converters/depth/volume_fit.h"
-#include "converters/inputs.h"
 #include "tests/converters/test_util.h"
 
 namespace slf {
@@ -67,19 +66,8 @@ struct Fog {
 };
 
 std::shared_ptr<const SlabSource> fog_cube(const Fog& fog, int cameras, int pixels) {
-  auto pack = std::make_shared<LightPack>();
-  int id = 0;
-  for (const char* face : {"+x", "-x", "+y", "-y", "+z", "-z"}) {
-    SlabDescription d = cube_face_slab(face, id, glm::dvec3(0.0), 1.0, 3.0, 3.0);
-    d.basename = std::string("face") + std::to_string(id);
-    d.nu = d.nv = cameras;
-    d.ns = d.nt = pixels;
-    d.format = SlabFormat::kRgba;
-    pack->slabs.push_back(testing::synthetic_slab(
-        d, pack->conventions, SampleStorage::kF32,
-        [&](const glm::dvec3& o, const glm::dvec3& dir) { return fog.colour(o, dir); }));
-    ++id;
-  }
+  auto pack = testing::synthetic_cube(cameras, pixels, SlabFormat::kRgba,
+                                      [&](const glm::dvec3& o, const glm::dvec3& dir) { return fog.colour(o, dir); });
   auto src = SlabSource::Create(pack);
   EXPECT_TRUE(src.ok()) << src.status().message();
   return std::shared_ptr<const SlabSource>(std::move(*src));
