@@ -359,7 +359,7 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
           Rgba s{};
           std::optional<Rgba> through;
           if (hit && select) {
-            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, proxy->normal(hit->triangle),
+            SLF_ASSIGN_OR_RETURN(through, nearest_rays(field_, selection, dm, hit->point, hit->normal,
                                                        &cursor, options.occlusion ? proxy : nullptr, scratch,
                                                        n.occluded_vertices));
           } else if (select_misses) {

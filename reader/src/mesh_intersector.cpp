@@ -237,7 +237,7 @@ bool MeshIntersector::traverse(const glm::dvec3& o, const glm::dvec3& d, double 
   for (int k = 0; k < 3; ++k)
     inv[k] = d[k] != 0.0 ? 1.0 / d[k] : std::copysign(std::numeric_limits<double>::infinity(), d[k]);
   double best = t_max;
-  uint32_t best_tri = std::numeric_limits<uint32_t>::max();
+  uint32_t best_tri = std::numeric_limits<uint32_t>::max(), best_leaf = 0;
   uint32_t stack[2 * kMaxDepth];
   int top = 0;
   double entry = 0;
@@ -260,6 +260,7 @@ bool MeshIntersector::traverse(const glm::dvec3& o, const glm::dvec3& d, double 
         if (th == t_max) continue;
         best = th;
         best_tri = tri;
+        best_leaf = i;
       }
       continue;
     }
@@ -283,6 +284,13 @@ bool MeshIntersector::traverse(const glm::dvec3& o, const glm::dvec3& d, double 
     hit->t = best;
     hit->point = o + best * d;
     hit->triangle = best_tri;
+    // As normal(best_tri) computes it (the leaf's edges are the same differences), from the
+    // leaf just read rather than from three scattered vertices: the depth-corrected frame
+    // spent 8 % of its time on that cache miss, once per pixel.
+    const LeafTriangle& lt = leaf_triangles_[best_leaf];
+    const glm::dvec3 nv = glm::cross(lt.e1, lt.e2);
+    const double len = glm::length(nv);
+    hit->normal = len > 0 ? nv / len : glm::dvec3(0.0);
   }
   return true;
 }

@@ -1259,6 +1259,8 @@ TEST(MeshIntersector, AgreesWithBruteForceAndIsDeterministic) {
     ++hits;
     EXPECT_NEAR(got->t, *want, 1e-9 * (1 + *want));
     EXPECT_NEAR(glm::length(got->point - (o + got->t * d)), 0.0, 1e-9);
+    // The hit's normal is normal(triangle), bit for bit (the renderer takes either).
+    EXPECT_EQ(got->normal, bvh->normal(got->triangle));
     // The interval is open at both ends and bounds the search.
     EXPECT_FALSE(bvh->occluded(o, d, 0.0, got->t * (1 - 1e-9)));
     EXPECT_EQ(bvh->first_hit(o, d, 0.0, got->t * 1.000001)->triangle, got->triangle);

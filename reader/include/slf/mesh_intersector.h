@@ -20,6 +20,7 @@ struct SurfaceHit {
   double t = 0;           // origin + t * direction is the point (direction as given, not normalised)
   glm::dvec3 point{0.0};  // on the triangle
   uint32_t triangle = 0;  // index into the mesh's triangles
+  glm::dvec3 normal{0.0}; // the triangle's unit normal, bit for bit MeshIntersector::normal(triangle)
 };
 
 class SLF_API MeshIntersector {
