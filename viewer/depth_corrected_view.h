@@ -69,9 +69,10 @@ struct DepthCorrectOptions {
   // A file's own proxy that slf convert tested and found not photo-consistent (proxy_rejected
   // below) is not used: every pixel gets the plain lookup. true: correct through it anyway.
   bool use_rejected_proxy = false;
-  // kNearestRays' nearest-vertex walks each start where the previous candidate's ended, as
-  // before the per-cell warm starts (the same picture, slower): the reference the tests
-  // compare the fast path with.
+  // kNearestRays' nearest-vertex walks each start where the previous candidate's ended and
+  // end only after a pass over the last vertex's neighbours, as before the per-cell warm
+  // starts and the settled-vertex test (the same picture, slower): the reference the tests
+  // compare the fast paths with.
   bool reference = false;
 };
 
@@ -116,6 +117,10 @@ class DepthCorrectedRenderer {
   struct Ring {
     std::vector<uint32_t> first, vertex;
     std::vector<glm::dvec3> unit;
+    // Per vertex: a direction u with dot(u, vertex) above this lies nearer the vertex than
+    // any of its neighbours by a margin (within half the smallest angle to one, less 10^-6
+    // of it), so a walk that reaches the vertex ends there without looking at them.
+    std::vector<double> settled_cos;
   };
 
  private:

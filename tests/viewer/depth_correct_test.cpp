@@ -399,6 +399,69 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
   std::filesystem::remove_all(dir);
 }
 
+// The fast paths (per-cell warm starts, settled walks, the hit's normal from its leaf) give
+// the reference's pixels byte for byte on the hard cases: the proxy inside the sphere with
+// grazing rays at its outline (both projections), a proxy outside the sphere, and the plate
+// whose hole has every vertex occluded; exact proxy and angle penalty alike.
+TEST(DepthCorrect, FastPathsMatchTheReferenceOnHardCases) {
+  const Field& field = *inner().field;
+  const MeshIntersector* own = *field.proxy_intersector();
+  ASSERT_NE(own, nullptr);
+  const MeshIntersector outside = intersector(sphere_mesh(glm::dvec3(0.0), 1.3));
+  TriangleMesh holed = sphere_mesh(glm::dvec3(0.0), 0.6);
+  {
+    const double x = 0.85, h = 0.02, big = 0.5, hy = 0.06, hz = 0.045;
+    TriangleMesh plate;
+    const auto quad = [&](double y0, double y1, double z0, double z1) {
+      const uint32_t b = uint32_t(plate.vertices.size());
+      plate.vertices.insert(plate.vertices.end(), {{x, y0, z0}, {x, y1, z0}, {x, y1, z1}, {x, y0, z1}});
+      plate.triangles.push_back({b, b + 1, b + 2});
+      plate.triangles.push_back({b, b + 2, b + 3});
+    };
+    quad(-big, hy - h, -big, big);
+    quad(hy + h, big, -big, big);
+    quad(hy - h, hy + h, -big, hz - h);
+    quad(hy - h, hy + h, hz + h, big);
+    append(holed, plate);
+  }
+  const MeshIntersector plate = intersector(holed);
+  Camera zoom = small_camera(Projection::kParallel, 0, 0);
+  zoom.ortho_height = 0.3;
+  zoom.target = {0, 0.06, 0.045};
+  struct Case {
+    const char* name;
+    const MeshIntersector* proxy;
+    std::vector<Camera> cameras;
+  };
+  const std::vector<Case> cases = {
+      {"inner sphere", own,
+       {small_camera(Projection::kPerspective), small_camera(Projection::kParallel),
+        small_camera(Projection::kPerspective, 110, -35)}},
+      {"proxy outside", &outside, {small_camera(Projection::kPerspective)}},
+      {"plate with a hole", &plate, {zoom}},
+  };
+  for (const Case& c : cases)
+    for (const bool penalty : {false, true}) {
+      DepthCorrectedRenderer fast(field, c.proxy, 2), reference(field, c.proxy, 1);
+      DepthCorrectOptions fo, ro;
+      fo.filter = ro.filter = ColourFilter::kInterpolated;
+      fo.angle_penalty = ro.angle_penalty = penalty ? kAnglePenalty : 0.0;
+      ro.reference = true;
+      DepthCorrectStats fs, rs;
+      for (const Camera& cam : c.cameras) {
+        auto a = fast.render(cam, fo, &fs);
+        auto b = reference.render(cam, ro, &rs);
+        ASSERT_TRUE(a.ok() && b.ok());
+        EXPECT_EQ(a->rgba, b->rgba) << c.name << (penalty ? ", angle penalty" : "");
+        EXPECT_EQ(fs.occluded_pixels, rs.occluded_pixels) << c.name;
+        EXPECT_EQ(fs.occluded_vertices, rs.occluded_vertices) << c.name;
+        if (c.proxy == &plate) {
+          EXPECT_GT(fs.occluded_pixels, 0);
+        }
+      }
+    }
+}
+
 TEST(DepthCorrect, RefusesAnEyeInsideAndBadProxyFiles) {
   const Field& field = *inner().field;
   Camera cam = small_camera(Projection::kPerspective);
