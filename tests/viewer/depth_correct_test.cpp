@@ -298,12 +298,12 @@ TEST(DepthCorrect, ProxyOutsideOrBehindTheSphere) {
 // A plate with a small hole just inside the sphere, in front of the object: pixels that
 // look through the hole have every vertex's segment blocked by the plate and fall back to
 // the plain lookup; nothing else breaks.
-TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
-  const Field& field = *inner().field;
-  const Camera cam = small_camera(Projection::kParallel, 0, 0);  // looks along -x
+// The hole is 0.04 wide, the vertices about 0.1 apart; off the axis, where a vertex sits.
+constexpr double kHoleY = 0.06, kHoleZ = 0.045;
+
+TriangleMesh sphere_behind_holed_plate() {
   TriangleMesh proxy = sphere_mesh(glm::dvec3(0.0), 0.6);
-  // The hole is 0.04 wide, the vertices about 0.1 apart; off the axis, where a vertex sits.
-  const double x = 0.85, h = 0.02, big = 0.5, hy = 0.06, hz = 0.045;
+  const double x = 0.85, h = 0.02, big = 0.5, hy = kHoleY, hz = kHoleZ;
   TriangleMesh plate;
   const auto quad = [&](double y0, double y1, double z0, double z1) {
     const uint32_t b = uint32_t(plate.vertices.size());
@@ -316,11 +316,22 @@ TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
   quad(hy - h, hy + h, -big, hz - h);
   quad(hy - h, hy + h, hz + h, big);
   append(proxy, plate);
-  const MeshIntersector mesh = intersector(proxy);
+  return proxy;
+}
+
+// Looks along -x through the hole, zoomed so that a few pixels see through it.
+Camera through_the_hole() {
+  Camera zoom = small_camera(Projection::kParallel, 0, 0);
+  zoom.ortho_height = 0.3;
+  zoom.target = {0, kHoleY, kHoleZ};
+  return zoom;
+}
+
+TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
+  const Field& field = *inner().field;
+  const MeshIntersector mesh = intersector(sphere_behind_holed_plate());
   DepthCorrectStats stats;
-  Camera zoom = cam;
-  zoom.ortho_height = 0.3;  // so that a few pixels see through the hole
-  zoom.target = {0, hy, hz};
+  const Camera zoom = through_the_hole();
   const RgbaImage image = render_dc(field, &mesh, zoom, ColourFilter::kInterpolated, &stats);
   EXPECT_GT(stats.occluded_pixels, 0);
   std::printf("plate with a hole: %lld pixels fell back (all vertices occluded), %lld corrected\n",
@@ -408,26 +419,8 @@ TEST(DepthCorrect, FastPathsMatchTheReferenceOnHardCases) {
   const MeshIntersector* own = *field.proxy_intersector();
   ASSERT_NE(own, nullptr);
   const MeshIntersector outside = intersector(sphere_mesh(glm::dvec3(0.0), 1.3));
-  TriangleMesh holed = sphere_mesh(glm::dvec3(0.0), 0.6);
-  {
-    const double x = 0.85, h = 0.02, big = 0.5, hy = 0.06, hz = 0.045;
-    TriangleMesh plate;
-    const auto quad = [&](double y0, double y1, double z0, double z1) {
-      const uint32_t b = uint32_t(plate.vertices.size());
-      plate.vertices.insert(plate.vertices.end(), {{x, y0, z0}, {x, y1, z0}, {x, y1, z1}, {x, y0, z1}});
-      plate.triangles.push_back({b, b + 1, b + 2});
-      plate.triangles.push_back({b, b + 2, b + 3});
-    };
-    quad(-big, hy - h, -big, big);
-    quad(hy + h, big, -big, big);
-    quad(hy - h, hy + h, -big, hz - h);
-    quad(hy - h, hy + h, hz + h, big);
-    append(holed, plate);
-  }
-  const MeshIntersector plate = intersector(holed);
-  Camera zoom = small_camera(Projection::kParallel, 0, 0);
-  zoom.ortho_height = 0.3;
-  zoom.target = {0, 0.06, 0.045};
+  const MeshIntersector plate = intersector(sphere_behind_holed_plate());
+  const Camera zoom = through_the_hole();
   struct Case {
     const char* name;
     const MeshIntersector* proxy;
