@@ -6,6 +6,10 @@
 #include <limits>
 #include <type_traits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace slf {
 
 StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const LightPack> pack,
@@ -35,6 +39,23 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     l.uv_edges = pack->conventions.uv == UvSampling::kEdges;
     l.st_edges = pack->conventions.st == StSampling::kEdges;
     src->layout_.push_back(l);
+  }
+  src->padded_.resize(pack->slabs.size());
+  for (size_t i = 0; i < pack->slabs.size(); ++i) {
+    const LightSlab& slab = pack->slabs[i];
+    Layout& l = src->layout_[i];
+    const size_t texels = l.stride[0] / size_t(l.channels) * size_t(l.n[0]);
+    if (slab.storage() != SampleStorage::kU8 || texels >= (size_t(1) << 29)) continue;
+    for (int k = 0; k < 4; ++k) l.stride4[k] = uint32_t(l.stride[k] / size_t(l.channels) * 4);
+    if (l.channels == 4) {
+      l.texels4 = slab.u8_data();
+      continue;
+    }
+    std::vector<uint8_t>& padded = src->padded_[i];
+    padded.assign(texels * 4, 0);
+    const uint8_t* from = slab.u8_data();
+    for (size_t t = 0; t < texels; ++t) std::memcpy(&padded[t * 4], from + t * 3, 3);
+    l.texels4 = padded.data();
   }
   src->pack_ = std::move(pack);
   src->options_ = options;
@@ -146,6 +167,52 @@ void linear_sum(const T* data, const size_t stride[4], const int i0[4], const in
   acc[3] = a3;
 }
 
+// linear_sum<uint8_t, 3 or 4> on 4-byte texels, the channels in the lanes of SSE2 registers:
+// each lane does that lane's scalar operations in the same order (the weights' products in
+// double, rounded to float, times the texel scaled by 1/255, summed corner by corner in
+// linear_sum's order), so the sums are its bits. The zero weights linear_sum skips are
+// added here: every term is >= +0 (weights in [0, 1], texels in [0, 1]) and the sums start
+// at +0, so adding +0 changes nothing.
+void linear_sum_texels4(const uint8_t* data, const uint32_t stride[4], const int i0[4], const int n[4],
+                        const double f[4], float acc[4]) {
+  uint32_t off[4][2];  // Create keeps these slabs below 2^31 bytes
+  for (int k = 0; k < 4; ++k) {
+    off[k][0] = uint32_t(i0[k]) * stride[k];
+    off[k][1] = uint32_t(std::min(i0[k] + 1, n[k] - 1)) * stride[k];
+  }
+#if defined(__SSE2__)
+  const __m128d w_u = _mm_set_pd(f[0], 1.0 - f[0]);  // lanes: b0 = 0, 1
+  const double w_v[2] = {1.0 - f[1], f[1]}, w_s[2] = {1.0 - f[2], f[2]}, w_t[2] = {1.0 - f[3], f[3]};
+  __m128d w01[2], w012[2][2];
+  for (int b1 = 0; b1 < 2; ++b1) w01[b1] = _mm_mul_pd(w_u, _mm_set1_pd(w_v[b1]));
+  for (int b2 = 0; b2 < 2; ++b2)
+    for (int b1 = 0; b1 < 2; ++b1) w012[b2][b1] = _mm_mul_pd(w01[b1], _mm_set1_pd(w_s[b2]));
+  const __m128i zero = _mm_setzero_si128();
+  const __m128 scale = _mm_set1_ps(1.0f / 255.0f);
+  auto texel = [&](uint32_t at) {
+    int32_t bytes;
+    std::memcpy(&bytes, data + at, 4);
+    const __m128i w16 = _mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero);
+    return _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(w16, zero)), scale);
+  };
+  __m128 sum = _mm_setzero_ps();
+  for (int b3 = 0; b3 < 2; ++b3) {
+    for (int b2 = 0; b2 < 2; ++b2) {
+      for (int b1 = 0; b1 < 2; ++b1) {
+        const __m128 fw = _mm_cvtpd_ps(_mm_mul_pd(w012[b2][b1], _mm_set1_pd(w_t[b3])));
+        const uint32_t at = off[1][b1] + off[2][b2] + off[3][b3];
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x00), texel(at + off[0][0])));
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x55), texel(at + off[0][1])));
+      }
+    }
+  }
+  _mm_storeu_ps(acc, sum);
+#else
+  const size_t wide[4] = {stride[0], stride[1], stride[2], stride[3]};
+  linear_sum<uint8_t, 4>(data, wide, i0, n, f, acc);
+#endif
+}
+
 template <typename T>
 void nearest_sample(const T* data, const size_t stride[4], const double x[4], const int n[4], int channels,
                     float acc[4]) {
@@ -232,6 +299,13 @@ RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
   const double x[4] = {sample_index(l.uv_edges, hit.u, l.n[0]), sample_index(l.uv_edges, hit.v, l.n[1]),
                        sample_index(l.st_edges, hit.s, l.n[2]), sample_index(l.st_edges, hit.t, l.n[3])};
   float acc[4] = {0, 0, 0, 0};
+  if (l.texels4 && options_.filter == SlabFilter::kLinear) {
+    int i0[4];
+    double f[4];
+    for (int k = 0; k < 4; ++k) split(x[k], l.n[k], &i0[k], &f[k]);
+    linear_sum_texels4(l.texels4, l.stride4, i0, l.n, f, acc);
+    return covered_sample(acc, l.channels, index);
+  }
   const LightSlab& slab = pack_->slabs[index];
   switch (slab.storage()) {
     case SampleStorage::kU8: fetch_texels(slab.u8_data(), options_.filter, x, l.n, l.stride, l.channels, acc); break;

@@ -70,11 +70,18 @@ class SlabSource final : public RadianceSource {
     size_t stride[4] = {0, 0, 0, 0};
     int channels = 3;
     bool uv_edges = false, st_edges = false;
+    // 8-bit slabs: the samples with 4 bytes per texel (the slab's own RGBA, or its RGB with
+    // a zero byte after each texel, copied once into padded_), so that the quadrilinear sum
+    // reads a corner's channels in one load; stride4 its strides. Null for other storage.
+    // Below 2^29 texels (2 GiB), so that offsets fit 32 bits.
+    const uint8_t* texels4 = nullptr;
+    uint32_t stride4[4] = {0, 0, 0, 0};
   };
 
   std::shared_ptr<const LightPack> pack_;
   std::vector<SlabGeometry> geometry_;
   std::vector<Layout> layout_;
+  std::vector<std::vector<uint8_t>> padded_;  // the RGB slabs' copies behind Layout::texels4
   SlabSourceOptions options_;
 };
 

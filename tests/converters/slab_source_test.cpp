@@ -190,13 +190,17 @@ TEST(SlabSource, OrthographicSlabSeesThePlane) {
   }
 }
 
-// The same pack stored in each sample type (the fast fetch has one loop per type).
-LightPack restored(const LightPack& pack, SampleStorage storage) {
+// The same pack stored in each sample type (the fast fetch has one loop per type), RGB or
+// RGBA (8-bit slabs are read 4 bytes a texel: RGBA as stored, RGB from a padded copy).
+LightPack restored(const LightPack& pack, SampleStorage storage, SlabFormat format = SlabFormat::kRgb) {
   LightPack out;
-  for (const LightSlab& slab : pack.slabs)
-    out.slabs.push_back(testing::synthetic_slab(slab.description(), {}, storage, [](auto o, auto dir) {
+  for (const LightSlab& slab : pack.slabs) {
+    SlabDescription d = slab.description();
+    d.format = format;
+    out.slabs.push_back(testing::synthetic_slab(d, {}, storage, [](auto o, auto dir) {
       return glm::vec4(sky(dir).r, texture(on_plane(o, dir)).g, sky(dir).b, 0.5f + 0.25f * float(dir.z));
     }));
+  }
   return out;
 }
 
@@ -222,6 +226,8 @@ TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
     packs.push_back(restored(cube(6, 4, 5, 12), storage));
     packs.push_back(restored(infinite, storage));
   }
+  packs.push_back(restored(cube(6, 4, 5, 12), SampleStorage::kU8, SlabFormat::kRgba));
+  packs.push_back(restored(infinite, SampleStorage::kU8, SlabFormat::kRgba));
   for (LightPack pack : {restored(cube(6, 4, 5, 12), SampleStorage::kU8), restored(infinite, SampleStorage::kU8)}) {
     // The other sampling conventions (fetch's index arithmetic has both).
     pack.conventions.uv = UvSampling::kEdges;
