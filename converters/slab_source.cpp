@@ -370,6 +370,11 @@ class SlabDirections final : public DirectionSet {
   std::vector<glm::dvec3> unit;                      // per direction
   std::vector<SlabGeometry::DirectionTerms> terms;   // per direction x slab
   std::vector<uint32_t> order;                       // per direction: slabs, most aligned first
+  // Per direction, for intersect_from's first test (a finite st plane behind the origin,
+  // told by the signs of numerator and denominator): bit s set where slab s has a finite st
+  // quad and |denominator| > 1e-12, in den_negative where the denominator is < 0, else in
+  // den_positive. Empty beyond 64 slabs.
+  std::vector<uint64_t> den_negative, den_positive;
 };
 
 // Beyond this many (direction, slab) pairs the set keeps only the directions (memory).
@@ -399,6 +404,18 @@ std::unique_ptr<const DirectionSet> SlabSource::prepare_directions(std::span<con
     // blend_slabs keeps the first slab of the largest alignment: stable, descending.
     std::stable_sort(order, order + slabs, [t](uint32_t a, uint32_t b) { return t[a].alignment > t[b].alignment; });
   }
+  if (slabs <= 64) {
+    set->den_negative.assign(n, 0);
+    set->den_positive.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!set->ok[i]) continue;
+      for (size_t s = 0; s < slabs; ++s) {
+        const double denom = set->terms[i * slabs + s].st;
+        if (geometry_[s].st().at_infinity() || !(std::fabs(denom) > 1e-12)) continue;
+        (denom < 0 ? set->den_negative[i] : set->den_positive[i]) |= uint64_t(1) << s;
+      }
+    }
+  }
   return set;
 }
 
@@ -412,6 +429,16 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
   }
   std::vector<SlabGeometry::OriginTerms> terms(slabs);
   for (size_t s = 0; s < slabs; ++s) terms[s] = geometry_[s].origin_terms(origin);
+  // The slabs whose finite st plane lies behind the origin for a direction, as intersect_from
+  // rejects them first: numerator and denominator of opposite signs, |numerator| > 1e-290,
+  // |denominator| > 1e-12. Those slabs go untested (a test that only rejects).
+  uint64_t num_negative = 0, num_positive = 0;
+  const bool masks = !set->den_negative.empty();
+  for (size_t s = 0; masks && s < slabs; ++s) {
+    const double num = terms[s].st;
+    if (geometry_[s].st().at_infinity() || num == 0 || !(std::fabs(num) > 1e-290)) continue;
+    (num < 0 ? num_negative : num_positive) |= uint64_t(1) << s;
+  }
   for (size_t i = 0; i < n; ++i) {
     if (!set->ok[i]) {
       out[i] = RaySample{};
@@ -419,11 +446,14 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
     }
     const glm::dvec3& d = set->unit[i];
     const SlabGeometry::DirectionTerms* t = &set->terms[i * slabs];
+    const uint64_t behind =
+        masks ? (num_negative & set->den_positive[i]) | (num_positive & set->den_negative[i]) : 0;
     if (options_.blend == SlabBlend::kMostAligned) {
       out[i] = RaySample{};
       const uint32_t* order = &set->order[i * slabs];
       for (size_t k = 0; k < slabs; ++k) {
         const size_t s = order[k];
+        if (behind >> s & 1) continue;
         SlabHit hit;
         if (geometry_[s].intersect_from(origin, terms[s], d, t[s], &hit, options_.tolerance)) {
           out[i] = fetch(s, hit);
@@ -435,7 +465,7 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
     out[i] = blend_slabs(
         slabs, options_.blend,
         [&](size_t s, SlabHit* hit) {
-          return geometry_[s].intersect_from(origin, terms[s], d, t[s], hit, options_.tolerance);
+          return !(behind >> s & 1) && geometry_[s].intersect_from(origin, terms[s], d, t[s], hit, options_.tolerance);
         },
         [&](size_t s, const SlabHit& hit) { return fetch(s, hit); });
   }
