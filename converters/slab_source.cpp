@@ -12,6 +12,15 @@
 
 namespace slf {
 
+namespace {
+template <typename T>
+inline float texel(T v) {
+  if constexpr (std::is_same_v<T, uint8_t>) return v * (1.0f / 255.0f);
+  else if constexpr (std::is_same_v<T, uint16_t>) return v * (1.0f / 65535.0f);
+  else return v;
+}
+}  // namespace
+
 StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const LightPack> pack,
                                                          const SlabSourceOptions& options) {
   if (!pack || pack->slabs.empty()) return InvalidArgument("slab source: no slabs");
@@ -40,22 +49,19 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     l.st_edges = pack->conventions.st == StSampling::kEdges;
     src->layout_.push_back(l);
   }
-  src->padded_.resize(pack->slabs.size());
+  src->texels4_.resize(pack->slabs.size());
   for (size_t i = 0; i < pack->slabs.size(); ++i) {
     const LightSlab& slab = pack->slabs[i];
     Layout& l = src->layout_[i];
     const size_t texels = l.stride[0] / size_t(l.channels) * size_t(l.n[0]);
     if (slab.storage() != SampleStorage::kU8 || texels >= (size_t(1) << 29)) continue;
-    for (int k = 0; k < 4; ++k) l.stride4[k] = uint32_t(l.stride[k] / size_t(l.channels) * 4);
-    if (l.channels == 4) {
-      l.texels4 = slab.u8_data();
-      continue;
-    }
-    std::vector<uint8_t>& padded = src->padded_[i];
-    padded.assign(texels * 4, 0);
+    for (int k = 0; k < 4; ++k) l.stride4[k] = uint32_t(l.stride[k] / size_t(l.channels));
+    std::vector<Texel4>& copy = src->texels4_[i];
+    copy.resize(texels);
     const uint8_t* from = slab.u8_data();
-    for (size_t t = 0; t < texels; ++t) std::memcpy(&padded[t * 4], from + t * 3, 3);
-    l.texels4 = padded.data();
+    for (size_t t = 0; t < texels; ++t)
+      for (int c = 0; c < l.channels; ++c) copy[t].v[c] = texel(from[t * size_t(l.channels) + size_t(c)]);
+    l.texels4 = copy.data();
   }
   src->pack_ = std::move(pack);
   src->options_ = options;
@@ -116,13 +122,6 @@ RaySample SlabSource::fetch_reference(size_t index, const SlabHit& hit) const {
 
 namespace {
 
-template <typename T>
-inline float texel(T v) {
-  if constexpr (std::is_same_v<T, uint8_t>) return v * (1.0f / 255.0f);
-  else if constexpr (std::is_same_v<T, uint16_t>) return v * (1.0f / 65535.0f);
-  else return v;
-}
-
 // fetch_reference's quadrilinear sum with its index arithmetic hoisted: the same weights
 // (the product in the same order, u first), corners in the same order, zero weights skipped;
 // the channel count fixed so the sums stay in registers.
@@ -167,15 +166,16 @@ void linear_sum(const T* data, const size_t stride[4], const int i0[4], const in
   acc[3] = a3;
 }
 
-// linear_sum<uint8_t, 3 or 4> on 4-byte texels, the channels in the lanes of SSE2 registers:
-// each lane does that lane's scalar operations in the same order (the weights' products in
-// double, rounded to float, times the texel scaled by 1/255, summed corner by corner in
-// linear_sum's order), so the sums are its bits. The zero weights linear_sum skips are
-// added here: every term is >= +0 (weights in [0, 1], texels in [0, 1]) and the sums start
-// at +0, so adding +0 changes nothing.
-void linear_sum_texels4(const uint8_t* data, const uint32_t stride[4], const int i0[4], const int n[4],
+// linear_sum<uint8_t, 3 or 4> on texels converted once to 4 floats (SlabSource::Texel4), the
+// channels in the lanes of SSE2 registers: each lane does that lane's scalar operations in the
+// same order (the weights' products in double, rounded to float, times the texel, summed
+// corner by corner in linear_sum's order), so the sums are its bits. The zero weights
+// linear_sum skips are added here: every term is >= +0 (weights and texels in [0, 1]) and the
+// sums start at +0, so adding +0 changes nothing.
+template <typename Texel>
+void linear_sum_texels4(const Texel* data, const uint32_t stride[4], const int i0[4], const int n[4],
                         const double f[4], float acc[4]) {
-  uint32_t off[4][2];  // Create keeps these slabs below 2^31 bytes
+  uint32_t off[4][2];  // in texels; Create keeps these slabs below 2^29 texels
   for (int k = 0; k < 4; ++k) {
     off[k][0] = uint32_t(i0[k]) * stride[k];
     off[k][1] = uint32_t(std::min(i0[k] + 1, n[k] - 1)) * stride[k];
@@ -187,29 +187,21 @@ void linear_sum_texels4(const uint8_t* data, const uint32_t stride[4], const int
   for (int b1 = 0; b1 < 2; ++b1) w01[b1] = _mm_mul_pd(w_u, _mm_set1_pd(w_v[b1]));
   for (int b2 = 0; b2 < 2; ++b2)
     for (int b1 = 0; b1 < 2; ++b1) w012[b2][b1] = _mm_mul_pd(w01[b1], _mm_set1_pd(w_s[b2]));
-  const __m128i zero = _mm_setzero_si128();
-  const __m128 scale = _mm_set1_ps(1.0f / 255.0f);
-  auto texel = [&](uint32_t at) {
-    int32_t bytes;
-    std::memcpy(&bytes, data + at, 4);
-    const __m128i w16 = _mm_unpacklo_epi8(_mm_cvtsi32_si128(bytes), zero);
-    return _mm_mul_ps(_mm_cvtepi32_ps(_mm_unpacklo_epi16(w16, zero)), scale);
-  };
   __m128 sum = _mm_setzero_ps();
   for (int b3 = 0; b3 < 2; ++b3) {
     for (int b2 = 0; b2 < 2; ++b2) {
       for (int b1 = 0; b1 < 2; ++b1) {
         const __m128 fw = _mm_cvtpd_ps(_mm_mul_pd(w012[b2][b1], _mm_set1_pd(w_t[b3])));
-        const uint32_t at = off[1][b1] + off[2][b2] + off[3][b3];
-        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x00), texel(at + off[0][0])));
-        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x55), texel(at + off[0][1])));
+        const Texel* p = data + (off[1][b1] + off[2][b2] + off[3][b3]);
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x00), _mm_load_ps(p[off[0][0]].v)));
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x55), _mm_load_ps(p[off[0][1]].v)));
       }
     }
   }
   _mm_storeu_ps(acc, sum);
 #else
-  const size_t wide[4] = {stride[0], stride[1], stride[2], stride[3]};
-  linear_sum<uint8_t, 4>(data, wide, i0, n, f, acc);
+  const size_t wide[4] = {stride[0] * 4, stride[1] * 4, stride[2] * 4, stride[3] * 4};
+  linear_sum<float, 4>(data->v, wide, i0, n, f, acc);
 #endif
 }
 

@@ -64,24 +64,26 @@ class SlabSource final : public RadianceSource {
   RaySample fetch(size_t slab, const SlabHit& hit) const;
   RaySample fetch_reference(size_t slab, const SlabHit& hit) const;
 
+  // One 8-bit sample as fetch() reads it: channel / 255 (alpha 0 for RGB), 16-byte aligned.
+  struct alignas(16) Texel4 {
+    float v[4] = {0, 0, 0, 0};
+  };
   // Per slab, for fetch(): sample counts (u, v, s, t), strides, channels, conventions.
   struct Layout {
     int n[4] = {1, 1, 1, 1};
     size_t stride[4] = {0, 0, 0, 0};
     int channels = 3;
     bool uv_edges = false, st_edges = false;
-    // 8-bit slabs: the samples with 4 bytes per texel (the slab's own RGBA, or its RGB with
-    // a zero byte after each texel, copied once into padded_), so that the quadrilinear sum
-    // reads a corner's channels in one load; stride4 its strides. Null for other storage.
-    // Below 2^29 texels (2 GiB), so that offsets fit 32 bits.
-    const uint8_t* texels4 = nullptr;
+    // 8-bit slabs below 2^29 texels: the samples converted once to 4 floats a texel
+    // (texels4_), so that the quadrilinear sum reads a corner's channels in one load;
+    // stride4 its strides in texels. Null for other storage.
+    const Texel4* texels4 = nullptr;
     uint32_t stride4[4] = {0, 0, 0, 0};
   };
-
   std::shared_ptr<const LightPack> pack_;
   std::vector<SlabGeometry> geometry_;
   std::vector<Layout> layout_;
-  std::vector<std::vector<uint8_t>> padded_;  // the RGB slabs' copies behind Layout::texels4
+  std::vector<std::vector<Texel4>> texels4_;
   SlabSourceOptions options_;
 };
 
