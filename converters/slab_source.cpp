@@ -172,14 +172,30 @@ void linear_sum(const T* data, const size_t stride[4], const int i0[4], const in
 // corner by corner in linear_sum's order), so the sums are its bits. The zero weights
 // linear_sum skips are added here: every term is >= +0 (weights and texels in [0, 1]) and the
 // sums start at +0, so adding +0 changes nothing.
+// One axis of the quadrilinear sum: split() of x, the two samples' offsets (the upper one
+// clamped as linear_sum clamps it) and the upper one's weight.
+struct AxisTaps {
+  uint32_t off0, off1;
+  double f;
+};
+inline AxisTaps axis_taps(double x, int n, uint32_t stride) {
+  int i;
+  AxisTaps a;
+  split(x, n, &i, &a.f);
+  a.off0 = uint32_t(i) * stride;
+  a.off1 = uint32_t(std::min(i + 1, n - 1)) * stride;
+  return a;
+}
+
 template <typename Texel>
-void linear_sum_texels4(const Texel* data, const uint32_t stride[4], const int i0[4], const int n[4],
-                        const double f[4], float acc[4]) {
-  uint32_t off[4][2];  // in texels; Create keeps these slabs below 2^29 texels
-  for (int k = 0; k < 4; ++k) {
-    off[k][0] = uint32_t(i0[k]) * stride[k];
-    off[k][1] = uint32_t(std::min(i0[k] + 1, n[k] - 1)) * stride[k];
-  }
+void linear_sum_texels4(const Texel* data, const uint32_t stride[4], const double x[4], const int n[4],
+                        float acc[4]) {
+  // Scalars, not arrays: the four axes packed into vector registers through the stack cost a
+  // store-forwarding stall per fetch. Offsets in texels; Create keeps these slabs below 2^29.
+  const AxisTaps a_u = axis_taps(x[0], n[0], stride[0]), a_v = axis_taps(x[1], n[1], stride[1]),
+                 a_s = axis_taps(x[2], n[2], stride[2]), a_t = axis_taps(x[3], n[3], stride[3]);
+  const double f[4] = {a_u.f, a_v.f, a_s.f, a_t.f};
+  const uint32_t off[4][2] = {{a_u.off0, a_u.off1}, {a_v.off0, a_v.off1}, {a_s.off0, a_s.off1}, {a_t.off0, a_t.off1}};
 #if defined(__SSE2__)
   const __m128d w_u = _mm_set_pd(f[0], 1.0 - f[0]);  // lanes: b0 = 0, 1
   const double w_v[2] = {1.0 - f[1], f[1]}, w_s[2] = {1.0 - f[2], f[2]}, w_t[2] = {1.0 - f[3], f[3]};
@@ -200,8 +216,11 @@ void linear_sum_texels4(const Texel* data, const uint32_t stride[4], const int i
   }
   _mm_storeu_ps(acc, sum);
 #else
-  const size_t wide[4] = {stride[0] * 4, stride[1] * 4, stride[2] * 4, stride[3] * 4};
-  linear_sum<float, 4>(data->v, wide, i0, n, f, acc);
+  const size_t wide[4] = {size_t(stride[0]) * 4, size_t(stride[1]) * 4, size_t(stride[2]) * 4, size_t(stride[3]) * 4};
+  int i0[4];
+  double fs[4];
+  for (int k = 0; k < 4; ++k) split(x[k], n[k], &i0[k], &fs[k]);
+  linear_sum<float, 4>(data->v, wide, i0, n, fs, acc);
 #endif
 }
 
@@ -292,10 +311,7 @@ RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
                        sample_index(l.st_edges, hit.s, l.n[2]), sample_index(l.st_edges, hit.t, l.n[3])};
   float acc[4] = {0, 0, 0, 0};
   if (l.texels4 && options_.filter == SlabFilter::kLinear) {
-    int i0[4];
-    double f[4];
-    for (int k = 0; k < 4; ++k) split(x[k], l.n[k], &i0[k], &f[k]);
-    linear_sum_texels4(l.texels4, l.stride4, i0, l.n, f, acc);
+    linear_sum_texels4(l.texels4, l.stride4, x, l.n, acc);
     return covered_sample(acc, l.channels, index);
   }
   const LightSlab& slab = pack_->slabs[index];
