@@ -10,7 +10,7 @@
 namespace slf {
 namespace {
 
-bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+using slab_detail::finite3;
 
 // Unit vector along v, also for denormal or huge components; false for zero or non-finite.
 bool unit_direction(const glm::dvec3& v, glm::dvec3* out) {
@@ -148,45 +148,11 @@ glm::dvec3 SlabPlaneMap::point(double a, double b) const {
   return anchor_ + (glm::normalize(axis_a_) * qa + glm::normalize(axis_b_) * qb) * extent_;
 }
 
-glm::dvec3 SlabPlaneMap::texture_h(const glm::dvec3& p) const {
-  if (at_infinity_) return plane_to_tex_ * p;
-  glm::dvec3 d = p - anchor_;
-  return plane_to_tex_ * glm::dvec3(glm::dot(d, axis_a_), glm::dot(d, axis_b_), 1.0);
-}
-
 bool SlabPlaneMap::coordinates(const glm::dvec3& p, double* a, double* b) const {
   glm::dvec3 t = texture_h(p);
   if (!(t.z > 0) || !finite3(t)) return false;
   double ra = t.x / t.z, rb = t.y / t.z;
   if (!std::isfinite(ra) || !std::isfinite(rb)) return false;
-  *a = ra;
-  *b = rb;
-  return true;
-}
-
-namespace {
-// True where a / b (b > 0, both finite) surely lies outside [-tol, 1 + tol], tested without
-// dividing. The margin, 1e-6 of b, exceeds the rounding of the quotient and of the bounds
-// (a few units of 2^-53 of numbers below 2), so whatever this rejects, the quotient would
-// have put outside too; points within the margin go on to the division.
-inline bool surely_outside(double a, double b, double tol) {
-  return a < -(tol + 1e-6) * b || a > (1.0 + tol + 1e-6) * b;
-}
-
-bool within(double* x, double tol) {
-  if (!(*x >= -tol && *x <= 1.0 + tol)) return false;
-  *x = std::clamp(*x, 0.0, 1.0);
-  return true;
-}
-}  // namespace
-
-bool SlabPlaneMap::coordinates_within(const glm::dvec3& p, double tol, double* a, double* b) const {
-  glm::dvec3 t = texture_h(p);
-  if (!(t.z > 0) || !finite3(t)) return false;
-  // The margin's bound holds for the tolerances SlabSourceOptions allows.
-  if (tol >= 0 && tol < 0.5 && (surely_outside(t.x, t.z, tol) || surely_outside(t.y, t.z, tol))) return false;
-  double ra = t.x / t.z, rb = t.y / t.z;
-  if (!std::isfinite(ra) || !std::isfinite(rb) || !within(&ra, tol) || !within(&rb, tol)) return false;
   *a = ra;
   *b = rb;
   return true;
@@ -261,18 +227,6 @@ Ray SlabGeometry::sample_ray(int iu, int iv, int is, int it, int nu, int nv, int
   return ray(uv_position(iu, nu), uv_position(iv, nv), st_position(is, ns), st_position(it, nt));
 }
 
-namespace {
-// The ray parameter where it meets a finite plane, from its numerator
-// dot(normal, anchor - origin) and denominator dot(normal, d); false if (nearly) parallel.
-bool plane_parameter(double numerator, double denom, double* lambda) {
-  if (!(std::fabs(denom) > 1e-12)) return false;
-  double l = numerator / denom;
-  if (!std::isfinite(l)) return false;
-  *lambda = l;
-  return true;
-}
-}  // namespace
-
 SlabGeometry::OriginTerms SlabGeometry::origin_terms(const glm::dvec3& o) const {
   OriginTerms t;
   if (!uv_.at_infinity()) t.uv = glm::dot(uv_.normal(), uv_.anchor() - o);
@@ -303,37 +257,5 @@ bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms,
   return intersect_from(o, terms, d, direction_terms(d), hit, tolerance);
 }
 
-bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms, const glm::dvec3& d,
-                                  const DirectionTerms& dterms, SlabHit* hit, double tolerance) const {
-  // Every test below only rejects, so their order does not change a hit: the st side goes
-  // first, as most rays of a sphere miss most slabs there.
-  double lu = 0, ls = 0;
-  glm::dvec3 pu, ps;
-  if (st_.at_infinity()) {
-    ps = d;
-  } else {
-    // The st quad must lie ahead of the origin: a viewer past the st plane (the object's
-    // plane) no longer sees what the slab's cameras saw.
-    // Opposite signs give ls < 0 without the division (or -0.0 where the quotient
-    // underflows: the bound on the numerator leaves it none, as |denominator| <= ~1).
-    const double num = terms.st, denom = dterms.st;
-    if (num != 0 && (num < 0) != (denom < 0) && std::fabs(num) > 1e-290 && std::fabs(denom) > 1e-12) return false;
-    if (!plane_parameter(num, denom, &ls) || ls < 0) return false;
-    ps = o + d * ls;
-  }
-  SlabHit h;
-  if (!st_.coordinates_within(ps, tolerance, &h.s, &h.t)) return false;
-  if (uv_.at_infinity()) {
-    pu = conventions_.infinite_uv == InfiniteUv::kCameraDirection ? -d : d;
-  } else {
-    if (!plane_parameter(terms.uv, dterms.uv, &lu)) return false;
-    pu = o + d * lu;
-  }
-  if (!uv_.at_infinity() && !st_.at_infinity() && !(ls > lu)) return false;
-  if (!uv_.coordinates_within(pu, tolerance, &h.u, &h.v)) return false;
-  h.alignment = dterms.alignment;
-  *hit = h;
-  return true;
-}
 
 }  // namespace slf

@@ -5,9 +5,12 @@
 // (u, v, s, t) is what a camera at the uv point sees looking towards the st point.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <string>
 
+#include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
@@ -122,5 +125,88 @@ class SlabGeometry {
   SlabConventions conventions_;
   glm::dvec3 axis_{0.0, 0.0, 1.0};
 };
+
+
+// The per-ray path, inline: SlabSource casts ~10^8 rays through it.
+namespace slab_detail {
+// True where a / b (b > 0, both finite) surely lies outside [-tol, 1 + tol], tested without
+// dividing. The margin, 1e-6 of b, exceeds the rounding of the quotient and of the bounds
+// (a few units of 2^-53 of numbers below 2), so whatever this rejects, the quotient would
+// have put outside too; points within the margin go on to the division.
+inline bool surely_outside(double a, double b, double tol) {
+  return a < -(tol + 1e-6) * b || a > (1.0 + tol + 1e-6) * b;
+}
+
+inline bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+inline bool within(double* x, double tol) {
+  if (!(*x >= -tol && *x <= 1.0 + tol)) return false;
+  *x = std::clamp(*x, 0.0, 1.0);
+  return true;
+}
+}  // namespace slab_detail
+
+inline glm::dvec3 SlabPlaneMap::texture_h(const glm::dvec3& p) const {
+  if (at_infinity_) return plane_to_tex_ * p;
+  glm::dvec3 d = p - anchor_;
+  return plane_to_tex_ * glm::dvec3(glm::dot(d, axis_a_), glm::dot(d, axis_b_), 1.0);
+}
+
+inline bool SlabPlaneMap::coordinates_within(const glm::dvec3& p, double tol, double* a, double* b) const {
+  glm::dvec3 t = texture_h(p);
+  if (!(t.z > 0) || !slab_detail::finite3(t)) return false;
+  // The margin's bound holds for the tolerances SlabSourceOptions allows.
+  if (tol >= 0 && tol < 0.5 && (slab_detail::surely_outside(t.x, t.z, tol) || slab_detail::surely_outside(t.y, t.z, tol))) return false;
+  double ra = t.x / t.z, rb = t.y / t.z;
+  if (!std::isfinite(ra) || !std::isfinite(rb) || !slab_detail::within(&ra, tol) || !slab_detail::within(&rb, tol)) return false;
+  *a = ra;
+  *b = rb;
+  return true;
+}
+
+namespace slab_detail {
+// The ray parameter where it meets a finite plane, from its numerator
+// dot(normal, anchor - origin) and denominator dot(normal, d); false if (nearly) parallel.
+inline bool plane_parameter(double numerator, double denom, double* lambda) {
+  if (!(std::fabs(denom) > 1e-12)) return false;
+  double l = numerator / denom;
+  if (!std::isfinite(l)) return false;
+  *lambda = l;
+  return true;
+}
+}  // namespace slab_detail
+
+inline bool SlabGeometry::intersect_from(const glm::dvec3& o, const OriginTerms& terms, const glm::dvec3& d,
+                                  const DirectionTerms& dterms, SlabHit* hit, double tolerance) const {
+  // Every test below only rejects, so their order does not change a hit: the st side goes
+  // first, as most rays of a sphere miss most slabs there.
+  double lu = 0, ls = 0;
+  glm::dvec3 pu, ps;
+  if (st_.at_infinity()) {
+    ps = d;
+  } else {
+    // The st quad must lie ahead of the origin: a viewer past the st plane (the object's
+    // plane) no longer sees what the slab's cameras saw.
+    // Opposite signs give ls < 0 without the division (or -0.0 where the quotient
+    // underflows: the bound on the numerator leaves it none, as |denominator| <= ~1).
+    const double num = terms.st, denom = dterms.st;
+    if (num != 0 && (num < 0) != (denom < 0) && std::fabs(num) > 1e-290 && std::fabs(denom) > 1e-12) return false;
+    if (!slab_detail::plane_parameter(num, denom, &ls) || ls < 0) return false;
+    ps = o + d * ls;
+  }
+  SlabHit h;
+  if (!st_.coordinates_within(ps, tolerance, &h.s, &h.t)) return false;
+  if (uv_.at_infinity()) {
+    pu = conventions_.infinite_uv == InfiniteUv::kCameraDirection ? -d : d;
+  } else {
+    if (!slab_detail::plane_parameter(terms.uv, dterms.uv, &lu)) return false;
+    pu = o + d * lu;
+  }
+  if (!uv_.at_infinity() && !st_.at_infinity() && !(ls > lu)) return false;
+  if (!uv_.coordinates_within(pu, tolerance, &h.u, &h.v)) return false;
+  h.alignment = dterms.alignment;
+  *hit = h;
+  return true;
+}
 
 }  // namespace slf
