@@ -80,6 +80,7 @@ class SlabSource final : public RadianceSource {
     const Texel4* texels4 = nullptr;
     uint32_t stride4[4] = {0, 0, 0, 0};
   };
+
   std::shared_ptr<const LightPack> pack_;
   std::vector<SlabGeometry> geometry_;
   std::vector<Layout> layout_;
