@@ -6,7 +6,20 @@
 #include <limits>
 #include <type_traits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace slf {
+
+namespace {
+template <typename T>
+inline float texel(T v) {
+  if constexpr (std::is_same_v<T, uint8_t>) return v * (1.0f / 255.0f);
+  else if constexpr (std::is_same_v<T, uint16_t>) return v * (1.0f / 65535.0f);
+  else return v;
+}
+}  // namespace
 
 StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const LightPack> pack,
                                                          const SlabSourceOptions& options) {
@@ -35,6 +48,20 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     l.uv_edges = pack->conventions.uv == UvSampling::kEdges;
     l.st_edges = pack->conventions.st == StSampling::kEdges;
     src->layout_.push_back(l);
+  }
+  src->texels4_.resize(pack->slabs.size());
+  for (size_t i = 0; i < pack->slabs.size(); ++i) {
+    const LightSlab& slab = pack->slabs[i];
+    Layout& l = src->layout_[i];
+    const size_t texels = l.stride[0] / size_t(l.channels) * size_t(l.n[0]);
+    if (slab.storage() != SampleStorage::kU8 || texels >= (size_t(1) << 29)) continue;
+    for (int k = 0; k < 4; ++k) l.stride4[k] = uint32_t(l.stride[k] / size_t(l.channels));
+    std::vector<Texel4>& copy = src->texels4_[i];
+    copy.resize(texels);
+    const uint8_t* from = slab.u8_data();
+    for (size_t t = 0; t < texels; ++t)
+      for (int c = 0; c < l.channels; ++c) copy[t].v[c] = texel(from[t * size_t(l.channels) + size_t(c)]);
+    l.texels4 = copy.data();
   }
   src->pack_ = std::move(pack);
   src->options_ = options;
@@ -95,13 +122,6 @@ RaySample SlabSource::fetch_reference(size_t index, const SlabHit& hit) const {
 
 namespace {
 
-template <typename T>
-inline float texel(T v) {
-  if constexpr (std::is_same_v<T, uint8_t>) return v * (1.0f / 255.0f);
-  else if constexpr (std::is_same_v<T, uint16_t>) return v * (1.0f / 65535.0f);
-  else return v;
-}
-
 // fetch_reference's quadrilinear sum with its index arithmetic hoisted: the same weights
 // (the product in the same order, u first), corners in the same order, zero weights skipped;
 // the channel count fixed so the sums stay in registers.
@@ -144,6 +164,64 @@ void linear_sum(const T* data, const size_t stride[4], const int i0[4], const in
   acc[1] = a1;
   acc[2] = a2;
   acc[3] = a3;
+}
+
+// linear_sum<uint8_t, 3 or 4> on texels converted once to 4 floats (SlabSource::Texel4), the
+// channels in the lanes of SSE2 registers: each lane does that lane's scalar operations in the
+// same order (the weights' products in double, rounded to float, times the texel, summed
+// corner by corner in linear_sum's order), so the sums are its bits. The zero weights
+// linear_sum skips are added here: every term is >= +0 (weights and texels in [0, 1]) and the
+// sums start at +0, so adding +0 changes nothing.
+// One axis of the quadrilinear sum: split() of x, the two samples' offsets (the upper one
+// clamped as linear_sum clamps it) and the upper one's weight.
+struct AxisTaps {
+  uint32_t off0, off1;
+  double f;
+};
+inline AxisTaps axis_taps(double x, int n, uint32_t stride) {
+  int i;
+  AxisTaps a;
+  split(x, n, &i, &a.f);
+  a.off0 = uint32_t(i) * stride;
+  a.off1 = uint32_t(std::min(i + 1, n - 1)) * stride;
+  return a;
+}
+
+template <typename Texel>
+void linear_sum_texels4(const Texel* data, const uint32_t stride[4], const double x[4], const int n[4],
+                        float acc[4]) {
+  // Scalars, not arrays: the four axes packed into vector registers through the stack cost a
+  // store-forwarding stall per fetch. Offsets in texels; Create keeps these slabs below 2^29.
+  const AxisTaps a_u = axis_taps(x[0], n[0], stride[0]), a_v = axis_taps(x[1], n[1], stride[1]),
+                 a_s = axis_taps(x[2], n[2], stride[2]), a_t = axis_taps(x[3], n[3], stride[3]);
+  const double f[4] = {a_u.f, a_v.f, a_s.f, a_t.f};
+  const uint32_t off[4][2] = {{a_u.off0, a_u.off1}, {a_v.off0, a_v.off1}, {a_s.off0, a_s.off1}, {a_t.off0, a_t.off1}};
+#if defined(__SSE2__)
+  const __m128d w_u = _mm_set_pd(f[0], 1.0 - f[0]);  // lanes: b0 = 0, 1
+  const double w_v[2] = {1.0 - f[1], f[1]}, w_s[2] = {1.0 - f[2], f[2]}, w_t[2] = {1.0 - f[3], f[3]};
+  __m128d w01[2], w012[2][2];
+  for (int b1 = 0; b1 < 2; ++b1) w01[b1] = _mm_mul_pd(w_u, _mm_set1_pd(w_v[b1]));
+  for (int b2 = 0; b2 < 2; ++b2)
+    for (int b1 = 0; b1 < 2; ++b1) w012[b2][b1] = _mm_mul_pd(w01[b1], _mm_set1_pd(w_s[b2]));
+  __m128 sum = _mm_setzero_ps();
+  for (int b3 = 0; b3 < 2; ++b3) {
+    for (int b2 = 0; b2 < 2; ++b2) {
+      for (int b1 = 0; b1 < 2; ++b1) {
+        const __m128 fw = _mm_cvtpd_ps(_mm_mul_pd(w012[b2][b1], _mm_set1_pd(w_t[b3])));
+        const Texel* p = data + (off[1][b1] + off[2][b2] + off[3][b3]);
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x00), _mm_load_ps(p[off[0][0]].v)));
+        sum = _mm_add_ps(sum, _mm_mul_ps(_mm_shuffle_ps(fw, fw, 0x55), _mm_load_ps(p[off[0][1]].v)));
+      }
+    }
+  }
+  _mm_storeu_ps(acc, sum);
+#else
+  const size_t wide[4] = {size_t(stride[0]) * 4, size_t(stride[1]) * 4, size_t(stride[2]) * 4, size_t(stride[3]) * 4};
+  int i0[4];
+  double fs[4];
+  for (int k = 0; k < 4; ++k) split(x[k], n[k], &i0[k], &fs[k]);
+  linear_sum<float, 4>(data->v, wide, i0, n, fs, acc);
+#endif
 }
 
 template <typename T>
@@ -232,6 +310,10 @@ RaySample SlabSource::fetch(size_t index, const SlabHit& hit) const {
   const double x[4] = {sample_index(l.uv_edges, hit.u, l.n[0]), sample_index(l.uv_edges, hit.v, l.n[1]),
                        sample_index(l.st_edges, hit.s, l.n[2]), sample_index(l.st_edges, hit.t, l.n[3])};
   float acc[4] = {0, 0, 0, 0};
+  if (l.texels4 && options_.filter == SlabFilter::kLinear) {
+    linear_sum_texels4(l.texels4, l.stride4, x, l.n, acc);
+    return covered_sample(acc, l.channels, index);
+  }
   const LightSlab& slab = pack_->slabs[index];
   switch (slab.storage()) {
     case SampleStorage::kU8: fetch_texels(slab.u8_data(), options_.filter, x, l.n, l.stride, l.channels, acc); break;
@@ -296,6 +378,11 @@ class SlabDirections final : public DirectionSet {
   std::vector<glm::dvec3> unit;                      // per direction
   std::vector<SlabGeometry::DirectionTerms> terms;   // per direction x slab
   std::vector<uint32_t> order;                       // per direction: slabs, most aligned first
+  // Per direction, for intersect_from's first test (a finite st plane behind the origin,
+  // told by the signs of numerator and denominator): bit s set where slab s has a finite st
+  // quad and |denominator| > 1e-12, in den_negative where the denominator is < 0, else in
+  // den_positive. Empty beyond 64 slabs.
+  std::vector<uint64_t> den_negative, den_positive;
 };
 
 // Beyond this many (direction, slab) pairs the set keeps only the directions (memory).
@@ -325,6 +412,18 @@ std::unique_ptr<const DirectionSet> SlabSource::prepare_directions(std::span<con
     // blend_slabs keeps the first slab of the largest alignment: stable, descending.
     std::stable_sort(order, order + slabs, [t](uint32_t a, uint32_t b) { return t[a].alignment > t[b].alignment; });
   }
+  if (slabs <= 64) {
+    set->den_negative.assign(n, 0);
+    set->den_positive.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      if (!set->ok[i]) continue;
+      for (size_t s = 0; s < slabs; ++s) {
+        const double denom = set->terms[i * slabs + s].st;
+        if (geometry_[s].st().at_infinity() || !(std::fabs(denom) > 1e-12)) continue;
+        (denom < 0 ? set->den_negative[i] : set->den_positive[i]) |= uint64_t(1) << s;
+      }
+    }
+  }
   return set;
 }
 
@@ -338,6 +437,16 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
   }
   std::vector<SlabGeometry::OriginTerms> terms(slabs);
   for (size_t s = 0; s < slabs; ++s) terms[s] = geometry_[s].origin_terms(origin);
+  // The slabs whose finite st plane lies behind the origin for a direction, as intersect_from
+  // rejects them first: numerator and denominator of opposite signs, |numerator| > 1e-290,
+  // |denominator| > 1e-12. Those slabs go untested (a test that only rejects).
+  uint64_t num_negative = 0, num_positive = 0;
+  const bool masks = !set->den_negative.empty();
+  for (size_t s = 0; masks && s < slabs; ++s) {
+    const double num = terms[s].st;
+    if (geometry_[s].st().at_infinity() || num == 0 || !(std::fabs(num) > 1e-290)) continue;
+    (num < 0 ? num_negative : num_positive) |= uint64_t(1) << s;
+  }
   for (size_t i = 0; i < n; ++i) {
     if (!set->ok[i]) {
       out[i] = RaySample{};
@@ -345,11 +454,14 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
     }
     const glm::dvec3& d = set->unit[i];
     const SlabGeometry::DirectionTerms* t = &set->terms[i * slabs];
+    const uint64_t behind =
+        masks ? (num_negative & set->den_positive[i]) | (num_positive & set->den_negative[i]) : 0;
     if (options_.blend == SlabBlend::kMostAligned) {
       out[i] = RaySample{};
       const uint32_t* order = &set->order[i * slabs];
       for (size_t k = 0; k < slabs; ++k) {
         const size_t s = order[k];
+        if (behind >> s & 1) continue;
         SlabHit hit;
         if (geometry_[s].intersect_from(origin, terms[s], d, t[s], &hit, options_.tolerance)) {
           out[i] = fetch(s, hit);
@@ -361,7 +473,7 @@ void SlabSource::sample_directions(const glm::dvec3& origin, const DirectionSet&
     out[i] = blend_slabs(
         slabs, options_.blend,
         [&](size_t s, SlabHit* hit) {
-          return geometry_[s].intersect_from(origin, terms[s], d, t[s], hit, options_.tolerance);
+          return !(behind >> s & 1) && geometry_[s].intersect_from(origin, terms[s], d, t[s], hit, options_.tolerance);
         },
         [&](size_t s, const SlabHit& hit) { return fetch(s, hit); });
   }
