@@ -50,11 +50,14 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     src->layout_.push_back(l);
   }
   src->texels4_.resize(pack->slabs.size());
+  size_t float_bytes_left = options.float_texel_bytes;
   for (size_t i = 0; i < pack->slabs.size(); ++i) {
     const LightSlab& slab = pack->slabs[i];
     Layout& l = src->layout_[i];
     const size_t texels = l.stride[0] / size_t(l.channels) * size_t(l.n[0]);
     if (slab.storage() != SampleStorage::kU8 || texels >= (size_t(1) << 29)) continue;
+    if (texels > float_bytes_left / sizeof(Texel4)) continue;
+    float_bytes_left -= texels * sizeof(Texel4);
     for (int k = 0; k < 4; ++k) l.stride4[k] = uint32_t(l.stride[k] / size_t(l.channels));
     std::vector<Texel4>& copy = src->texels4_[i];
     copy.resize(texels);

@@ -28,6 +28,11 @@ struct SlabSourceOptions {
   SlabFilter filter = SlabFilter::kLinear;
   SlabBlend blend = SlabBlend::kMostAligned;
   double tolerance = 1e-9;  // how far outside [0, 1] a texture coordinate still counts
+  // At most this many bytes of 8-bit slabs kept a second time as 4 floats a texel (16 bytes,
+  // the faster quadrilinear fetch; slabs in order, each whole or not at all). A slab past it
+  // is read from its 8-bit samples, to the same bits: a 32 x 32 array of 256 px images (67 M
+  // texels) would otherwise take 1 GiB more per slab.
+  size_t float_texel_bytes = size_t(256) << 20;
 };
 
 class SlabSource final : public RadianceSource {
@@ -74,9 +79,9 @@ class SlabSource final : public RadianceSource {
     size_t stride[4] = {0, 0, 0, 0};
     int channels = 3;
     bool uv_edges = false, st_edges = false;
-    // 8-bit slabs below 2^29 texels: the samples converted once to 4 floats a texel
-    // (texels4_), so that the quadrilinear sum reads a corner's channels in one load;
-    // stride4 its strides in texels. Null for other storage.
+    // 8-bit slabs below 2^29 texels, within SlabSourceOptions::float_texel_bytes: the samples
+    // converted once to 4 floats a texel (texels4_), so that the quadrilinear sum reads a
+    // corner's channels in one load; stride4 its strides in texels. Null otherwise.
     const Texel4* texels4 = nullptr;
     uint32_t stride4[4] = {0, 0, 0, 0};
   };

@@ -274,10 +274,14 @@ TEST(SlabSource, FastPathsMatchTheReferenceBitForBit) {
   ASSERT_GE(origins.size(), 80u);
   for (const LightPack& base : packs) {
     for (SlabFilter filter : {SlabFilter::kLinear, SlabFilter::kNearest}) {
-      for (SlabBlend blend : {SlabBlend::kMostAligned, SlabBlend::kWeighted}) {
+      for (SlabBlend blend : {SlabBlend::kMostAligned, SlabBlend::kWeighted})
+      for (int budget = 0; budget < 3; ++budget) {  // float texels: every slab, none, the first slab only
         SlabSourceOptions o;
         o.filter = filter;
         o.blend = blend;
+        const SlabDescription& first = base.slabs[0].description();
+        if (budget == 1) o.float_texel_bytes = 0;
+        if (budget == 2) o.float_texel_bytes = size_t(first.nu) * first.nv * first.ns * first.nt * 16;
         auto src = source_of(base, o);
         std::vector<RaySample> batch(rays.size());
         src->sample(rays, batch);
