@@ -36,7 +36,7 @@ struct ConvertArgs {
   bool flip_y = false, lawnmower = false;
   std::string fit = "auto", resample = "auto", key_colour, proxy;
   double key_threshold = 0.06;
-  int cameras_per_ray = 4, refine_steps = 16, hull_resolution = 96, volume_resolution = 0, volume_epochs = 8;
+  int cameras_per_ray = 4, refine_steps = 16, hull_resolution = 96, volume_resolution = 0, volume_epochs = 12;
   bool no_occlusion = false, no_proxy_chunk = false, no_depth_maps = false;
   MeshStorageArgs mesh_storage;
   std::vector<std::string> hold_out;

@@ -189,7 +189,7 @@ StatusOr<PreparedConversion> prepare_conversion(std::shared_ptr<const SlabSource
       vo.threads = o.depth.threads;
       vo.progress = o.depth.progress;
       SLF_ASSIGN_OR_RETURN(EmissionVolume volume, fit_emission_volume(rig, depth_source.proxy(), bg, vo, &out.volume));
-      out.source = std::make_shared<VolumeSource>(std::move(volume), bg, out.source);
+      out.source = std::make_shared<VolumeSource>(std::move(volume), bg, out.source, out.centre);
       out.resample = "volume";
       char buf[240];
       std::snprintf(buf, sizeof buf,

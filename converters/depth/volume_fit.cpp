@@ -135,16 +135,17 @@ void EmissionVolume::set_active_box() {
   box_hi_ = lo_ + voxel_ * (glm::dvec3(b) + 1.5);
 }
 
-bool EmissionVolume::chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const {
+bool EmissionVolume::chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1,
+                           bool whole_line) const {
   if (!has_box_) return false;
   // A non-finite origin would march NaN positions into the grid's indices.
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(origin[a]) || !std::isfinite(direction[a])) return false;
   double inv[3];
   ray_inverse(direction, inv);
-  *t0 = 0.0;
+  *t0 = whole_line ? -std::numeric_limits<double>::infinity() : 0.0;
   *t1 = std::numeric_limits<double>::infinity();
-  return clip_to_box(origin, inv, box_lo_, box_hi_, t0, t1) && std::isfinite(*t1);
+  return clip_to_box(origin, inv, box_lo_, box_hi_, t0, t1) && std::isfinite(*t0) && std::isfinite(*t1);
 }
 
 void EmissionVolume::composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
@@ -373,9 +374,9 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
 }
 
 VolumeSource::VolumeSource(EmissionVolume volume, VolumeBackground background,
-                           std::shared_ptr<const RadianceSource> fallback)
+                           std::shared_ptr<const RadianceSource> fallback, const glm::dvec3& sphere_centre)
     : volume_(std::move(volume)), background_(background), fallback_(std::move(fallback)),
-      part_(int(fallback_->part_names().size())) {}
+      sphere_centre_(sphere_centre), part_(int(fallback_->part_names().size())) {}
 
 std::vector<std::string> VolumeSource::part_names() const {
   std::vector<std::string> names = fallback_->part_names();
@@ -390,7 +391,8 @@ void VolumeSource::sample(std::span<const Ray> rays, std::span<RaySample> out) c
     const Ray& r = rays[i];
     const double len = glm::length(r.direction);
     double t0, t1;
-    if (!(len > 0) || !std::isfinite(len) || !volume_.chord(r.origin, r.direction / len, &t0, &t1)) {
+    const bool looks_in = glm::dot(r.direction, r.origin - sphere_centre_) < 0;
+    if (!(len > 0) || !std::isfinite(len) || !volume_.chord(r.origin, r.direction / len, &t0, &t1, looks_in)) {
       missed.push_back(r);
       where.push_back(i);
       continue;

@@ -23,7 +23,7 @@ struct VolumeFitOptions {
   // Voxels along the fitted grid's side (0: 1.25 voxels per source pixel across the hull's
   // box, 8 to 128).
   int resolution = 0;
-  int epochs = 8;                           // passes of max_rays_per_epoch source rays
+  int epochs = 12;                          // passes of max_rays_per_epoch source rays
   int max_rays_per_epoch = 1250000;         // (each epoch takes the next ones of a shuffled list)
   int batch_rays = 8192;                    // rays per optimiser step, at most
   int min_steps = 1000;                     // optimiser steps, at least (smaller batches)
@@ -80,8 +80,10 @@ class EmissionVolume {
   // The box of the active voxels' reach (world), after set_active_box().
   void set_active_box();
   // The chord of a ray through the active voxels' box: false if it misses, or if its origin or
-  // direction is not finite.
-  bool chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1) const;
+  // direction is not finite. From the origin on, or with `whole_line` the part behind the
+  // origin too (t0 < 0: what a viewer further back along the ray sees in front of it).
+  bool chord(const glm::dvec3& origin, const glm::dvec3& direction, double* t0, double* t1,
+             bool whole_line = false) const;
   // Composites front to back: premultiplied colour and opacity of the volume along the
   // chord (sampled every half voxel, at fixed positions along the ray).
   void composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1, float rgba[4]) const;
@@ -110,10 +112,15 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
                                              const VolumeBackground& background, const VolumeFitOptions& options,
                                              VolumeFitStats* stats);
 
-// Field rays through the fitted volume; rays that miss it go to `fallback`.
+// Field rays through the fitted volume; rays that miss it go to `fallback`. A ray that looks
+// into the field's sphere (its direction against the way from `sphere_centre` to its origin) is
+// composited along its whole line through the volume: it stands for the line a viewer outside
+// the sphere sees, and the fit may have put light outside the sphere in front of the vertex
+// (the fitted voxels reach two voxels past the carved hull, and the sphere only one hull voxel).
 class VolumeSource final : public RadianceSource {
  public:
-  VolumeSource(EmissionVolume volume, VolumeBackground background, std::shared_ptr<const RadianceSource> fallback);
+  VolumeSource(EmissionVolume volume, VolumeBackground background, std::shared_ptr<const RadianceSource> fallback,
+               const glm::dvec3& sphere_centre);
   void sample(std::span<const Ray> rays, std::span<RaySample> out) const override;
   // The fallback's parts, then "volume fit" (the rays the volume answered).
   std::vector<std::string> part_names() const override;
@@ -124,6 +131,7 @@ class VolumeSource final : public RadianceSource {
   EmissionVolume volume_;
   VolumeBackground background_;
   std::shared_ptr<const RadianceSource> fallback_;
+  glm::dvec3 sphere_centre_;
   int part_ = 0;
 };
 

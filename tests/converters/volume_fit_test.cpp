@@ -174,7 +174,7 @@ TEST(VolumeFit, HardRaysNeverGiveNaN) {
       for (size_t i = 0; i < rays.size(); ++i) out[i] = RaySample{0.25f, 0.25f, 0.25f, 1.0f, true, 0};
     }
   };
-  VolumeSource src(std::move(v), VolumeBackground{}, std::make_shared<Flat>());
+  VolumeSource src(std::move(v), VolumeBackground{}, std::make_shared<Flat>(), glm::dvec3(0.0));
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const double tiny = std::numeric_limits<double>::denorm_min();
   const std::vector<Ray> rays = {
@@ -213,6 +213,51 @@ TEST(VolumeFit, HardRaysNeverGiveNaN) {
   src.sample(unit, one);
   EXPECT_EQ(one[0].r, out[2].r);
   EXPECT_EQ(one[0].a, out[2].a);
+}
+
+// A field ray from a vertex inside the volume's box that looks into the sphere stands for the
+// line a viewer outside sees: what lies behind its origin is in front of that viewer.
+TEST(VolumeFit, ARayLookingIntoTheSphereSeesTheVolumeBehindItsOrigin) {
+  struct Flat final : RadianceSource {
+    void sample(std::span<const Ray> rays, std::span<RaySample> out) const override {
+      for (size_t i = 0; i < rays.size(); ++i) out[i] = RaySample{0.0f, 0.0f, 0.0f, 1.0f, true, 0};
+    }
+  };
+  // Red fog only in the slab x < -0.5 of the box [-1, 1]^3; the sphere's centre at 0.
+  EmissionVolume v(glm::dvec3(-1.0), 0.25, {8, 8, 8});
+  for (int z = 0; z < 8; ++z)
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) {
+        v.active()[v.offset(x, y, z)] = 1;
+        float* q = v.at(x, y, z);
+        q[0] = 1.0f;
+        q[3] = x < 2 ? 1.5f : 0.0f;
+      }
+  v.set_active_box();
+  VolumeBackground bg;
+  bg.colour = {0.0f, 0.0f, 1.0f};
+  VolumeSource src(std::move(v), bg, std::make_shared<Flat>(), glm::dvec3(0.0));
+  const glm::dvec3 vertex(-0.4, 0.1, 0.05);  // past the fog, inside the box
+  const std::vector<Ray> rays = {{vertex, {1, 0, 0}},     // into the sphere: the fog behind is in front
+                                 {vertex, {-1, 0, 0}},    // out of it, through the fog from the vertex on
+                                 {{-2.9, 0.1, 0.05}, {1, 0, 0}}};  // the first's line, from outside (20 steps back)
+  std::vector<RaySample> out(rays.size());
+  src.sample(rays, out);
+  EXPECT_GT(out[0].r, 0.7f);
+  EXPECT_NEAR(out[0].r, out[2].r, 1e-5);
+  EXPECT_NEAR(out[0].b, out[2].b, 1e-5);
+  EXPECT_GT(out[1].r, 0.7f);  // looking out, the fog lies ahead: from the vertex on
+  double t0, t1;
+  ASSERT_TRUE(src.volume().chord(vertex, {1, 0, 0}, &t0, &t1, true));
+  EXPECT_LE(t0, -0.6);  // back to the box's face x = -1 (at least), through the fog
+  ASSERT_TRUE(src.volume().chord(vertex, {1, 0, 0}, &t0, &t1, false));
+  EXPECT_EQ(t0, 0.0);
+  // Looking out from past the fog: nothing ahead, the background.
+  const std::vector<Ray> past = {{{0.3, 0.1, 0.05}, {1, 0, 0}}};
+  std::vector<RaySample> one(1);
+  src.sample(past, one);
+  EXPECT_EQ(one[0].r, 0.0f);
+  EXPECT_EQ(one[0].b, 1.0f);
 }
 
 TEST(VolumeFit, AnEmptyHullIsAnError) {
@@ -263,7 +308,7 @@ TEST(VolumeFit, BeatsDepthResamplingOnATranslucentObject) {
   ASSERT_TRUE(v.ok()) << v.status().message();
   EXPECT_LT(st.rms_last, 0.5 * st.rms_first);
   std::shared_ptr<const RadianceSource> fallback(std::move(*depth));
-  VolumeSource volume(std::move(*v), bg, fallback);
+  VolumeSource volume(std::move(*v), bg, fallback, hull.centre);
   const auto psnr = psnr_against_fog({slabs.get(), fallback.get(), &volume}, fog);
   // Measured: quadrilinear 8.0 dB, depth through the carved hull 27.7 dB, the volume 31.1 dB.
   EXPECT_GT(psnr[2], psnr[1] + 2.5) << "quadrilinear " << psnr[0] << " dB, depth " << psnr[1] << " dB, volume "
