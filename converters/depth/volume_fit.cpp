@@ -237,9 +237,10 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   for (int k = 0; k < 3; ++k) n[size_t(k)] = std::max(2, int(std::ceil(hull.voxel() * hn[size_t(k)] / voxel)));
   EmissionVolume vol(hull.lo(), voxel, n);
 
-  // Active: within two voxels of the hull (a translucent edge falls below the silhouette
-  // threshold, so the hull is a little too tight there).
-  constexpr int kDilate = 2;
+  // Active: within four voxels of the hull (a translucent edge falls below the silhouette
+  // threshold, so the hull is too tight there; measured on the CT head from 8 x 8 cameras,
+  // 1 to 8 voxels: 30.56, 30.67, 30.72, 30.83, -, 30.75, -, 30.72 dB).
+  constexpr int kDilate = 4;
   auto& active = vol.active();
   for (int z = 0; z < hn[2]; ++z)
     for (int y = 0; y < hn[1]; ++y)

@@ -116,7 +116,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
 // into the field's sphere (its direction against the way from `sphere_centre` to its origin) is
 // composited along its whole line through the volume: it stands for the line a viewer outside
 // the sphere sees, and the fit may have put light outside the sphere in front of the vertex
-// (the fitted voxels reach two voxels past the carved hull, and the sphere only one hull voxel).
+// (the fitted voxels reach four voxels past the carved hull, and the sphere only one hull voxel).
 class VolumeSource final : public RadianceSource {
  public:
   VolumeSource(EmissionVolume volume, VolumeBackground background, std::shared_ptr<const RadianceSource> fallback,
