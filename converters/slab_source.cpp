@@ -50,7 +50,8 @@ StatusOr<std::unique_ptr<SlabSource>> SlabSource::Create(std::shared_ptr<const L
     src->layout_.push_back(l);
   }
   src->texels4_.resize(pack->slabs.size());
-  size_t float_bytes_left = options.float_texel_bytes;
+  // Only the quadrilinear fetch reads them.
+  size_t float_bytes_left = options.filter == SlabFilter::kLinear ? options.float_texel_bytes : 0;
   for (size_t i = 0; i < pack->slabs.size(); ++i) {
     const LightSlab& slab = pack->slabs[i];
     Layout& l = src->layout_[i];
