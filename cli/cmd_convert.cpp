@@ -289,7 +289,8 @@ std::function<int()> setup_convert(CLI::App& sub) {
       ->check(CLI::Range(0, 256))->capture_default_str();
   s.add_option("--volume-resolution", a->volume_resolution, "Volume resampling: voxels along the fitted grid's "
                                                           "side, 8 to 128 (0: 1.25 per source pixel across the "
-                                                          "hull, within those bounds)")
+                                                          "hull, 8 to 48: finer grids fit the cameras with "
+                                                          "noise that novel views show)")
       ->check(CLI::IsMember({0}) | CLI::Range(8, 128))->capture_default_str();
   s.add_option("--volume-epochs", a->volume_epochs, "Volume resampling: passes over the source rays (at most "
                                                   "1.25 M rays each)")

@@ -21,6 +21,12 @@ constexpr float kOpaque = 1e-4f;
 // gradient, summed in lane order, so the result never depends on the thread count.
 constexpr int kLanes = 4;
 constexpr int kMaxResolution = 128;
+// The default grid's cap. Finer grids are under-determined by the cameras' parallax and fit
+// their images with noise a novel view shows (measured at full size, 128 px cubes, level 6/4:
+// CT head from 8 x 8 cameras 32 / 40 / 48 / 64 / 91 / 128 voxels 32.07 / 32.06 / 32.06 /
+// 31.90 / 31.60 / 31.23 dB; from 4 x 4 24 / 32 / 48 / 94: 31.45 / 31.72 / 31.72 / 31.04 dB;
+// phantom from 8 x 8 32 / 48 / 104: 32.48 / 32.51 / 32.17 dB), and cost more.
+constexpr int kMaxDefaultResolution = 48;
 
 struct Grid {
   const float* v;
@@ -229,7 +235,8 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   if (res <= 0) {
     double pixel = std::numeric_limits<double>::infinity();
     for (size_t s = 0; s < rig.source().pack().slabs.size(); ++s) pixel = std::min(pixel, rig.pixel_size(int(s)));
-    res = std::isfinite(pixel) && pixel > 0 ? int(std::lround(1.25 * side / pixel)) : 48;
+    res = std::isfinite(pixel) && pixel > 0 ? int(std::lround(1.25 * side / pixel)) : kMaxDefaultResolution;
+    res = std::min(res, kMaxDefaultResolution);
   }
   res = std::clamp(res, 8, kMaxResolution);
   const double voxel = side / res;

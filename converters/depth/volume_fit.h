@@ -20,8 +20,8 @@
 namespace slf {
 
 struct VolumeFitOptions {
-  // Voxels along the fitted grid's side (0: 1.25 voxels per source pixel across the hull's
-  // box, 8 to 128).
+  // Voxels along the fitted grid's side, 8 to 128 (0: 1.25 voxels per source pixel across the
+  // hull's box, 8 to 48).
   int resolution = 0;
   int epochs = 12;                          // passes of max_rays_per_epoch source rays
   int max_rays_per_epoch = 1250000;         // (each epoch takes the next ones of a shuffled list)

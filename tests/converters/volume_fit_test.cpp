@@ -288,6 +288,38 @@ TEST(VolumeFit, DoesNotDependOnTheThreadCount) {
   EXPECT_TRUE(values[0] == values[1]);
 }
 
+// The default grid follows the source's pixels (1.25 voxels per pixel across the hull) up to
+// 48 voxels a side; a resolution asked for is kept, up to 128.
+TEST(VolumeFit, TheDefaultGridFollowsThePixelsUpTo48Voxels) {
+  auto grid_side = [](const SlabSource& slabs, const HullFit& hull, int resolution) {
+    CameraRig rig(slabs);
+    VolumeBackground bg;
+    bg.alpha = true;
+    VolumeFitOptions o = quiet_fit();
+    o.resolution = resolution;
+    o.epochs = 1;
+    o.max_rays_per_epoch = 512;
+    o.min_steps = 1;
+    VolumeFitStats st;
+    auto v = fit_emission_volume(rig, hull.proxy, bg, o, &st);
+    EXPECT_TRUE(v.ok()) << v.status().message();
+    return st.resolution;
+  };
+  auto coarse = fog_cube(Fog{}, 3, 16);
+  const HullFit coarse_hull = fog_hull(*coarse);
+  CameraRig coarse_rig(*coarse);
+  const auto& hn = coarse_hull.proxy.size();
+  const double side = coarse_hull.proxy.voxel() * std::max({hn[0], hn[1], hn[2]});
+  const int expected = int(std::lround(1.25 * side / coarse_rig.pixel_size(0)));
+  ASSERT_LT(expected, 48);
+  EXPECT_EQ(grid_side(*coarse, coarse_hull, 0), std::max(8, expected));
+
+  auto fine = fog_cube(Fog{}, 3, 128);
+  const HullFit fine_hull = fog_hull(*fine);
+  EXPECT_EQ(grid_side(*fine, fine_hull, 0), 48);
+  EXPECT_EQ(grid_side(*fine, fine_hull, 64), 64);
+}
+
 // What a translucent object shows comes from every depth along a ray: no single depth lets
 // sparse cameras' pixels be blended right, a volume that reproduces their images does.
 TEST(VolumeFit, BeatsDepthResamplingOnATranslucentObject) {
