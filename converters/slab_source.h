@@ -30,9 +30,8 @@ struct SlabSourceOptions {
   double tolerance = 1e-9;  // how far outside [0, 1] a texture coordinate still counts
   // At most this many bytes of 8-bit slabs kept a second time as 4 floats a texel (16 bytes,
   // the faster quadrilinear fetch, so none with the nearest filter; slabs in order, each whole
-  // or not at all). A slab past it
-  // is read from its 8-bit samples, to the same bits: a 32 x 32 array of 256 px images (67 M
-  // texels) would otherwise take 1 GiB more per slab.
+  // or not at all). A slab past it is read from its 8-bit samples, to the same bits: a 32 x 32
+  // array of 256 px images (67 M texels) would otherwise take 1 GiB more per slab.
   size_t float_texel_bytes = size_t(256) << 20;
 };
 

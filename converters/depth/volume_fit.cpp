@@ -235,8 +235,8 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   if (res <= 0) {
     double pixel = std::numeric_limits<double>::infinity();
     for (size_t s = 0; s < rig.source().pack().slabs.size(); ++s) pixel = std::min(pixel, rig.pixel_size(int(s)));
-    res = std::isfinite(pixel) && pixel > 0 ? int(std::lround(1.25 * side / pixel)) : kMaxDefaultResolution;
-    res = std::min(res, kMaxDefaultResolution);
+    res = std::isfinite(pixel) && pixel > 0 ? std::min(int(std::lround(1.25 * side / pixel)), kMaxDefaultResolution)
+                                             : kMaxDefaultResolution;
   }
   res = std::clamp(res, 8, kMaxResolution);
   const double voxel = side / res;
