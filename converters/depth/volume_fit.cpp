@@ -27,6 +27,7 @@ constexpr int kMaxResolution = 128;
 // 31.90 / 31.60 / 31.23 dB; from 4 x 4 24 / 32 / 48 / 94: 31.45 / 31.72 / 31.72 / 31.04 dB;
 // phantom from 8 x 8 32 / 48 / 104: 32.48 / 32.51 / 32.17 dB), and cost more.
 constexpr int kMaxDefaultResolution = 48;
+constexpr int kValues = EmissionVolume::kValues;
 
 struct Grid {
   const float* v;
@@ -44,6 +45,7 @@ float march(const Grid& g, const glm::dvec3& o, const glm::dvec3& d, double t0, 
   const double k0 = std::ceil(t0 / step - 0.5), k1 = std::floor(t1 / step - 0.5);
   float through = 1.0f;
   const float s = float(kStepVoxels);
+  const float dx = float(d.x), dy = float(d.y), dz = float(d.z);
   for (double k = k0; k <= k1; k += 1.0) {
     const glm::dvec3 p = (o + ((k + 0.5) * step) * d - g.lo) * g.inv_voxel - 0.5;
     const double px = std::clamp(p.x, 0.0, double(g.nx - 1)), py = std::clamp(p.y, 0.0, double(g.ny - 1)),
@@ -55,17 +57,19 @@ float march(const Grid& g, const glm::dvec3& o, const glm::dvec3& d, double t0, 
     t.fx = float(px - i);
     t.fy = float(py - j);
     t.fz = float(pz - l);
-    float acc[4] = {0, 0, 0, 0};
+    float acc[kValues] = {};
     const size_t corner[8] = {0, 1, g.sy, g.sy + 1, g.sz, g.sz + 1, g.sz + g.sy, g.sz + g.sy + 1};
     const float wx[2] = {1 - t.fx, t.fx}, wy[2] = {1 - t.fy, t.fy}, wz[2] = {1 - t.fz, t.fz};
     for (int c = 0; c < 8; ++c) {
       const float w = wx[c & 1] * wy[(c >> 1) & 1] * wz[c >> 2];
-      const float* q = g.v + 4 * (t.base + corner[c]);
-      for (int k2 = 0; k2 < 4; ++k2) acc[k2] += w * q[k2];
+      const float* q = g.v + kValues * (t.base + corner[c]);
+      for (int k2 = 0; k2 < kValues; ++k2) acc[k2] += w * q[k2];
     }
-    t.c[0] = acc[0];
-    t.c[1] = acc[1];
-    t.c[2] = acc[2];
+    t.gain = std::max(0.0f, 1.0f + dx * acc[4] + dy * acc[5] + dz * acc[6]);
+    for (int k2 = 0; k2 < 3; ++k2) {
+      t.base_colour[k2] = acc[k2];
+      t.c[k2] = acc[k2] * t.gain;
+    }
     t.tau = acc[3];
     t.alpha = acc[3] > 0.0f ? 1.0f - std::exp(-acc[3] * s) : 0.0f;
     t.through = through;
@@ -113,7 +117,7 @@ ObservedRay observe(const CameraRig& rig, const Observation& ob) {
 EmissionVolume::EmissionVolume(const glm::dvec3& lo, double voxel, std::array<int, 3> size)
     : lo_(lo), voxel_(voxel), n_(size) {
   const size_t count = size_t(n_[0]) * n_[1] * n_[2];
-  values_.assign(4 * count, 0.0f);
+  values_.assign(kValues * count, 0.0f);
   active_.assign(count, 0);
 }
 
@@ -197,6 +201,7 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
   // alpha = 1 - exp(-tau s), d colour / d tau = s (T_next c - rest), d opacity / d tau = s T_end.
   const float s = float(kStepVoxels);
   float rest[3] = {through * bg[0], through * bg[1], through * bg[2]};
+  const float d[3] = {float(direction.x), float(direction.y), float(direction.z)};
   const size_t corner[8] = {0, 1, g.sy, g.sy + 1, g.sz, g.sz + 1, g.sz + g.sy, g.sz + g.sy + 1};
   for (size_t ti = scratch->size(); ti-- > 0;) {
     const VolumeTap& t = (*scratch)[ti];
@@ -210,16 +215,22 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
       dtau = s * (dot + ga * through);
     }
     for (int k = 0; k < 3; ++k) rest[k] += w * t.c[k];
+    // d loss / d gain, zero where the gain is clamped at 0.
+    const float dgain =
+        t.gain > 0.0f ? dc[0] * t.base_colour[0] + dc[1] * t.base_colour[1] + dc[2] * t.base_colour[2] : 0.0f;
     const float wx[2] = {1 - t.fx, t.fx}, wy[2] = {1 - t.fy, t.fy}, wz[2] = {1 - t.fz, t.fz};
     for (int c = 0; c < 8; ++c) {
       const size_t v = t.base + corner[c];
       if (!active_[v]) continue;
       const float wc = wx[c & 1] * wy[(c >> 1) & 1] * wz[c >> 2];
-      float* q = grad + 4 * v;
-      q[0] += wc * dc[0];
-      q[1] += wc * dc[1];
-      q[2] += wc * dc[2];
+      float* q = grad + kValues * v;
+      q[0] += wc * dc[0] * t.gain;
+      q[1] += wc * dc[1] * t.gain;
+      q[2] += wc * dc[2] * t.gain;
       q[3] += wc * dtau;
+      q[4] += wc * dgain * d[0];
+      q[5] += wc * dgain * d[1];
+      q[6] += wc * dgain * d[2];
     }
   }
   return sq;
@@ -268,9 +279,9 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   for (size_t i = 0; i < active.size(); ++i)
     if (active[i]) active_list.push_back(uint32_t(i));
   for (uint32_t i : active_list) {
-    float* v = &vol.values()[4 * size_t(i)];
+    float* v = &vol.values()[kValues * size_t(i)];
     v[0] = v[1] = v[2] = 0.5f;
-    v[3] = 0.05f;
+    v[3] = 0.05f;  // and no slopes
   }
 
   // Every source ray that crosses the volume.
@@ -299,9 +310,11 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   // At least min_steps optimiser steps however few rays there are (smaller batches).
   const size_t batch = std::clamp<size_t>(uint64_t(epochs) * per_epoch / size_t(std::max(1, o.min_steps)), 256,
                                           size_t(std::max(1, o.batch_rays)));
+  // Gradients per voxel of the grid (add_gradient's writes stay near its reads), Adam's moments
+  // per active voxel.
   const size_t cells = active.size();
-  std::vector<float> grad(size_t(kLanes) * 4 * cells, 0.0f);
-  std::vector<float> m1(4 * cells, 0.0f), m2(4 * cells, 0.0f);
+  std::vector<float> grad(size_t(kLanes) * kValues * cells, 0.0f);
+  std::vector<float> m1(kValues * active_list.size(), 0.0f), m2(kValues * active_list.size(), 0.0f);
   const int threads = resolve_thread_count(o.threads);
   Progress progress("fitting the volume", uint64_t(epochs) * per_epoch, "rays", o.progress);
   double rms_first = 0, rms_last = 0;
@@ -315,7 +328,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
       parallel_for(
           0, kLanes,
           [&](int64_t lane) {
-            float* gl = &grad[size_t(lane) * 4 * cells];
+            float* gl = &grad[size_t(lane) * kValues * cells];
             const size_t n_rays = b1 - b0;
             const size_t r0 = b0 + n_rays * size_t(lane) / kLanes, r1 = b0 + n_rays * size_t(lane + 1) / kLanes;
             std::vector<VolumeTap> taps;
@@ -343,22 +356,24 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
             const size_t a0 = active_list.size() * size_t(ch) / chunks, a1 = active_list.size() * size_t(ch + 1) / chunks;
             for (size_t ai = a0; ai < a1; ++ai) {
               const size_t v = active_list[ai];
-              float* val = &vol.values()[4 * v];
-              for (int k = 0; k < 4; ++k) {
+              float* val = &vol.values()[kValues * v];
+              for (int k = 0; k < kValues; ++k) {
+                if (k == 7) continue;  // padding
                 float gsum = 0;
                 for (int l = 0; l < kLanes; ++l) {
-                  float& q = grad[(size_t(l) * cells + v) * 4 + size_t(k)];
+                  float& q = grad[(size_t(l) * cells + v) * kValues + size_t(k)];
                   gsum += q;
                   q = 0.0f;
                 }
-                float& a = m1[4 * v + size_t(k)];
-                float& bb = m2[4 * v + size_t(k)];
+                float& a = m1[kValues * ai + size_t(k)];
+                float& bb = m2[kValues * ai + size_t(k)];
                 a = 0.9f * a + 0.1f * gsum;
                 bb = 0.99f * bb + 0.01f * gsum * gsum;
-                const double rate = (k < 3 ? o.colour_rate : o.density_rate) * decay;
+                const double rate = (k == 3 ? o.density_rate : k < 3 ? o.colour_rate : o.gain_rate) * decay;
                 const double upd = rate * (a / b1c) / (std::sqrt(bb / b2c) + 1e-8);
                 val[k] = float(val[k] - upd);
-                val[k] = k < 3 ? std::clamp(val[k], 0.0f, 1.0f) : std::max(val[k], 0.0f);
+                val[k] = k < 3 ? std::clamp(val[k], 0.0f, 1.0f) : k == 3 ? std::max(val[k], 0.0f)
+                                                                        : std::clamp(val[k], -1.0f, 1.0f);
               }
             }
           },

@@ -27,8 +27,14 @@ struct VolumeFitOptions {
   int max_rays_per_epoch = 1250000;         // (each epoch takes the next ones of a shuffled list)
   int batch_rays = 8192;                    // rays per optimiser step, at most
   int min_steps = 1000;                     // optimiser steps, at least (smaller batches)
-  double colour_rate = 0.02;                // Adam step sizes, falling tenfold over the fit
-  double density_rate = 0.05;               // (optical depth per voxel length)
+  // Adam's step sizes, falling tenfold over the fit. Measured at full size (CT head from 8 x 8
+  // cameras, 12 views): density 0.05 / 0.025 / 0.0125: 33.60 / 33.87 / 33.95 dB. The gain's
+  // slopes at a tenth of the colour's: faster, and sparse cameras fit noise into them (the fog
+  // of volume_fit_test from 4 x 4 cameras, at density 0.05: gain 0.002 / 0.006 / 0.02: 30.8 /
+  // 30.5 / 29.9 dB; the CT head: 33.60 / 33.59 / 33.52 dB).
+  double colour_rate = 0.02;
+  double density_rate = 0.0125;  // optical depth per voxel length
+  double gain_rate = 0.002;
   int threads = 0;
   Progress::Mode progress = Progress::Mode::kAuto;
 };
@@ -51,7 +57,9 @@ struct VolumeFitStats {
 struct VolumeTap {
   size_t base;
   float fx, fy, fz;
-  float c[3];
+  float c[3];           // the colour towards the eye: base_colour * gain
+  float base_colour[3];
+  float gain;
   float tau;
   float alpha;
   float through;  // light that reaches this sample from the eye's side
@@ -60,17 +68,30 @@ struct VolumeTap {
 // A grid of voxels, each an emitted colour (premultiplied by nothing: the colour a sample
 // adds where it is opaque) and an optical depth per voxel length; trilinear between
 // voxel centres. Only voxels near the carved hull may be non-zero.
+//
+// The colour depends on the direction d the ray looks along, through a gain: c(d) = c0 *
+// max(0, 1 + g . d), with g per voxel (trilinear, as the rest). A translucent shell lit from
+// one side shows its lit face from outside and its other face through the object (renderers
+// of such volumes turn the shading normal towards the eye), and one colour per voxel cannot
+// show both: measured at full size from 8 x 8 cameras, 12 views, the gain took the CT head from
+// 33.12 to 33.60 dB (exact rays 34.32), and the emissive phantom, which has no such effect,
+// was already within 0.2 dB of exact rays. A gain rather than Plenoxels' spherical harmonics
+// (a slope per channel, nine floats): that measured the same (33.61 dB) at 1.6x the time, the
+// fit and the conversion being bound by the volume's memory traffic.
 class EmissionVolume {
  public:
+  // Floats per voxel: r, g, b, tau, then the gain's slopes along x, y, z, and a 0.
+  static constexpr int kValues = 8;
+
   EmissionVolume() = default;
   EmissionVolume(const glm::dvec3& lo, double voxel, std::array<int, 3> size);
 
   const glm::dvec3& lo() const { return lo_; }
   double voxel() const { return voxel_; }
   const std::array<int, 3>& size() const { return n_; }
-  // r, g, b, tau of voxel (x, y, z).
-  float* at(int x, int y, int z) { return &values_[4 * offset(x, y, z)]; }
-  const float* at(int x, int y, int z) const { return &values_[4 * offset(x, y, z)]; }
+  // The kValues floats of voxel (x, y, z).
+  float* at(int x, int y, int z) { return &values_[kValues * offset(x, y, z)]; }
+  const float* at(int x, int y, int z) const { return &values_[kValues * offset(x, y, z)]; }
   std::vector<float>& values() { return values_; }
   const std::vector<float>& values() const { return values_; }
   std::vector<uint8_t>& active() { return active_; }
@@ -88,8 +109,8 @@ class EmissionVolume {
   // chord (sampled every half voxel, at fixed positions along the ray).
   void composite(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1, float rgba[4]) const;
   // The squared error of composite() (plus the background, as `background` says) against
-  // `target` (RGBA, premultiplied), and its gradient added into `grad` (4 floats per voxel:
-  // colour, optical depth; active voxels only). `scratch` is reused between calls.
+  // `target` (RGBA, premultiplied), and its gradient added into `grad` (kValues floats per
+  // voxel; active voxels only). `scratch` is reused between calls.
   double add_gradient(const glm::dvec3& origin, const glm::dvec3& direction, double t0, double t1,
                       const float target[4], const VolumeBackground& background, float* grad,
                       std::vector<VolumeTap>* scratch) const;

@@ -27,6 +27,9 @@ struct Fog {
   };
   Ball balls[2] = {{{-0.22, 0.05, 0.0}, 0.42, 2.5, {0.9f, 0.3f, 0.15f}},
                    {{0.25, -0.08, 0.1}, 0.33, 4.0, {0.15f, 0.45f, 0.95f}}};
+  // Emission times (1 + view_gain_x d.x) / (1 + view_gain_x): darker seen looking along -x (d:
+  // the ray's direction), never brighter than without.
+  double view_gain_x = 0;
 
   // Premultiplied colour, alpha = 1 - transmittance.
   glm::vec4 colour(const glm::dvec3& o, const glm::dvec3& d) const {
@@ -53,7 +56,7 @@ struct Fog {
       for (int k = 0; k < 2; ++k)
         if (mid > in[k] && mid < out[k]) {
           sigma += balls[k].density;
-          emit += balls[k].density * glm::dvec3(balls[k].colour);
+          emit += balls[k].density * (1 + view_gain_x * d.x) / (1 + view_gain_x) * glm::dvec3(balls[k].colour);
         }
       if (sigma <= 0 || b <= a) continue;
       const double absorbed = 1 - std::exp(-sigma * (b - a));
@@ -125,11 +128,12 @@ VolumeFitOptions quiet_fit(int threads = 0) {
 EmissionVolume random_volume(int n, uint64_t seed) {
   EmissionVolume v(glm::dvec3(-1.0), 2.0 / n, {n, n, n});
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> colour(0.2f, 0.8f), tau(0.1f, 0.6f);
+  std::uniform_real_distribution<float> colour(0.2f, 0.8f), tau(0.1f, 0.6f), slope(-0.2f, 0.2f);
   for (size_t i = 0; i < v.active().size(); ++i) {
     v.active()[i] = 1;
-    float* q = &v.values()[4 * i];
+    float* q = &v.values()[EmissionVolume::kValues * i];
     q[0] = colour(rng), q[1] = colour(rng), q[2] = colour(rng), q[3] = tau(rng);
+    for (int k = 4; k < EmissionVolume::kValues; ++k) q[k] = k == 7 ? 0.0f : slope(rng);  // padding: 0
   }
   v.set_active_box();
   return v;
@@ -160,7 +164,7 @@ TEST(VolumeFit, GradientMatchesFiniteDifferences) {
       const double down = v.add_gradient(o, d, t0, t1, target, bg, unused.data(), &scratch);
       v.values()[p] = keep;
       const double fd = (up - down) / (2.0 * h);
-      EXPECT_NEAR(grad[p], fd, 2e-4 + 0.02 * std::fabs(fd)) << "parameter " << p << " (channel " << p % 4 << ")";
+      EXPECT_NEAR(grad[p], fd, 2e-4 + 0.02 * std::fabs(fd)) << "parameter " << p << " (value " << p % EmissionVolume::kValues << ")";
       ++checked;
     }
     EXPECT_GT(checked, 40);
@@ -342,9 +346,34 @@ TEST(VolumeFit, BeatsDepthResamplingOnATranslucentObject) {
   std::shared_ptr<const RadianceSource> fallback(std::move(*depth));
   VolumeSource volume(std::move(*v), bg, fallback, hull.centre);
   const auto psnr = psnr_against_fog({slabs.get(), fallback.get(), &volume}, fog);
-  // Measured: quadrilinear 8.0 dB, depth through the carved hull 27.7 dB, the volume 31.1 dB.
+  // Measured: quadrilinear 8.0 dB, depth through the carved hull 27.7 dB, the volume 31.5 dB.
   EXPECT_GT(psnr[2], psnr[1] + 2.5) << "quadrilinear " << psnr[0] << " dB, depth " << psnr[1] << " dB, volume "
                                   << psnr[2] << " dB";
+}
+
+// A fog that glows brighter seen from one side (as a translucent shell lit from there): the
+// fitted gain shows that to novel views, one colour per voxel cannot.
+TEST(VolumeFit, FitsAColourThatDependsOnTheSideItIsSeenFrom) {
+  Fog fog;
+  fog.view_gain_x = 0.5;
+  auto slabs = fog_cube(fog, 4, 32);
+  const HullFit hull = fog_hull(*slabs);
+  ASSERT_TRUE(hull.fitted);
+  CameraRig rig(*slabs);
+  VolumeBackground bg;
+  bg.alpha = true;
+  std::vector<double> psnr;
+  for (double gain_rate : {0.0, VolumeFitOptions{}.gain_rate}) {
+    VolumeFitOptions o = quiet_fit();
+    o.gain_rate = gain_rate;
+    VolumeFitStats st;
+    auto v = fit_emission_volume(rig, hull.proxy, bg, o, &st);
+    ASSERT_TRUE(v.ok()) << v.status().message();
+    VolumeSource volume(std::move(*v), bg, slabs, hull.centre);
+    psnr.push_back(psnr_against_fog({&volume}, fog)[0]);
+  }
+  // Measured: one colour 22.3 dB, with the gain 29.8 dB.
+  EXPECT_GT(psnr[1], psnr[0] + 3.0) << "one colour " << psnr[0] << " dB, with the gain " << psnr[1] << " dB";
 }
 
 TEST(Conversion, ATranslucentObjectIsResampledThroughAVolume) {
