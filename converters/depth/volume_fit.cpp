@@ -65,13 +65,14 @@ float march(const Grid& g, const glm::dvec3& o, const glm::dvec3& d, double t0, 
       const float* q = g.v + kValues * (t.base + corner[c]);
       for (int k2 = 0; k2 < kValues; ++k2) acc[k2] += w * q[k2];
     }
-    t.gain = std::max(0.0f, 1.0f + dx * acc[4] + dy * acc[5] + dz * acc[6]);
+    constexpr int kG = EmissionVolume::kGain;
+    t.gain = std::max(0.0f, 1.0f + dx * acc[kG] + dy * acc[kG + 1] + dz * acc[kG + 2]);
     for (int k2 = 0; k2 < 3; ++k2) {
       t.base_colour[k2] = acc[k2];
-      t.c[k2] = acc[k2] * t.gain;
+      t.c[k2] = std::min(acc[k2] * t.gain, 1.0f);
     }
-    t.tau = acc[3];
-    t.alpha = acc[3] > 0.0f ? 1.0f - std::exp(-acc[3] * s) : 0.0f;
+    t.tau = acc[EmissionVolume::kTau];
+    t.alpha = t.tau > 0.0f ? 1.0f - std::exp(-t.tau * s) : 0.0f;
     t.through = through;
     visit(t);
     through *= 1.0f - t.alpha;
@@ -163,7 +164,7 @@ void EmissionVolume::composite(const glm::dvec3& origin, const glm::dvec3& direc
   float c[3] = {0, 0, 0};
   const float through = march(grid_of(*this), origin, direction, t0, t1, kStepVoxels * voxel_, [&](const VolumeTap& t) {
     const float w = t.through * t.alpha;
-    for (int k = 0; k < 3; ++k) c[k] += w * std::clamp(t.c[k], 0.0f, 1.0f);
+    for (int k = 0; k < 3; ++k) c[k] += w * t.c[k];
   });
   rgba[0] = c[0];
   rgba[1] = c[1];
@@ -207,8 +208,9 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
     const VolumeTap& t = (*scratch)[ti];
     const float w = t.through * t.alpha;
     const float next = t.through * (1.0f - t.alpha);
+    // d loss / d (base colour * gain) per channel, zero where that is clamped at 1.
     float dc[3], dtau = 0;
-    for (int k = 0; k < 3; ++k) dc[k] = w * gc[k];
+    for (int k = 0; k < 3; ++k) dc[k] = t.base_colour[k] * t.gain < 1.0f ? w * gc[k] : 0.0f;
     if (t.tau > 0.0f) {  // alpha is 0 for tau <= 0: no slope there
       float dot = 0;
       for (int k = 0; k < 3; ++k) dot += gc[k] * (next * t.c[k] - rest[k]);
@@ -227,10 +229,8 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
       q[0] += wc * dc[0] * t.gain;
       q[1] += wc * dc[1] * t.gain;
       q[2] += wc * dc[2] * t.gain;
-      q[3] += wc * dtau;
-      q[4] += wc * dgain * d[0];
-      q[5] += wc * dgain * d[1];
-      q[6] += wc * dgain * d[2];
+      q[EmissionVolume::kTau] += wc * dtau;
+      for (int a = 0; a < 3; ++a) q[EmissionVolume::kGain + a] += wc * dgain * d[a];
     }
   }
   return sq;
@@ -281,7 +281,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
   for (uint32_t i : active_list) {
     float* v = &vol.values()[kValues * size_t(i)];
     v[0] = v[1] = v[2] = 0.5f;
-    v[3] = 0.05f;  // and no slopes
+    v[EmissionVolume::kTau] = 0.05f;  // and no slopes
   }
 
   // Every source ray that crosses the volume.
@@ -358,7 +358,7 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
               const size_t v = active_list[ai];
               float* val = &vol.values()[kValues * v];
               for (int k = 0; k < kValues; ++k) {
-                if (k == 7) continue;  // padding
+                if (k == EmissionVolume::kPadding) continue;
                 float gsum = 0;
                 for (int l = 0; l < kLanes; ++l) {
                   float& q = grad[(size_t(l) * cells + v) * kValues + size_t(k)];
@@ -369,11 +369,13 @@ StatusOr<EmissionVolume> fit_emission_volume(const CameraRig& rig, const VoxelGr
                 float& bb = m2[kValues * ai + size_t(k)];
                 a = 0.9f * a + 0.1f * gsum;
                 bb = 0.99f * bb + 0.01f * gsum * gsum;
-                const double rate = (k == 3 ? o.density_rate : k < 3 ? o.colour_rate : o.gain_rate) * decay;
+                constexpr int kTau = EmissionVolume::kTau;
+                const double rate = (k == kTau ? o.density_rate : k < kTau ? o.colour_rate : o.gain_rate) * decay;
                 const double upd = rate * (a / b1c) / (std::sqrt(bb / b2c) + 1e-8);
                 val[k] = float(val[k] - upd);
-                val[k] = k < 3 ? std::clamp(val[k], 0.0f, 1.0f) : k == 3 ? std::max(val[k], 0.0f)
-                                                                        : std::clamp(val[k], -1.0f, 1.0f);
+                val[k] = k < kTau    ? std::clamp(val[k], 0.0f, 1.0f)
+                         : k == kTau ? std::max(val[k], 0.0f)
+                                     : std::clamp(val[k], -1.0f, 1.0f);
               }
             }
           },

@@ -57,7 +57,7 @@ struct VolumeFitStats {
 struct VolumeTap {
   size_t base;
   float fx, fy, fz;
-  float c[3];           // the colour towards the eye: base_colour * gain
+  float c[3];           // the colour towards the eye: base_colour * gain, at most 1
   float base_colour[3];
   float gain;
   float tau;
@@ -70,7 +70,8 @@ struct VolumeTap {
 // voxel centres. Only voxels near the carved hull may be non-zero.
 //
 // The colour depends on the direction d the ray looks along, through a gain: c(d) = c0 *
-// max(0, 1 + g . d), with g per voxel (trilinear, as the rest). A translucent shell lit from
+// max(0, 1 + g . d), with g per voxel (trilinear, as the rest), clamped at 1 (in the fit as in
+// rendering, so a fit never learns a colour the field cannot show). A translucent shell lit from
 // one side shows its lit face from outside and its other face through the object (renderers
 // of such volumes turn the shading normal towards the eye), and one colour per voxel cannot
 // show both: measured at full size from 8 x 8 cameras, 12 views, the gain took the CT head from
@@ -80,8 +81,12 @@ struct VolumeTap {
 // fit and the conversion being bound by the volume's memory traffic.
 class EmissionVolume {
  public:
-  // Floats per voxel: r, g, b, tau, then the gain's slopes along x, y, z, and a 0.
+  // Floats per voxel: r, g, b, tau, then the gain's slopes along x, y, z, and a 0 that keeps
+  // a voxel at 32 bytes.
   static constexpr int kValues = 8;
+  static constexpr int kTau = 3;
+  static constexpr int kGain = 4;
+  static constexpr int kPadding = 7;
 
   EmissionVolume() = default;
   EmissionVolume(const glm::dvec3& lo, double voxel, std::array<int, 3> size);

@@ -133,7 +133,7 @@ EmissionVolume random_volume(int n, uint64_t seed) {
     v.active()[i] = 1;
     float* q = &v.values()[EmissionVolume::kValues * i];
     q[0] = colour(rng), q[1] = colour(rng), q[2] = colour(rng), q[3] = tau(rng);
-    for (int k = 4; k < EmissionVolume::kValues; ++k) q[k] = k == 7 ? 0.0f : slope(rng);  // padding: 0
+    for (int k = EmissionVolume::kGain; k < EmissionVolume::kGain + 3; ++k) q[k] = slope(rng);
   }
   v.set_active_box();
   return v;
@@ -169,6 +169,42 @@ TEST(VolumeFit, GradientMatchesFiniteDifferences) {
     }
     EXPECT_GT(checked, 40);
   }
+}
+
+// Bright voxels seen from their bright side: colour times gain passes 1 and is clamped there.
+// The fit must price exactly what the field will show, and learn nothing through the clamp.
+TEST(VolumeFit, TheFitsLossIsTheErrorOfWhatIsRenderedWhereTheGainSaturates) {
+  EmissionVolume v = random_volume(6, 5);
+  const glm::dvec3 o(-2.0, -0.3, 0.45);
+  const glm::dvec3 d = glm::normalize(glm::dvec3(1.0, 0.21, -0.13));
+  for (size_t i = 0; i < v.active().size(); ++i) {
+    float* q = &v.values()[EmissionVolume::kValues * i];
+    q[0] = 0.95f, q[1] = 0.5f, q[2] = 0.9f;
+    for (int a = 0; a < 3; ++a) q[EmissionVolume::kGain + a] = 0.8f * float(d[a]);  // gain 1.8 along d
+  }
+  double t0, t1;
+  ASSERT_TRUE(v.chord(o, d, &t0, &t1));
+  float shown[4];
+  v.composite(o, d, t0, t1, shown);
+  VolumeBackground bg;
+  bg.alpha = true;
+  std::vector<float> grad(v.values().size(), 0.0f);
+  std::vector<VolumeTap> scratch;
+  EXPECT_LT(v.add_gradient(o, d, t0, t1, shown, bg, grad.data(), &scratch), 1e-10);
+  // Against a dimmer target the clamped red and blue can only get darker through the optical
+  // depth, not their colour: their colour gradient is 0, green's is not.
+  const float dimmer[4] = {shown[0] * 0.9f, shown[1] * 0.9f, shown[2] * 0.9f, shown[3]};
+  std::fill(grad.begin(), grad.end(), 0.0f);
+  v.add_gradient(o, d, t0, t1, dimmer, bg, grad.data(), &scratch);
+  double red = 0, green = 0, blue = 0;
+  for (size_t i = 0; i < v.active().size(); ++i) {
+    red += std::fabs(grad[EmissionVolume::kValues * i + 0]);
+    green += std::fabs(grad[EmissionVolume::kValues * i + 1]);
+    blue += std::fabs(grad[EmissionVolume::kValues * i + 2]);
+  }
+  EXPECT_EQ(red, 0.0);
+  EXPECT_EQ(blue, 0.0);
+  EXPECT_GT(green, 0.0);
 }
 
 TEST(VolumeFit, HardRaysNeverGiveNaN) {
