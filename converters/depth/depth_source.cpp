@@ -402,7 +402,6 @@ RaySample DepthSource::sample_one(const Ray& ray) const {
   out.a = float(acc[3] / wsum);
   out.covered = true;
   out.source = rig_.cameras()[size_t(cand[0].camera)].slab;
-  hits_.fetch_add(1, std::memory_order_relaxed);
   return out;
 }
 

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <memory>
 #include <vector>
 
@@ -47,8 +46,6 @@ class DepthSource final : public RadianceSource {
   bool bounds(glm::dvec3& lo, glm::dvec3& hi) const override { return slabs_->bounds(lo, hi); }
 
   const VoxelGrid& proxy() const { return proxy_; }
-  // Rays answered through the proxy / by the fallback, so far (statistics).
-  uint64_t proxy_hits() const { return hits_.load(); }
 
  private:
   DepthSource(std::shared_ptr<const SlabSource> slabs, VoxelGrid proxy, const DepthResampleOptions& options);
@@ -75,7 +72,6 @@ class DepthSource final : public RadianceSource {
   double max_angle_ = 0;
   double cos_max_angle_ = 1;
   double gate_key_ = -1;  // smallest signed square cosine a camera may have
-  mutable std::atomic<uint64_t> hits_{0};
 };
 
 // Marks every voxel a triangle of `mesh` passes through (a surface voxelisation: enough for
