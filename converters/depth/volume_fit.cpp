@@ -208,9 +208,9 @@ double EmissionVolume::add_gradient(const glm::dvec3& origin, const glm::dvec3& 
     const VolumeTap& t = (*scratch)[ti];
     const float w = t.through * t.alpha;
     const float next = t.through * (1.0f - t.alpha);
-    // d loss / d (base colour * gain) per channel, zero where that is clamped at 1.
+    // d loss / d (base colour * gain) per channel, zero where march() clamped it at 1.
     float dc[3], dtau = 0;
-    for (int k = 0; k < 3; ++k) dc[k] = t.base_colour[k] * t.gain < 1.0f ? w * gc[k] : 0.0f;
+    for (int k = 0; k < 3; ++k) dc[k] = t.c[k] < 1.0f ? w * gc[k] : 0.0f;
     if (t.tau > 0.0f) {  // alpha is 0 for tau <= 0: no slope there
       float dot = 0;
       for (int k = 0; k < 3; ++k) dot += gc[k] * (next * t.c[k] - rest[k]);

@@ -132,7 +132,7 @@ EmissionVolume random_volume(int n, uint64_t seed) {
   for (size_t i = 0; i < v.active().size(); ++i) {
     v.active()[i] = 1;
     float* q = &v.values()[EmissionVolume::kValues * i];
-    q[0] = colour(rng), q[1] = colour(rng), q[2] = colour(rng), q[3] = tau(rng);
+    q[0] = colour(rng), q[1] = colour(rng), q[2] = colour(rng), q[EmissionVolume::kTau] = tau(rng);
     for (int k = EmissionVolume::kGain; k < EmissionVolume::kGain + 3; ++k) q[k] = slope(rng);
   }
   v.set_active_box();
