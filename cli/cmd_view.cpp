@@ -21,6 +21,7 @@
 #include "viewer/animated_png.h"
 #include "viewer/depth_corrected_view.h"
 #include "viewer/gpu_decoder.h"
+#include "viewer/gpu_depth_corrected.h"
 #include "viewer/hybrid_view.h"
 #include "viewer/loaded_field.h"
 #include "viewer/output_image.h"
@@ -180,10 +181,23 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
   dc.background = view_options.background;
   dc.occlusion = !o.no_occlusion;
   dc.mode = o.correct_by == "vertices" ? DepthCorrectMode::kVertexDirections : DepthCorrectMode::kNearestRays;
-  DepthCorrectedRenderer renderer(field, proxy, o.threads);
+  // --gpu-decode: the same per-pixel work in a compute shader (viewer/gpu_depth_corrected.h).
+  std::unique_ptr<RenderBackend> backend;
+  std::unique_ptr<GpuDepthCorrectedRenderer> gpu;
+  std::optional<DepthCorrectedRenderer> cpu;
+  if (o.gpu_decode) {
+    SLF_ASSIGN_OR_RETURN(backend, make_osmesa_backend());
+    SLF_ASSIGN_OR_RETURN(gpu, GpuDepthCorrectedRenderer::Create(*backend, field, proxy));
+  } else {
+    cpu.emplace(field, proxy, o.threads);
+  }
+  auto render = [&](const Camera& c, DepthCorrectStats* s) {
+    return gpu ? gpu->render(c, dc, s) : cpu->render(c, dc, s);
+  };
   const OutputEncoding encoding{.field_srgb = loaded.srgb};
-  std::printf("%s\ndepth-corrected (CPU, per pixel) through %s: %zu triangles%s\n", loaded.summary.c_str(),
-              proxy_from.c_str(), proxy->triangle_count(), dc.occlusion ? ", occlusion tested" : "");
+  std::printf("%s\ndepth-corrected (%s, per pixel) through %s: %zu triangles%s\n", loaded.summary.c_str(),
+              gpu ? ("GPU: " + backend->description()).c_str() : "CPU", proxy_from.c_str(), proxy->triangle_count(),
+              dc.occlusion ? ", occlusion tested" : "");
   if (o.proxy.empty()) {
     SLF_ASSIGN_OR_RETURN(bool rejected, proxy_rejected(field));
     if (rejected)
@@ -204,7 +218,7 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
     for (int k = 0; k < o.turntable; ++k) {
       Camera c = camera;
       c.azimuth_deg = camera.azimuth_deg + 360.0 * k / o.turntable;
-      SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(c, dc, &s));
+      SLF_ASSIGN_OR_RETURN(RgbaImage image, render(c, &s));
       SLF_RETURN_IF_ERROR(sink.add(k, image));
       if (k == 0) first = s.seconds;
       if (k > 0 || o.turntable == 1) {
@@ -223,7 +237,7 @@ StatusOr<int> run_depth_corrected(const Options& o, const LoadedField& loaded, c
   }
   if (!o.output.empty()) {
     DepthCorrectStats s;
-    SLF_ASSIGN_OR_RETURN(RgbaImage image, renderer.render(camera, dc, &s));
+    SLF_ASSIGN_OR_RETURN(RgbaImage image, render(camera, &s));
     SLF_RETURN_IF_ERROR(write_rgba_image(o.output, image, encoding));
     print("frame:", s);
     if (!o.compare.empty()) SLF_RETURN_IF_ERROR(print_compare(o.compare, image));
@@ -244,8 +258,6 @@ StatusOr<int> run_view(const Options& o) {
   if ((!o.proxy.empty() || o.no_occlusion || o.correct_by != "rays") && !o.depth_correct)
     return InvalidArgument("--proxy, --no-occlusion and --correct-by go with --depth-correct");
   if (o.depth_correct && o.demo) return InvalidArgument("--depth-correct needs a FILE.slf (the demo field has no proxy)");
-  if (o.gpu_decode && o.depth_correct)
-    return InvalidArgument("--gpu-decode is a GL-path option: not with --depth-correct");
   if (o.depth_correct && o.lod != 0) return InvalidArgument("--lod goes with the GL path, not --depth-correct");
   if (o.depth_correct && !o.meshes.empty())
     return InvalidArgument("--depth-correct renders the field alone (no --mesh): it is a per-pixel CPU path");
@@ -437,10 +449,11 @@ std::function<int()> setup_view(CLI::App& sub) {
   sub.add_flag("--gpu-decode", o->gpu_decode,
                "Decode on the GPU: the field's units, index and colour tables go into GL buffers and a "
                "compute shader reconstructs every front-facing vertex's colour (no CPU lookups; the "
-               "same image as the CPU path; octahedral map; with --lod too; spec/viewer.md section 11)");
+               "same image as the CPU path; octahedral map; with --lod too; spec/viewer.md section 11). With "
+               "--depth-correct: the per-pixel depth correction runs in a compute shader too (section 8.3)");
   sub.add_option("--threads", o->threads, "Lookup threads (0: all cores or SLF_THREADS)")->capture_default_str();
   sub.add_flag("--depth-correct", o->depth_correct,
-               "Depth-corrected rendering (CPU, per pixel; spec/viewer.md section 8): each pixel's ray "
+               "Depth-corrected rendering (per pixel, CPU or with --gpu-decode GPU; spec/viewer.md section 8): each pixel's ray "
                "meets the depth proxy at x and blends the stored rays that pass nearest x (see --correct-by), "
                "so detail away from the sphere stays sharp. Uses the file's proxy (prxy chunk) or --proxy; "
                "pixels that miss it blend stored rays that miss it too (rays) or get the plain lookup "

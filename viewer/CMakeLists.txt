@@ -7,6 +7,7 @@ add_library(slf_viewer STATIC
   field_renderer.cpp
   gpu_decoder.cpp
   depth_corrected_view.cpp
+  gpu_depth_corrected.cpp
   function_colour_source.cpp
   shaded_mesh.cpp
   hybrid_view.cpp

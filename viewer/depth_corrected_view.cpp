@@ -67,42 +67,8 @@ uint32_t nearest_vertex(const RaySelection& sel, const glm::dvec3& u, uint32_t s
 
 }  // namespace
 
-// Per worker: the candidate cells around the last directional cells met (a pure function
-// of the cell, so the cache changes no pixel), the candidates of the pixel at hand and
-// where the last nearest-vertex walk ended.
-struct DepthCorrectedRenderer::Scratch {
-  struct Neighbourhood {
-    std::vector<Cell> cells;
-    std::vector<glm::dvec3> centres;
-    // Per cell, the vertex the last walk for it found: the next pixel with this neighbourhood
-    // starts its walk there (its x lies a pixel away, so the walk mostly takes no step).
-    // The walk's result does not depend on its start, so neither does the picture.
-    std::vector<uint32_t> last;
-  };
-  std::unordered_map<int64_t, Neighbourhood> around;  // by row * width + col of the pixel's cell
-  struct Candidate {
-    double penalty;
-    uint32_t vertex;
-    Cell cell;
-  };
-  std::vector<Candidate> candidates;
-  uint32_t walk = 0;
-};
-
-namespace {
-
-using Scratch = DepthCorrectedRenderer::Scratch;
-constexpr uint32_t kNoVertex = std::numeric_limits<uint32_t>::max();
-
-// The cells whose sample directions lie within kSelectionRadius cell angles of cell c0's:
-// found by locating a grid of directions finer than the cells over the disc around c0's
-// centre, sorted by (row, col).
-Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, double cell_angle,
-                                            double radius_cells, Scratch& scratch) {
-  const int64_t key = (int64_t(c0.row) * sphere.width() + c0.col) * 2 + (radius_cells == kSelectionRadius ? 0 : 1);
-  if (auto it = scratch.around.find(key); it != scratch.around.end()) return it->second;
-  if (scratch.around.size() >= 4096) scratch.around.clear();  // bounded memory; recomputed alike
-  Scratch::Neighbourhood& n = scratch.around[key];
+CandidateCells candidate_cells(const DirectionalSphere& sphere, Cell c0, double cell_angle, double radius_cells) {
+  CandidateCells n;
   const glm::dvec3 u0 = sphere.centre(c0);
   const glm::dvec3 helper = std::fabs(u0.x) < 0.6 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
   const glm::dvec3 t1 = glm::normalize(glm::cross(u0, helper)), t2 = glm::cross(u0, t1);
@@ -144,6 +110,47 @@ Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, 
     n.centres.push_back(centres[best]);
     at = centres[best];
   }
+  return n;
+}
+
+double mean_cell_angle(const DirectionalSphere& sphere) { return std::sqrt(4.0 * kPi / double(sphere.cell_count())); }
+
+// Per worker: the candidate cells around the last directional cells met (a pure function
+// of the cell, so the cache changes no pixel), the candidates of the pixel at hand and
+// where the last nearest-vertex walk ended.
+struct DepthCorrectedRenderer::Scratch {
+  struct Neighbourhood {
+    std::vector<Cell> cells;
+    std::vector<glm::dvec3> centres;
+    // Per cell, the vertex the last walk for it found: the next pixel with this neighbourhood
+    // starts its walk there (its x lies a pixel away, so the walk mostly takes no step).
+    // The walk's result does not depend on its start, so neither does the picture.
+    std::vector<uint32_t> last;
+  };
+  std::unordered_map<int64_t, Neighbourhood> around;  // by row * width + col of the pixel's cell
+  struct Candidate {
+    double penalty;
+    uint32_t vertex;
+    Cell cell;
+  };
+  std::vector<Candidate> candidates;
+  uint32_t walk = 0;
+};
+
+namespace {
+
+using Scratch = DepthCorrectedRenderer::Scratch;
+constexpr uint32_t kNoVertex = std::numeric_limits<uint32_t>::max();
+
+Scratch::Neighbourhood& neighbourhood(const DirectionalSphere& sphere, Cell c0, double cell_angle,
+                                      double radius_cells, Scratch& scratch) {
+  const int64_t key = (int64_t(c0.row) * sphere.width() + c0.col) * 2 + (radius_cells == kSelectionRadius ? 0 : 1);
+  if (auto it = scratch.around.find(key); it != scratch.around.end()) return it->second;
+  if (scratch.around.size() >= 4096) scratch.around.clear();  // bounded memory; recomputed alike
+  Scratch::Neighbourhood& n = scratch.around[key];
+  CandidateCells found = candidate_cells(sphere, c0, cell_angle, radius_cells);
+  n.cells = std::move(found.cells);
+  n.centres = std::move(found.centres);
   n.last.assign(n.cells.size(), kNoVertex);
   return n;
 }
@@ -252,6 +259,56 @@ struct RowStats {
 
 }  // namespace
 
+DepthCorrectedRenderer::Ring DepthCorrectedRenderer::Ring::Build(const TriangleMesh& mesh) {
+  Ring ring;
+  const std::vector<glm::dvec3>& unit = mesh.vertices;
+  std::vector<std::vector<uint32_t>> neighbours(unit.size());
+  for (const auto& t : mesh.triangles)
+    for (int a = 0; a < 3; ++a) {
+      auto& list = neighbours[t[size_t(a)]];
+      for (int b = 1; b <= 2; ++b) {
+        const uint32_t nb = t[size_t((a + b) % 3)];
+        if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
+      }
+    }
+  ring.first.assign(1, 0);
+  for (const auto& list : neighbours) {
+    for (uint32_t nb : list) {
+      ring.vertex.push_back(nb);
+      ring.unit.push_back(unit[nb]);
+    }
+    ring.first.push_back(uint32_t(ring.vertex.size()));
+  }
+  ring.settled_cos.assign(unit.size(), 2.0);  // 2: never settled (no neighbours)
+  for (size_t v = 0; v < unit.size(); ++v) {
+    double nearest = kPi;
+    for (uint32_t k = ring.first[v]; k < ring.first[v + 1]; ++k)
+      nearest = std::min(nearest, std::acos(std::clamp(glm::dot(unit[v], ring.unit[k]), -1.0, 1.0)));
+    // Within (1 - 1e-6) / 2 of the nearest neighbour's angle, every neighbour lies at least
+    // 1e-6 of that angle farther from u than v does (the triangle inequality): a difference
+    // of ~1e-10 in the dot products, which round at ~1e-16.
+    if (ring.first[v + 1] > ring.first[v] && nearest > 0)
+      ring.settled_cos[v] = std::cos(0.5 * (1.0 - 1e-6) * nearest);
+  }
+  return ring;
+}
+
+StatusOr<ProxyTrust> proxy_trust(const Field& field, const MeshIntersector* proxy) {
+  ProxyTrust trust;
+  // The file's own proxy is trusted when it is the scene's surface (exact rays) or a hull
+  // refined by photo-consistency (slf convert): on the textured mesh the refined hull
+  // trusted gains 0.4 dB over it untrusted, where the bare hull trusted loses 0.1 dB. A
+  // hull the converter found not photo-consistent is not used at all.
+  SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field.proxy_intersector());
+  if (!proxy || own != proxy) return trust;
+  SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field.proxy());
+  trust.exact = stored && ((stored->origin == ProxyOrigin::kSceneSurface &&
+                            field.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact)) ||
+                           stored->origin == ProxyOrigin::kPhotoConsistentHull);
+  SLF_ASSIGN_OR_RETURN(trust.rejected, proxy_rejected(field));
+  return trust;
+}
+
 DepthCorrectedRenderer::DepthCorrectedRenderer(const Field& field, const MeshIntersector* proxy, int threads)
     : field_(field), proxy_(proxy) {
   workers_ = std::max(1, resolve_thread_count(threads));
@@ -281,57 +338,20 @@ StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const D
 
   const Filter filter = reader_filter(options.filter);
   if (proxy_ && !trust_known_) {
-    // The file's own proxy is trusted when it is the scene's surface (exact rays) or a hull
-    // refined by photo-consistency (slf convert): on the textured mesh the refined hull
-    // trusted gains 0.4 dB over it untrusted, where the bare hull trusted loses 0.1 dB. A
-    // hull the converter found not photo-consistent is not used at all.
-    SLF_ASSIGN_OR_RETURN(const MeshIntersector* own, field_.proxy_intersector());
-    if (own == proxy_) {
-      SLF_ASSIGN_OR_RETURN(const ProxyMesh* stored, field_.proxy());
-      exact_proxy_ = stored && ((stored->origin == ProxyOrigin::kSceneSurface &&
-                                 field_.metadata_value(kProxySurfaceKey) == std::string_view(kProxySurfaceExact)) ||
-                                stored->origin == ProxyOrigin::kPhotoConsistentHull);
-      SLF_ASSIGN_OR_RETURN(rejected_, proxy_rejected(field_));
-    }
+    SLF_ASSIGN_OR_RETURN(const ProxyTrust trust, proxy_trust(field_, proxy_));
+    exact_proxy_ = trust.exact;
+    rejected_ = trust.rejected;
     trust_known_ = true;
   }
   const MeshIntersector* proxy = rejected_ && !options.use_rejected_proxy ? nullptr : proxy_;
   if (options.mode == DepthCorrectMode::kNearestRays && proxy && unit_vertices_.empty()) {
     SLF_ASSIGN_OR_RETURN(const TriangleMesh* mesh, field_.mesh());
     unit_vertices_ = mesh->vertices;
-    std::vector<std::vector<uint32_t>> neighbours(unit_vertices_.size());
-    for (const auto& t : mesh->triangles)
-      for (int a = 0; a < 3; ++a) {
-        auto& list = neighbours[t[size_t(a)]];
-        for (int b = 1; b <= 2; ++b) {
-          const uint32_t nb = t[size_t((a + b) % 3)];
-          if (std::find(list.begin(), list.end(), nb) == list.end()) list.push_back(nb);
-        }
-      }
-    ring_.first.assign(1, 0);
-    for (const auto& list : neighbours) {
-      for (uint32_t nb : list) {
-        ring_.vertex.push_back(nb);
-        ring_.unit.push_back(unit_vertices_[nb]);
-      }
-      ring_.first.push_back(uint32_t(ring_.vertex.size()));
-    }
-    ring_.settled_cos.assign(unit_vertices_.size(), 2.0);  // 2: never settled (no neighbours)
-    for (size_t v = 0; v < unit_vertices_.size(); ++v) {
-      double nearest = kPi;
-      for (uint32_t k = ring_.first[v]; k < ring_.first[v + 1]; ++k)
-        nearest = std::min(nearest, std::acos(std::clamp(glm::dot(unit_vertices_[v], ring_.unit[k]), -1.0, 1.0)));
-      // Within (1 - 1e-6) / 2 of the nearest neighbour's angle, every neighbour lies at least
-      // 1e-6 of that angle farther from u than v does (the triangle inequality): a difference
-      // of ~1e-10 in the dot products, which round at ~1e-16.
-      if (ring_.first[v + 1] > ring_.first[v] && nearest > 0)
-        ring_.settled_cos[v] = std::cos(0.5 * (1.0 - 1e-6) * nearest);
-    }
+    ring_ = Ring::Build(*mesh);
   }
   const RaySelection selection{unit_vertices_, ring_,
-                               std::sqrt(4.0 * kPi / double(slf::advanced::directional_sphere(field_).cell_count())),
-                               options.angle_penalty ? *options.angle_penalty
-                                                     : (exact_proxy_ ? 0.0 : kAnglePenalty),
+                               mean_cell_angle(slf::advanced::directional_sphere(field_)),
+                               options.angle_penalty.value_or(exact_proxy_ ? 0.0 : kAnglePenalty),
                                !options.reference};
   const bool select = options.mode == DepthCorrectMode::kNearestRays && proxy;
   const bool select_misses = select && options.occlusion && options.select_misses.value_or(exact_proxy_);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "format/core/status.h"
+#include "format/geometry/directional_sphere.h"
 #include "format/rays/camera.h"
 #include "slf/field.h"
 #include "slf/mesh_intersector.h"
@@ -121,6 +122,7 @@ class DepthCorrectedRenderer {
     // any of its neighbours by a margin (within half the smallest angle to one, less 10^-6
     // of it), so a walk that reaches the vertex ends there without looking at them.
     std::vector<double> settled_cos;
+    static Ring Build(const TriangleMesh& mesh);
   };
 
  private:
@@ -135,6 +137,25 @@ class DepthCorrectedRenderer {
  private:
   std::vector<std::unique_ptr<Scratch>> scratch_;
 };
+
+// Whether a proxy is the file's own exact surface (no angle penalty, misses select rays too;
+// see DepthCorrectOptions) or its rejected hull (not used); both false for any other proxy.
+struct ProxyTrust {
+  bool exact = false;
+  bool rejected = false;
+};
+StatusOr<ProxyTrust> proxy_trust(const Field& field, const MeshIntersector* proxy);
+
+// kNearestRays' candidate cells about c0: those whose sample directions lie within
+// radius_cells cell angles of c0's (found by locating a grid of directions finer than the
+// cells over the disc), in the order of a greedy tour from c0, their sample directions beside.
+struct CandidateCells {
+  std::vector<Cell> cells;
+  std::vector<glm::dvec3> centres;
+};
+CandidateCells candidate_cells(const DirectionalSphere& sphere, Cell c0, double cell_angle, double radius_cells);
+// sqrt(4 pi / cells): the mean cell angle the selection radii are measured in.
+double mean_cell_angle(const DirectionalSphere& sphere);
 
 // One frame with fresh cursors (what the fidelity benchmark calls). proxy null: plain.
 StatusOr<RgbaImage> render_depth_corrected(const Field& field, const MeshIntersector* proxy, const Camera& camera,

@@ -8,28 +8,24 @@
 
 namespace slf::gpu_shader {
 
-inline constexpr const char* kDecodeSource = R"GLSL(#version 450
-layout(local_size_x = 64) in;
+// The shader is three strings given to glShaderSource together: kVersion, the decoding
+// library (the unit buffers at bindings 0-2, the field's uniforms and the functions that
+// locate, place and decode a sample) and a main part. GPU decoding's main (kDecodeMain, one
+// invocation per listed vertex) and depth-corrected rendering's (viewer/
+// gpu_depth_correct_shader.h, one per pixel) share the library.
+inline constexpr const char* kVersion = "#version 450\n";
 
+inline constexpr const char* kDecodeLibrary = R"GLSL(
 layout(std430, binding = 0) readonly buffer UnitBytes { uint unit_bytes[]; };
 // Per unit: byte offset of its tags, non-null subblocks, coefficient count, table byte offset.
 layout(std430, binding = 1) readonly buffer UnitRecords { uvec4 unit_records[]; };
 layout(std430, binding = 2) readonly buffer TableBytes { uint table_bytes[]; };
-layout(std430, binding = 3) readonly buffer Positions { double positions[]; };  // 3 per vertex
-layout(std430, binding = 4) readonly buffer VertexList { uint vertex_list[]; };
-layout(std430, binding = 5) buffer Colours { uint colours[]; };                // RGBA8 per vertex
 
-// eye (field space), then forward (field space, normalised on the CPU; parallel projection).
-// A buffer, not dvec3 uniforms: OSMesa does not export glUniform3d.
-layout(std430, binding = 6) readonly buffer Frame { double frame_params[6]; };
-uniform int u_parallel;
-uniform int u_linear;
 uniform int u_level;        // directional level L of the file
 uniform int u_coarsening;   // level of detail m: cells of level L - m, Haar levels 3 .. m + 1
 uniform int u_channels;     // 3 or 4
 uniform int u_vq;
 uniform int u_alpha_mode;   // 0 none, 1 straight, 2 premultiplied
-uniform uint u_count;       // entries of vertex_list
 
 uint read_byte(uint at) { return (unit_bytes[at >> 2] >> ((at & 3u) * 8u)) & 0xFFu; }
 uint read_table_byte(uint at) { return (table_bytes[at >> 2] >> ((at & 3u) * 8u)) & 0xFFu; }
@@ -319,6 +315,56 @@ uint round_channel(float v) {
   return uint(clamp(r, 0.0, 255.0));
 }
 
+// The samples of the stencil in st_cells / st_weights / st_count blended as Field does
+// (straight alpha weighted by alpha, float, rounded half up); one cell of weight 1 gives its
+// sample unchanged.
+uvec4 blend_stencil(uint vertex) {
+  bool straight = u_alpha_mode == 1;
+  precise float acc0 = 0.0, acc1 = 0.0, acc2 = 0.0, acc3 = 0.0, colour_weight = 0.0;
+  for (int k = 0; k < st_count; ++k) {
+    uvec4 s = sample_cell(vertex, st_cells[k]);
+    float w = st_weights[k];
+    precise float wc = straight ? w * float(s.w) / 255.0 : w;
+    acc0 += wc * float(s.x);
+    acc1 += wc * float(s.y);
+    acc2 += wc * float(s.z);
+    acc3 += w * float(s.w);
+    colour_weight += wc;
+  }
+  if (straight) {
+    acc0 = colour_weight > 0.0 ? acc0 / colour_weight : 0.0;
+    acc1 = colour_weight > 0.0 ? acc1 / colour_weight : 0.0;
+    acc2 = colour_weight > 0.0 ? acc2 / colour_weight : 0.0;
+  }
+  return uvec4(round_channel(acc0), round_channel(acc1), round_channel(acc2),
+               u_channels == 4 ? round_channel(acc3) : 255u);
+}
+
+// What Field::lookup returns for (vertex, omega): the file's channels (alpha 255 for RGB),
+// nearest or blended over the interpolation stencil.
+uvec4 lookup_sample(uint vertex, dvec3 omega, bool linear) {
+  if (!linear) return sample_cell(vertex, locate(omega, u_level - u_coarsening));
+  stencil(omega, u_level - u_coarsening);
+  return blend_stencil(vertex);
+}
+)GLSL";
+
+// One invocation per listed vertex: its projection direction, its sample, premultiplied for
+// drawing, into the colour buffer.
+inline constexpr const char* kDecodeMain = R"GLSL(
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 3) readonly buffer Positions { double positions[]; };  // 3 per vertex
+layout(std430, binding = 4) readonly buffer VertexList { uint vertex_list[]; };
+layout(std430, binding = 5) buffer Colours { uint colours[]; };                // RGBA8 per vertex
+
+// eye (field space), then forward (field space, normalised on the CPU; parallel projection).
+// A buffer, not dvec3 uniforms: OSMesa does not export glUniform3d.
+layout(std430, binding = 6) readonly buffer Frame { double frame_params[6]; };
+uniform int u_parallel;
+uniform int u_linear;
+uniform uint u_count;       // entries of vertex_list
+
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= u_count) return;
@@ -334,31 +380,7 @@ void main() {
     precise double inv = 1.0LF / sqrt(len2);
     omega = dvec3(d.x * inv, d.y * inv, d.z * inv);
   }
-  uvec4 px;
-  if (u_linear == 0) {
-    px = sample_cell(vertex, locate(omega, u_level - u_coarsening));
-  } else {
-    stencil(omega, u_level - u_coarsening);
-    bool straight = u_alpha_mode == 1;
-    precise float acc0 = 0.0, acc1 = 0.0, acc2 = 0.0, acc3 = 0.0, colour_weight = 0.0;
-    for (int k = 0; k < st_count; ++k) {
-      uvec4 s = sample_cell(vertex, st_cells[k]);
-      float w = st_weights[k];
-      precise float wc = straight ? w * float(s.w) / 255.0 : w;
-      acc0 += wc * float(s.x);
-      acc1 += wc * float(s.y);
-      acc2 += wc * float(s.z);
-      acc3 += w * float(s.w);
-      colour_weight += wc;
-    }
-    if (straight) {
-      acc0 = colour_weight > 0.0 ? acc0 / colour_weight : 0.0;
-      acc1 = colour_weight > 0.0 ? acc1 / colour_weight : 0.0;
-      acc2 = colour_weight > 0.0 ? acc2 / colour_weight : 0.0;
-    }
-    px = uvec4(round_channel(acc0), round_channel(acc1), round_channel(acc2),
-               u_channels == 4 ? round_channel(acc3) : 255u);
-  }
+  uvec4 px = lookup_sample(vertex, omega, u_linear != 0);
   // The renderer takes straight alpha (a premultiplied file is divided back out, as
   // ReaderColourSource does) and draws premultiplied (FieldRenderer::prepare).
   uint a = px.w;

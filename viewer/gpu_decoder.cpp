@@ -16,13 +16,7 @@
 namespace slf {
 namespace {
 
-Status gl_status(const char* what) {
-  const GLenum e = glGetError();
-  if (e == GL_NO_ERROR) return Status::Ok();
-  while (glGetError() != GL_NO_ERROR) {
-  }
-  return Internal(std::string("OpenGL (GPU decoding): ") + what + ": error " + std::to_string(e));
-}
+Status gl_status(const char* what) { return gl_error_status("GPU decoding", what); }
 
 void append_bytes(std::vector<uint8_t>& out, const uint8_t* p, size_t n) { out.insert(out.end(), p, p + n); }
 
@@ -31,6 +25,41 @@ void pad4(std::vector<uint8_t>& b) {
 }
 
 }  // namespace
+
+Status gl_error_status(const char* who, const char* what) {
+  const GLenum e = glGetError();
+  if (e == GL_NO_ERROR) return Status::Ok();
+  // Drain the queue so a later call does not report this error again.
+  while (glGetError() != GL_NO_ERROR) {
+  }
+  return Internal(std::string("OpenGL (") + who + "): " + what + ": error " + std::to_string(e));
+}
+
+StatusOr<uint32_t> compile_decoding_program(const char* main_part, const std::string& what) {
+  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
+  if (shader == 0) return Unsupported(what + "no compute shaders in this GL context");
+  const char* sources[3] = {gpu_shader::kVersion, gpu_shader::kDecodeLibrary, main_part};
+  glShaderSource(shader, 3, sources, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  char log[4096] = {0};
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok) glGetShaderInfoLog(shader, sizeof log - 1, nullptr, log);
+  GLuint program = 0;
+  if (ok) {
+    program = glCreateProgram();
+    glAttachShader(program, shader);
+    glLinkProgram(program);
+    glGetProgramiv(program, GL_LINK_STATUS, &ok);
+    if (!ok) glGetProgramInfoLog(program, sizeof log - 1, nullptr, log);
+  }
+  glDeleteShader(shader);
+  if (!ok) {
+    if (program) glDeleteProgram(program);
+    return Unsupported(what + "compute program does not " + (program ? "link: " : "compile: ") + log);
+  }
+  return uint32_t(program);
+}
 
 StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend& backend, const Field& field,
                                                                    std::span<const glm::dvec3> field_positions) {
@@ -96,29 +125,7 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   g->alpha_mode_ = int(d.alpha_mode);
 
   // Compile before allocating: a context without compute shaders or doubles says so here.
-  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
-  if (shader == 0) return Unsupported(at + "no compute shaders in this GL context");
-  const char* source = gpu_shader::kDecodeSource;
-  glShaderSource(shader, 1, &source, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {0};
-    glGetShaderInfoLog(shader, sizeof log - 1, nullptr, log);
-    glDeleteShader(shader);
-    return Unsupported(at + "compute shader does not compile: " + log);
-  }
-  g->program_ = glCreateProgram();
-  glAttachShader(g->program_, shader);
-  glLinkProgram(g->program_);
-  glDeleteShader(shader);
-  glGetProgramiv(g->program_, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[4096] = {0};
-    glGetProgramInfoLog(g->program_, sizeof log - 1, nullptr, log);
-    return Unsupported(at + "compute program does not link: " + log);
-  }
+  SLF_ASSIGN_OR_RETURN(g->program_, compile_decoding_program(gpu_shader::kDecodeMain, at));
   GLint64 max_block = 0;
   glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
   if (uint64_t(max_block) < unit_bytes.size() || uint64_t(max_block) < positions.size() * 8)
@@ -171,15 +178,10 @@ Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel
   glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, sizeof frame, frame);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
   for (int b = 0; b < 7; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, GLuint(b), buffers_[b]);
-  glUseProgram(program_);
+  use_with_field(program_);
   auto loc = [&](const char* name) { return glGetUniformLocation(program_, name); };
   glUniform1i(loc("u_parallel"), parallel ? 1 : 0);
   glUniform1i(loc("u_linear"), filter == ColourFilter::kInterpolated ? 1 : 0);
-  glUniform1i(loc("u_level"), level_);
-  glUniform1i(loc("u_coarsening"), coarsening_);
-  glUniform1i(loc("u_channels"), channels_);
-  glUniform1i(loc("u_vq"), vq_);
-  glUniform1i(loc("u_alpha_mode"), alpha_mode_);
   glUniform1ui(loc("u_count"), GLuint(vertices.size()));
   glDispatchCompute(GLuint((vertices.size() + 63) / 64), 1, 1);
   // The draw reads the colours as a vertex attribute.
@@ -187,6 +189,17 @@ Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel
   glUseProgram(0);
   for (int b = 0; b < 7; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, GLuint(b), 0);
   return gl_status("decode dispatch");
+}
+
+void GpuFieldDecoder::use_with_field(uint32_t program) const {
+  for (int b = 0; b < 3; ++b) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, GLuint(b), buffers_[b]);
+  glUseProgram(program);
+  auto loc = [&](const char* name) { return glGetUniformLocation(program, name); };
+  glUniform1i(loc("u_level"), level_);
+  glUniform1i(loc("u_coarsening"), coarsening_);
+  glUniform1i(loc("u_channels"), channels_);
+  glUniform1i(loc("u_vq"), vq_);
+  glUniform1i(loc("u_alpha_mode"), alpha_mode_);
 }
 
 Status GpuFieldDecoder::set_level_of_detail(int coarsening) {

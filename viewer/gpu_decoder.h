@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -24,6 +25,13 @@ namespace slf {
 
 // Largest total the decoder uploads (units + tables + positions), a bound on GPU memory.
 constexpr uint64_t kMaxGpuFieldBytes = uint64_t(1) << 30;
+
+// Compiles gpu_shader::kVersion + kDecodeLibrary + main_part into a compute program in the
+// current context; `what` starts the error message. Unsupported when the context has no
+// compute shaders or double precision.
+StatusOr<uint32_t> compile_decoding_program(const char* main_part, const std::string& what);
+// Ok, or the GL error queue's first error (the queue drained) as kInternal, "OpenGL (who): what".
+Status gl_error_status(const char* who, const char* what);
 
 class GpuFieldDecoder {
  public:
@@ -50,6 +58,10 @@ class GpuFieldDecoder {
   int64_t vertex_count() const { return vertex_count_; }
   bool has_alpha() const { return channels_ == 4; }
   uint64_t uploaded_bytes() const { return uploaded_bytes_; }
+  // Binds the unit buffers (bindings 0-2), makes `program` current and sets the decoding
+  // library's uniforms: for another program built on gpu_shader::kDecodeLibrary (depth-
+  // corrected rendering). Runs in the backend's current context.
+  void use_with_field(uint32_t program) const;
   // The colour buffer read back (tests).
   StatusOr<std::vector<uint8_t>> read_colours() const;
 

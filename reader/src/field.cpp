@@ -1125,6 +1125,20 @@ StatusOr<UnitView> unit_view(const Field& field, uint64_t unit) {
   return m.view_unchecked(unit);
 }
 
+StatusOr<PositionalLocatorTables> positional_locator_tables(const Field& field) {
+  auto& m = detail::FieldAccess::impl(field);
+  SLF_RETURN_IF_ERROR(m.build_locator());
+  const detail::TriangleLocator& l = *m.locator;
+  PositionalLocatorTables t;
+  t.grid_level = l.grid().level();
+  t.max_steps = l.max_steps();
+  t.triangles = m.mesh.triangles;
+  t.neighbours = l.neighbours();
+  t.orientation = l.orientation();
+  t.start = l.start();
+  return t;
+}
+
 Status block_average(const Field& field, uint64_t unit, int row, int col, int coarsening, uint8_t* px) {
   auto& m = detail::FieldAccess::impl(field);
   if (unit >= m.desc.unit_count)

@@ -307,6 +307,20 @@ bool MeshIntersector::occluded(const glm::dvec3& origin, const glm::dvec3& direc
   return traverse<true>(origin, direction, t_min, t_max, nullptr);
 }
 
+MeshIntersector::FlatHierarchy MeshIntersector::flatten() const {
+  FlatHierarchy f;
+  f.nodes.reserve(nodes_.size() * 8);
+  for (const Node& n : nodes_)
+    f.nodes.insert(f.nodes.end(), {n.lo.x, n.lo.y, n.lo.z, n.hi.x, n.hi.y, n.hi.z, double(n.first), double(n.count)});
+  f.leaves.reserve(leaf_triangles_.size() * 10);
+  for (size_t i = 0; i < leaf_triangles_.size(); ++i) {
+    const LeafTriangle& t = leaf_triangles_[i];
+    f.leaves.insert(f.leaves.end(), {t.a.x, t.a.y, t.a.z, t.e1.x, t.e1.y, t.e1.z, t.e2.x, t.e2.y, t.e2.z,
+                                     double(order_[i])});
+  }
+  return f;
+}
+
 glm::dvec3 MeshIntersector::normal(uint32_t t) const {
   const auto& tri = triangles_[t];
   const glm::dvec3 n = glm::cross(vertices_[tri[1]] - vertices_[tri[0]], vertices_[tri[2]] - vertices_[tri[0]]);

@@ -26,6 +26,12 @@ class TriangleLocator {
   explicit TriangleLocator(const TriangleMesh& mesh);
   // `d` finite and non-zero.
   TriangleHit locate(const glm::dvec3& d) const;
+  // Its tables (slf/advanced.h's positional_locator_tables).
+  const std::vector<std::array<uint32_t, 3>>& neighbours() const { return neighbours_; }
+  const std::vector<int8_t>& orientation() const { return orientation_; }
+  const DirectionalSphere& grid() const { return grid_; }
+  const std::vector<uint32_t>& start() const { return start_; }
+  uint32_t max_steps() const { return max_steps_; }
 
  private:
   // Signed volumes of d against the triangle's three edge planes, oriented so that all three

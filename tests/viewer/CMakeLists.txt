@@ -1,6 +1,6 @@
 find_package(ZLIB REQUIRED)  # animation_test parses the APNG chunks itself
 slf_add_gtest(viewer_test
-  SOURCES animation_test.cpp backend_test.cpp gpu_decode_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp lod_test.cpp reader_test.cpp
+  SOURCES animation_test.cpp backend_test.cpp gpu_decode_test.cpp gpu_depth_correct_test.cpp depth_correct_test.cpp field_renderer_test.cpp image_test.cpp lod_test.cpp reader_test.cpp
   LIBS slf_viewer slf_image slf_converters slf_scene ZLIB::ZLIB)
 
 # `slf view` end to end on the synthetic field: a turntable and an image.

@@ -5,7 +5,9 @@
 // which are not part of the public API. Include slf/field.h for the public API.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <vector>
 
 #include "format/codec/unit_codec.h"
 #include "format/geometry/directional_sphere.h"
@@ -31,5 +33,21 @@ StatusOr<uint64_t> complete_coarse_checks(const Field& field);
 // Group j's units and table as the encoder produced them (for joining files without
 // re-encoding: FieldWriter::add_group accepts it).
 StatusOr<EncodedGroup> encoded_group(const Field& field, uint64_t group);
+
+// The tables Field::ray locates a point's positional triangle with (reader/src/
+// triangle_locator.h), for a port of it (viewer/gpu_depth_corrected.h): per triangle its
+// vertices, its neighbours across edges (v0 v1), (v1 v2), (v2 v0) (kNoNeighbour where the
+// mesh has none) and its orientation (+1 counter-clockwise seen from outside, else -1); per
+// cell of an octahedral directional sphere of level grid_level, the triangle a walk
+// starts from; walks give up after max_steps and test every triangle.
+struct PositionalLocatorTables {
+  static constexpr uint32_t kNoNeighbour = 0xFFFFFFFFu;
+  int grid_level = 0;
+  uint32_t max_steps = 0;
+  std::vector<std::array<uint32_t, 3>> triangles, neighbours;
+  std::vector<int8_t> orientation;
+  std::vector<uint32_t> start;  // row-major over the grid sphere's cells
+};
+StatusOr<PositionalLocatorTables> positional_locator_tables(const Field& field);
 
 }  // namespace slf::advanced

@@ -38,6 +38,17 @@ class SLF_API MeshIntersector {
   // Whether any triangle is hit with t in (t_min, t_max); stops at the first found.
   bool occluded(const glm::dvec3& origin, const glm::dvec3& direction, double t_min, double t_max) const;
 
+  // The hierarchy as flat arrays, for a traversal elsewhere (a GPU's: viewer/
+  // gpu_depth_corrected.h) that visits the same nodes and triangles: per node lo.xyz, hi.xyz,
+  // first, count (8 values; inner nodes: left child = this + 1, right = first; leaves: their
+  // entries first .. first + count - 1); per leaf entry a.xyz, e1.xyz, e2.xyz and the
+  // triangle index (10 values), as first_hit reads them.
+  struct FlatHierarchy {
+    std::vector<double> nodes;
+    std::vector<double> leaves;
+  };
+  FlatHierarchy flatten() const;
+
   size_t triangle_count() const { return triangles_.size(); }
   // Triangle t's unit geometric normal (either orientation: winding is not trusted); zero
   // for a degenerate triangle. t must be below triangle_count().
