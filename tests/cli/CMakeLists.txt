@@ -14,6 +14,7 @@ if(TARGET slf_tool)
   add_test(NAME cli_shard_recipes
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shard_recipes.sh $<TARGET_FILE:slf_tool>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  # 110-194 s alone on 2 cores; it timed out at 300 s twice under load 10-12.
+  # ~20 s alone on 2 cores (the default-resampling shards); 110-194 s before the Slurm and
+  # framed recipes resampled quadrilinearly.
   set_tests_properties(cli_shard_recipes PROPERTIES LABELS "cli" TIMEOUT 600)
 endif()
