@@ -124,6 +124,14 @@ StatusOr<std::unique_ptr<GpuDepthCorrectedRenderer>> GpuDepthCorrectedRenderer::
     candidates.centres.assign(3, 0.0);
   }
 
+  // The same bound as GPU decoding's, over everything uploaded.
+  const uint64_t ours = unit.size() * 8 + locator.size() * 4 + bvh.nodes.size() * 8 + bvh.leaves.size() * 8 +
+                        ring_words.size() * 4 + candidates.words.size() * 4 + candidates.centres.size() * 8;
+  if (g->decoder_->uploaded_bytes() + ours > kMaxGpuFieldBytes)
+    return LimitExceeded(at + std::to_string(g->decoder_->uploaded_bytes() + ours) +
+                         " bytes to upload with the proxy and the candidate tables, over the limit of " +
+                         std::to_string(kMaxGpuFieldBytes));
+
   SLF_RETURN_IF_ERROR(backend.make_current());
   const std::string main_part =
       "#define MAX_CANDIDATES " + std::to_string(std::max<size_t>(candidates.most, 3)) + "\n" + gpu_shader::kDepthCorrectMain;
@@ -133,6 +141,14 @@ StatusOr<std::unique_ptr<GpuDepthCorrectedRenderer>> GpuDepthCorrectedRenderer::
   if (blocks < kFirstBinding + kBufferCount)
     return Unsupported(at + "this GL allows " + std::to_string(blocks) + " storage blocks per compute shader, " +
                        std::to_string(kFirstBinding + kBufferCount) + " needed");
+  GLint64 max_block = 0;
+  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
+  const uint64_t largest = std::max({unit.size() * 8, locator.size() * 4, bvh.nodes.size() * 8, bvh.leaves.size() * 8,
+                                     ring_words.size() * 4, candidates.words.size() * 4, candidates.centres.size() * 8});
+  if (uint64_t(max_block) < largest)
+    return LimitExceeded(at + "a buffer of " + std::to_string(largest) + " bytes exceeds this GL's largest storage block (" +
+                         std::to_string(max_block) + ")");
+  g->max_block_ = uint64_t(max_block);
   glGenBuffers(kBufferCount, g->buffers_);
   auto upload = [&](Buffer b, const void* data, size_t n) {
     glBindBuffer(GL_SHADER_STORAGE_BUFFER, g->buffers_[b]);
@@ -201,6 +217,9 @@ StatusOr<RgbaImage> GpuDepthCorrectedRenderer::render(const Camera& camera, cons
 
   SLF_RETURN_IF_ERROR(backend_->make_current());
   const size_t pixels = size_t(camera.width) * size_t(camera.height);
+  if (pixels * 4 > max_block_)
+    return LimitExceeded("GPU depth correction: a " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                         " frame exceeds this GL's largest storage block (" + std::to_string(max_block_) + " bytes)");
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffers_[kPixels]);
   if (pixels > pixel_capacity_) {
     glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(pixels * 4), nullptr, GL_DYNAMIC_READ);

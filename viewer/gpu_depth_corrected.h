@@ -54,6 +54,7 @@ class GpuDepthCorrectedRenderer {
   int grid_level_ = 0;
   uint32_t max_steps_ = 0;
   uint64_t uploaded_bytes_ = 0;
+  uint64_t max_block_ = 0;  // GL_MAX_SHADER_STORAGE_BLOCK_SIZE
 };
 
 }  // namespace slf
