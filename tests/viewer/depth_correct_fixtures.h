@@ -10,6 +10,7 @@
 #include <string>
 
 #include "converters/field_builder.h"
+#include "scene/scene.h"
 #include "format/geometry/positional_sphere.h"
 #include "slf/field.h"
 #include "slf/mesh_intersector.h"
@@ -106,5 +107,44 @@ inline Camera through_the_hole() {
   zoom.target = {0, kHoleY, kHoleZ};
   return zoom;
 }
+
+// The built-in textured mesh (a torus and a thin post through its hole, occluding each other)
+// sampled from exact rays at 4 / 4 with its own triangles as the stored, exact proxy: thin
+// structures and mutual occlusion.
+struct TexturedMeshField {
+  std::unique_ptr<Scene> scene;
+  std::unique_ptr<Field> field;
+  size_t surface_triangles = 0;
+  explicit TexturedMeshField(const std::filesystem::path& dir) {
+    auto made = make_builtin_scene("textured-mesh");
+    EXPECT_TRUE(made.ok());
+    if (!made.ok()) return;
+    auto surface = (*made)->surface();
+    EXPECT_TRUE(surface.ok()) << surface.status().to_string();
+    if (!surface.ok()) return;
+    surface_triangles = surface->triangles.size();
+    const std::string path = (dir / "mesh.slf").string();
+    BuildOptions o = exact_build(4, 4);
+    o.centre.reset();
+    o.radius.reset();
+    o.rgba = false;
+    o.proxy = *surface;
+    o.proxy_origin = ProxyOrigin::kSceneSurface;
+    o.metadata.push_back({kProxySurfaceKey, kProxySurfaceExact});
+    auto built = build_field(**made, o, path);
+    EXPECT_TRUE(built.ok()) << built.status().to_string();
+    auto f = Field::Open(path);
+    EXPECT_TRUE(f.ok()) << f.status().to_string();
+    if (!built.ok() || !f.ok()) return;
+    scene = std::move(made).value();
+    field = std::move(f).value();
+  }
+  static Camera camera() {
+    Camera cam = viewer_test::small_camera(Projection::kPerspective, 30, 20);
+    cam.distance = 4.0;
+    cam.fov_y_deg = 30;
+    return cam;
+  }
+};
 
 }  // namespace slf::depth_correct_fixtures

@@ -259,32 +259,19 @@ TEST(DepthCorrect, AllVerticesOccludedFallsBack) {
 // The built-in textured mesh (a torus and a thin post through its hole, occluding each
 // other) from exact rays, its own triangles as the proxy: occlusion and thin structures.
 TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
-  auto scene = make_builtin_scene("textured-mesh");
-  ASSERT_TRUE(scene.ok());
-  auto surface = (*scene)->surface();
-  ASSERT_TRUE(surface.ok()) << surface.status().to_string();
   const auto dir = viewer_test::temp_dir("depth_correct_mesh");
-  const std::string path = (dir / "mesh.slf").string();
-  BuildOptions o = exact_build(4, 4);
-  o.centre.reset();
-  o.radius.reset();
-  o.rgba = false;
-  o.proxy = *surface;
-  o.proxy_origin = ProxyOrigin::kSceneSurface;
-  o.metadata.push_back({kProxySurfaceKey, kProxySurfaceExact});
-  ASSERT_TRUE(build_field(**scene, o, path).ok());
-  auto field = Field::Open(path);
-  ASSERT_TRUE(field.ok());
-  const MeshIntersector* proxy = *(*field)->proxy_intersector();
+  TexturedMeshField mesh(dir);
+  ASSERT_TRUE(mesh.scene && mesh.field);
+  const auto& scene = mesh.scene;
+  const auto& field = mesh.field;
+  const MeshIntersector* proxy = *field->proxy_intersector();
   ASSERT_NE(proxy, nullptr);
-  EXPECT_EQ(proxy->triangle_count(), surface->triangles.size());
-  Camera cam = small_camera(Projection::kPerspective, 30, 20);
-  cam.distance = 4.0;
-  cam.fov_y_deg = 30;
+  EXPECT_EQ(proxy->triangle_count(), mesh.surface_triangles);
+  const Camera cam = TexturedMeshField::camera();
   RenderOptions ro;
   ro.threads = 2;
   ro.progress = Progress::Mode::kQuiet;
-  auto t = render_image(**scene, cam, ro);
+  auto t = render_image(*scene, cam, ro);
   ASSERT_TRUE(t.ok());
   RgbaImage truth;
   truth.width = t->width;
@@ -294,8 +281,8 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
     for (int x = 0; x < truth.width; ++x)
       for (int c = 0; c < 3; ++c) truth.rgba[(size_t(y) * truth.width + x) * 4 + c] = to_u8(t->at(x, y, c));
   DepthCorrectStats stats;
-  const double plain = psnr_rgb(render_dc(**field, nullptr, cam), truth);
-  const double corrected = psnr_rgb(render_dc(**field, proxy, cam, ColourFilter::kInterpolated, &stats), truth);
+  const double plain = psnr_rgb(render_dc(*field, nullptr, cam), truth);
+  const double corrected = psnr_rgb(render_dc(*field, proxy, cam, ColourFilter::kInterpolated, &stats), truth);
   std::printf("textured mesh 4/4 exact rays: plain %.2f dB, depth-corrected %.2f dB, %lld vertices occluded\n",
               plain, corrected, (long long)stats.occluded_vertices);
   EXPECT_GT(corrected, plain);
@@ -305,7 +292,7 @@ TEST(DepthCorrect, TexturedMeshWithItsOwnSurface) {
   // and a proxy that is not (angle penalty, plain lookups for misses), several views, one
   // renderer kept across them as the viewer keeps it.
   for (const bool exact : {true, false}) {
-    DepthCorrectedRenderer fast(**field, proxy, 2), reference(**field, proxy, 1);
+    DepthCorrectedRenderer fast(*field, proxy, 2), reference(*field, proxy, 1);
     DepthCorrectOptions fo, ro;
     fo.filter = ro.filter = ColourFilter::kInterpolated;
     if (!exact) fo.angle_penalty = ro.angle_penalty = kAnglePenalty;

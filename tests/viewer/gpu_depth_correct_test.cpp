@@ -2,12 +2,14 @@
 // against the CPU renderer it ports (viewer/depth_corrected_view.h): the same pictures within
 // the stated tolerance, and the same pixel counts, on the hard cases of the CPU tests (the
 // proxy inside the sphere with grazing rays at its outline, a proxy outside the sphere, a
-// plate whose hole has every vertex occluded), both modes, both filters, both projections;
-// and sharper than plain against the ground truth.
+// plate whose hole has every vertex occluded, the textured mesh's thin post and mutual
+// occlusion), both modes, both filters, both projections; and sharper than plain against
+// the ground truth.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 
 #include "tests/viewer/depth_correct_fixtures.h"
 #include "tests/viewer/viewer_test_util.h"
@@ -108,6 +110,46 @@ TEST(GpuDepthCorrect, MatchesTheCpuRendererOnTheHardCases) {
           }
         }
   }
+}
+
+// Thin structures and mutual occlusion: the textured mesh's torus and post, its own surface
+// as the exact proxy, several views, both modes (linear), and the angle penalty as for a
+// proxy that is not exact.
+TEST(GpuDepthCorrect, MatchesTheCpuRendererOnTheTexturedMesh) {
+  const auto dir = viewer_test::temp_dir("gpu_depth_correct_mesh");
+  TexturedMeshField mesh(dir);
+  ASSERT_TRUE(mesh.field);
+  const MeshIntersector* proxy = *mesh.field->proxy_intersector();
+  ASSERT_NE(proxy, nullptr);
+  auto gpu = gpu_renderer(*mesh.field, proxy);
+  ASSERT_NE(gpu, nullptr);
+  DepthCorrectedRenderer cpu(*mesh.field, proxy, 2);
+  for (DepthCorrectMode mode : {DepthCorrectMode::kNearestRays, DepthCorrectMode::kVertexDirections})
+    for (const bool penalty : {false, true})
+      for (double azimuth : {30.0, 200.0}) {
+        Camera cam = TexturedMeshField::camera();
+        cam.azimuth_deg = azimuth;
+        DepthCorrectOptions o;
+        o.mode = mode;
+        o.filter = ColourFilter::kInterpolated;
+        if (penalty) o.angle_penalty = kAnglePenalty;
+        DepthCorrectStats gs, cs;
+        auto a = gpu->render(cam, o, &gs);
+        auto b = cpu.render(cam, o, &cs);
+        ASSERT_TRUE(a.ok() && b.ok());
+        const Agreement agree = agreement(*a, *b);
+        std::printf("textured mesh, %s%s, azimuth %.0f: GPU vs CPU %6.2f dB, %.4f of pixels > 8 codes apart, "
+                    "occluded rays or vertices %lld / %lld\n",
+                    mode == DepthCorrectMode::kNearestRays ? "rays" : "vertices", penalty ? ", angle penalty" : "",
+                    azimuth, agree.psnr, agree.far_fraction, (long long)gs.occluded_vertices,
+                    (long long)cs.occluded_vertices);
+        EXPECT_GT(agree.psnr, kMinPsnr);
+        EXPECT_LE(agree.far_fraction, kMaxFarFraction);
+        EXPECT_EQ(gs.sphere_pixels, cs.sphere_pixels);
+        EXPECT_NEAR(double(gs.occluded_vertices), double(cs.occluded_vertices), 0.01 * double(cs.occluded_vertices) + 2);
+        EXPECT_GT(gs.occluded_vertices, 0);  // the torus hides the post and itself
+      }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(GpuDepthCorrect, SharperThanPlainAgainstTheTruth) {
