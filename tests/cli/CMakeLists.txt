@@ -5,7 +5,8 @@ if(TARGET slf_tool)
     add_test(NAME cli_${script}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh $<TARGET_FILE:slf_tool>
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(cli_${script} PROPERTIES LABELS "cli" TIMEOUT 600)
+    # COST: started first (tests/bench/CMakeLists.txt says why); end_to_end is the longer.
+    set_tests_properties(cli_${script} PROPERTIES LABELS "cli" TIMEOUT 600 COST 300)
   endforeach()
 endif()
 
@@ -16,5 +17,5 @@ if(TARGET slf_tool)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # ~20 s alone on 2 cores (the default-resampling shards); 110-194 s before the Slurm and
   # framed recipes resampled quadrilinearly.
-  set_tests_properties(cli_shard_recipes PROPERTIES LABELS "cli" TIMEOUT 600)
+  set_tests_properties(cli_shard_recipes PROPERTIES LABELS "cli" TIMEOUT 600 COST 200)
 endif()
