@@ -5,9 +5,7 @@ if(TARGET slf_tool)
            COMMAND slf_tool bench --small --table1 --quiet --check bench/results/small/report.json
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # Ray casting + OSMesa: too slow under sanitizers; deterministic sizes, PSNR within 0.3 dB.
-  # COST: ctest starts the costliest tests first (a fresh build has no timings yet), so the
-  # long ones do not start last and leave the other core idle.
-  set_tests_properties(bench_small_report PROPERTIES LABELS "bench;no-asan" TIMEOUT 180 COST 100)
+  set_tests_properties(bench_small_report PROPERTIES LABELS "bench;no-asan" TIMEOUT 180)
 endif()
 
 # Recomputes the small fidelity report (three scenes, 4x4 and 8x8 cubes, every fit and
@@ -16,5 +14,5 @@ if(TARGET slf_tool)
   add_test(NAME bench_small_fidelity
            COMMAND slf_tool bench --fidelity --small --quiet --check bench/results/small/fidelity.json
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(bench_small_fidelity PROPERTIES LABELS "bench;no-asan" TIMEOUT 900 COST 1000)
+  set_tests_properties(bench_small_fidelity PROPERTIES LABELS "bench;no-asan" TIMEOUT 900)
 endif()

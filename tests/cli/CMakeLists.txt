@@ -5,8 +5,7 @@ if(TARGET slf_tool)
     add_test(NAME cli_${script}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh $<TARGET_FILE:slf_tool>
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    # COST: started first (tests/bench/CMakeLists.txt says why); end_to_end is the longer.
-    set_tests_properties(cli_${script} PROPERTIES LABELS "cli" TIMEOUT 600 COST 300)
+    set_tests_properties(cli_${script} PROPERTIES LABELS "cli" TIMEOUT 600)
   endforeach()
 endif()
 
@@ -17,5 +16,5 @@ if(TARGET slf_tool)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # ~20 s alone on 2 cores (the default-resampling shards); 110-194 s before the Slurm and
   # framed recipes resampled quadrilinearly.
-  set_tests_properties(cli_shard_recipes PROPERTIES LABELS "cli" TIMEOUT 600 COST 200)
+  set_tests_properties(cli_shard_recipes PROPERTIES LABELS "cli" TIMEOUT 600)
 endif()
