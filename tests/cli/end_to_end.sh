@@ -146,6 +146,14 @@ grep -q "corrected" "$work/dc.txt" && [ -s "$work/dc.png" ] || fail "view --dept
   || fail "view --depth-correct --turntable"
 "$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --correct-by vertices -o "$work/dc_v.png" >/dev/null \
   && ! cmp -s "$work/dc.png" "$work/dc_v.png" || fail "view --depth-correct --correct-by vertices"
+# The same view through the compute shader (spec/viewer.md section 8.3): the CPU's picture
+# within the stated tolerance (40 dB; measured identical).
+"$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --gpu-decode -o "$work/dc_gpu.png" --compare "$work/dc.png" \
+  > "$work/dc_gpu.txt" || fail "view --depth-correct --gpu-decode"
+grep -q "depth-corrected (GPU" "$work/dc_gpu.txt" || fail "view --depth-correct --gpu-decode did not say it ran on the GPU"
+dc_psnr=$(sed -n "s/^PSNR against .*: \(.*\) dB$/\1/p" "$work/dc_gpu.txt")
+[ "$dc_psnr" = inf ] || awk -v p="$dc_psnr" 'BEGIN { exit !(p > 40) }' \
+  || fail "the GPU's depth-corrected view is ${dc_psnr} dB from the CPU's"
 "$slf" export "$work/dc.slf" --mesh --view 1,0,0 -o "$work/dc_proxy.ply" >/dev/null || fail "export --mesh for a proxy"
 "$slf" view "$work/dc.slf" "${dc_cam[@]}" --depth-correct --proxy "$work/dc_proxy.ply" -o "$work/dc2.png" \
   | grep -q "through '$work/dc_proxy.ply'" || fail "view --depth-correct --proxy"
