@@ -309,6 +309,22 @@ StatusOr<ProxyTrust> proxy_trust(const Field& field, const MeshIntersector* prox
   return trust;
 }
 
+StatusOr<glm::dmat4> depth_correct_model_from_world(const FieldDescription& d, const Camera& camera,
+                                                    const DepthCorrectOptions& options) {
+  if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
+  for (float v : options.background)
+    if (!(v >= 0.f && v <= 1.f)) return InvalidArgument("background components must be in [0, 1]");
+  glm::dmat4 world_from_model(1.0);
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) world_from_model[col][row] = d.world_transform[size_t(row * 4 + col)];
+  const glm::dmat4 model_from_world = glm::inverse(world_from_model);
+  const glm::dvec3 eye = glm::dvec3(model_from_world * glm::dvec4(camera.frame().eye, 1.0));
+  if (glm::length(eye - d.centre) <= d.radius)
+    return InvalidArgument("the camera is inside the field's bounding sphere; a spherical light "
+                           "field describes only views from outside it");
+  return model_from_world;
+}
+
 DepthCorrectedRenderer::DepthCorrectedRenderer(const Field& field, const MeshIntersector* proxy, int threads)
     : field_(field), proxy_(proxy) {
   workers_ = std::max(1, resolve_thread_count(threads));
@@ -323,18 +339,8 @@ DepthCorrectedRenderer::~DepthCorrectedRenderer() = default;
 StatusOr<RgbaImage> DepthCorrectedRenderer::render(const Camera& camera, const DepthCorrectOptions& options,
                                                    DepthCorrectStats* stats) {
   const auto start = std::chrono::steady_clock::now();
-  if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
-  for (float v : options.background)
-    if (!(v >= 0.f && v <= 1.f)) return InvalidArgument("background components must be in [0, 1]");
   const FieldDescription& d = field_.description();
-  glm::dmat4 world_from_model(1.0);
-  for (int row = 0; row < 4; ++row)
-    for (int col = 0; col < 4; ++col) world_from_model[col][row] = d.world_transform[size_t(row * 4 + col)];
-  const glm::dmat4 model_from_world = glm::inverse(world_from_model);
-  const glm::dvec3 eye = glm::dvec3(model_from_world * glm::dvec4(camera.frame().eye, 1.0));
-  if (glm::length(eye - d.centre) <= d.radius)
-    return InvalidArgument("the camera is inside the field's bounding sphere; a spherical light "
-                           "field describes only views from outside it");
+  SLF_ASSIGN_OR_RETURN(const glm::dmat4 model_from_world, depth_correct_model_from_world(d, camera, options));
 
   const Filter filter = reader_filter(options.filter);
   if (proxy_ && !trust_known_) {

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/mat4x4.hpp>
+
 #include "format/core/status.h"
 #include "format/geometry/directional_sphere.h"
 #include "format/rays/camera.h"
@@ -156,6 +158,12 @@ struct CandidateCells {
 CandidateCells candidate_cells(const DirectionalSphere& sphere, Cell c0, double cell_angle, double radius_cells);
 // sqrt(4 pi / cells): the mean cell angle the selection radii are measured in.
 double mean_cell_angle(const DirectionalSphere& sphere);
+
+// Where both depth-corrected renderers start a frame: M^-1, the model frame from the world
+// (the field's world transform inverted), after checking the camera, the background and that
+// the eye lies outside the bounding sphere (kInvalidArgument, saying which).
+StatusOr<glm::dmat4> depth_correct_model_from_world(const FieldDescription& d, const Camera& camera,
+                                                    const DepthCorrectOptions& options);
 
 // One frame with fresh cursors (what the fidelity benchmark calls). proxy null: plain.
 StatusOr<RgbaImage> render_depth_corrected(const Field& field, const MeshIntersector* proxy, const Camera& camera,

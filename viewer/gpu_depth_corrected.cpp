@@ -13,7 +13,6 @@
 
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
-#include <glm/matrix.hpp>
 
 #include "format/core/parallel.h"
 #include "slf/advanced.h"
@@ -181,19 +180,10 @@ GpuDepthCorrectedRenderer::~GpuDepthCorrectedRenderer() {
 StatusOr<RgbaImage> GpuDepthCorrectedRenderer::render(const Camera& camera, const DepthCorrectOptions& options,
                                                       DepthCorrectStats* stats) {
   const auto start = std::chrono::steady_clock::now();
-  if (std::string why = camera.check(); !why.empty()) return InvalidArgument(why);
-  for (float v : options.background)
-    if (!(v >= 0.f && v <= 1.f)) return InvalidArgument("background components must be in [0, 1]");
   const FieldDescription& d = field_->description();
-  glm::dmat4 world_from_model(1.0);
-  for (int row = 0; row < 4; ++row)
-    for (int col = 0; col < 4; ++col) world_from_model[col][row] = d.world_transform[size_t(row * 4 + col)];
-  const glm::dmat4 model_from_world = glm::inverse(world_from_model);
+  SLF_ASSIGN_OR_RETURN(const glm::dmat4 model_from_world, depth_correct_model_from_world(d, camera, options));
   const Camera::Frame f = camera.frame();
   const glm::dvec3 eye = glm::dvec3(model_from_world * glm::dvec4(f.eye, 1.0));
-  if (glm::length(eye - d.centre) <= d.radius)
-    return InvalidArgument("the camera is inside the field's bounding sphere; a spherical light "
-                           "field describes only views from outside it");
   const MeshIntersector* proxy = trust_.rejected && !options.use_rejected_proxy ? nullptr : proxy_;
   const int mode = !proxy ? 0 : options.mode == DepthCorrectMode::kNearestRays ? 2 : 1;
   const bool select_misses = mode == 2 && options.occlusion && options.select_misses.value_or(trust_.exact);
