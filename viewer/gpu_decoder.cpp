@@ -67,7 +67,9 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   const std::string at = "GPU decoding of '" + field.file_header().path + "': ";
   if (d.directional_map != DirectionalMap::kOctahedral)
     return Unsupported(at + "only the octahedral directional map (the equal-area map needs double atan2)");
-  if (field_positions.size() != field.vertex_count())
+  // No positions: the units alone, for another program (use_with_field); decode() refuses.
+  const bool units_only = field_positions.empty();
+  if (!units_only && field_positions.size() != field.vertex_count())
     return InvalidArgument(at + std::to_string(field_positions.size()) + " positions for " +
                            std::to_string(field.vertex_count()) + " vertices");
   const uint64_t units = field.unit_count();
@@ -81,7 +83,7 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   }
   const uint64_t table_bytes_total = d.vq ? field.group_count() * 256ull * uint64_t(d.channels) : 0;
   const uint64_t total = unit_bytes_total + table_bytes_total + field_positions.size() * 24ull +
-                         field.vertex_count() * 8ull;
+                         (units_only ? 0 : field.vertex_count() * 8ull);
   if (total > kMaxGpuFieldBytes || unit_bytes_total > uint64_t(UINT32_MAX) - 4)
     return LimitExceeded(at + std::to_string(total) + " bytes to upload, over the limit of " +
                          std::to_string(kMaxGpuFieldBytes));
@@ -114,11 +116,13 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   std::vector<double> positions;
   positions.reserve(field_positions.size() * 3);
   for (const glm::dvec3& p : field_positions) positions.insert(positions.end(), {p.x, p.y, p.z});
+  if (units_only) positions.assign(1, 0.0);  // GL buffers are not empty
 
   SLF_RETURN_IF_ERROR(backend.make_current());
   std::unique_ptr<GpuFieldDecoder> g(new GpuFieldDecoder());
   g->backend_ = &backend;
   g->vertex_count_ = int64_t(field.vertex_count());
+  g->units_only_ = units_only;
   g->channels_ = d.channels;
   g->level_ = d.directional_level;
   g->vq_ = d.vq ? 1 : 0;
@@ -142,7 +146,7 @@ StatusOr<std::unique_ptr<GpuFieldDecoder>> GpuFieldDecoder::Create(RenderBackend
   upload(2, tables.data(), tables.size(), GL_STATIC_DRAW);
   upload(3, positions.data(), positions.size() * 8, GL_STATIC_DRAW);
   upload(4, nullptr, 4, GL_DYNAMIC_DRAW);
-  const std::vector<uint32_t> zero(size_t(field.vertex_count()), 0u);
+  const std::vector<uint32_t> zero(units_only ? 1 : size_t(field.vertex_count()), 0u);
   upload(5, zero.data(), zero.size() * 4, GL_DYNAMIC_COPY);
   upload(6, nullptr, 6 * sizeof(double), GL_DYNAMIC_DRAW);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
@@ -160,6 +164,7 @@ GpuFieldDecoder::~GpuFieldDecoder() {
 
 Status GpuFieldDecoder::decode(std::span<const uint32_t> vertices, bool parallel, const glm::dvec3& eye,
                                const glm::dvec3& forward, ColourFilter filter) {
+  if (units_only_) return InvalidArgument("GPU decoding: the decoder was created without positions (units only)");
   if (vertices.empty()) return Status::Ok();
   for (uint32_t v : vertices)
     if (int64_t(v) >= vertex_count_)
@@ -212,6 +217,7 @@ Status GpuFieldDecoder::set_level_of_detail(int coarsening) {
 }
 
 StatusOr<std::vector<uint8_t>> GpuFieldDecoder::read_colours() const {
+  if (units_only_) return InvalidArgument("GPU decoding: the decoder was created without positions (units only)");
   SLF_RETURN_IF_ERROR(backend_->make_current());
   std::vector<uint8_t> out(size_t(vertex_count_) * 4);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffers_[5]);

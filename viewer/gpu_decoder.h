@@ -37,7 +37,8 @@ class GpuFieldDecoder {
  public:
   // Every unit is checked by the reader (check_unit) before its bytes are uploaded. The
   // backend's context is made current. field_positions: the field-space vertices
-  // (FieldRenderer::field_positions()), one per vertex of `field`.
+  // (FieldRenderer::field_positions()), one per vertex of `field`; empty: the units alone,
+  // for another program's use_with_field (decode and read_colours are then kInvalidArgument).
   static StatusOr<std::unique_ptr<GpuFieldDecoder>> Create(RenderBackend& backend, const Field& field,
                                                            std::span<const glm::dvec3> field_positions);
   ~GpuFieldDecoder();
@@ -72,6 +73,7 @@ class GpuFieldDecoder {
   uint32_t buffers_[7] = {0, 0, 0, 0, 0, 0, 0};  // bindings 0..6 of the shader
   size_t list_capacity_ = 0;
   int64_t vertex_count_ = 0;
+  bool units_only_ = false;
   int channels_ = 3;
   int level_ = 0;
   int coarsening_ = 0;

@@ -76,12 +76,11 @@ StatusOr<std::unique_ptr<GpuDepthCorrectedRenderer>> GpuDepthCorrectedRenderer::
   if (d.vertex_count > uint64_t(UINT32_MAX) / 4) return LimitExceeded(at + "too many vertices");
   if (field.sphere_width() >= (1 << 16) || field.sphere_height() >= (1 << 16))
     return LimitExceeded(at + "directional sphere too large for the packed cells");
-  SLF_ASSIGN_OR_RETURN(std::vector<glm::dvec3> positions, field.model_vertices());
   std::unique_ptr<GpuDepthCorrectedRenderer> g(new GpuDepthCorrectedRenderer());
   g->backend_ = &backend;
   g->field_ = &field;
   g->proxy_ = proxy;
-  SLF_ASSIGN_OR_RETURN(g->decoder_, GpuFieldDecoder::Create(backend, field, positions));
+  SLF_ASSIGN_OR_RETURN(g->decoder_, GpuFieldDecoder::Create(backend, field, {}));  // the units alone
   if (proxy) {
     SLF_ASSIGN_OR_RETURN(g->trust_, proxy_trust(field, proxy));
   }

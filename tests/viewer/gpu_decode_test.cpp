@@ -158,6 +158,14 @@ TEST(GpuDecoding, RefusesMismatchedPositions) {
   std::vector<glm::dvec3> too_few(3);
   auto made = GpuFieldDecoder::Create(viewer_test::backend(), **field, too_few);
   EXPECT_EQ(made.status().code(), ErrorCode::kInvalidArgument);
+  // No positions at all: the units alone (another program's use_with_field); it decodes nothing.
+  auto units_only = GpuFieldDecoder::Create(viewer_test::backend(), **field, {});
+  ASSERT_TRUE(units_only.ok()) << units_only.status().to_string();
+  const uint32_t vertex = 0;
+  const Status refused = (*units_only)->decode({&vertex, 1}, true, glm::dvec3(0.0), glm::dvec3(0, 0, -1), ColourFilter::kNearest);
+  EXPECT_EQ(refused.code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(refused.message().find("without positions"), std::string::npos);
+  EXPECT_EQ((*units_only)->read_colours().status().code(), ErrorCode::kInvalidArgument);
   std::filesystem::remove_all(dir);
 }
 
