@@ -103,23 +103,26 @@ StatusOr<std::unique_ptr<GpuDepthCorrectedRenderer>> GpuDepthCorrectedRenderer::
   g->grid_level_ = tables.grid_level;
   g->max_steps_ = tables.max_steps;
 
-  // The ring's offsets count from the start of the buffer (the V + 1 offsets come first).
-  const DepthCorrectedRenderer::Ring ring = DepthCorrectedRenderer::Ring::Build(*mesh);
-  std::vector<uint32_t> ring_words;
-  ring_words.reserve(ring.first.size() + ring.vertex.size());
-  for (uint32_t f : ring.first) ring_words.push_back(f + uint32_t(ring.first.size()));
-  ring_words.insert(ring_words.end(), ring.vertex.begin(), ring.vertex.end());
-
+  // What only a proxy's frames read (plain frames need the locator alone): the hierarchy, and
+  // for the ray selection the candidate tables and the mesh ring, whose offsets count from the
+  // start of the buffer (the V + 1 offsets come first). Placeholders otherwise: GL buffers are
+  // not empty.
   MeshIntersector::FlatHierarchy bvh;
   CandidateTable candidates;
+  std::vector<uint32_t> ring_words;
   if (proxy) {
     bvh = proxy->flatten();
     candidates = candidate_table(advanced::directional_sphere(field));
+    const DepthCorrectedRenderer::Ring ring = DepthCorrectedRenderer::Ring::Build(*mesh);
+    ring_words.reserve(ring.first.size() + ring.vertex.size());
+    for (uint32_t f : ring.first) ring_words.push_back(f + uint32_t(ring.first.size()));
+    ring_words.insert(ring_words.end(), ring.vertex.begin(), ring.vertex.end());
   } else {
     bvh.nodes.assign(8, 0.0);
     bvh.leaves.assign(10, 0.0);
     candidates.words.assign(4, 0);
     candidates.centres.assign(3, 0.0);
+    ring_words.assign(1, 0);
   }
 
   // The same bound as GPU decoding's, over everything uploaded.
