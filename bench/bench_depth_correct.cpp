@@ -164,7 +164,8 @@ void BM_GpuDepthCorrectFrame(benchmark::State& state) {
     return;
   }
   const DepthCorrectOptions options = options_for(mode);
-  // The first dispatch compiles llvmpipe's variant of the shader (seconds): apart, untimed.
+  // The first dispatch may compile llvmpipe's variant of the shader (seconds on a cold shader
+  // cache): apart, untimed.
   DepthCorrectStats stats;
   if (auto first = (*renderer)->render(view(0), options, &stats); !first.ok()) {
     state.SkipWithError(first.status().to_string().c_str());
